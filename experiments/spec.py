@@ -104,7 +104,13 @@ def resolve_knowledge(
                 f"knowledge file {name!r} not found (looked in: "
                 f"{', '.join(str(c) for c in candidates)})"
             )
-        text = path.read_text(encoding="utf-8")
+        try:
+            text = path.read_text(encoding="utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(
+                f"{path}:1:1: not UTF-8 text: {exc.reason} at byte {exc.start} "
+                "(is this a binary file?)"
+            ) from None
         out.append(
             KnowledgeFile(
                 name, str(path.resolve()), hashlib.sha256(text.encode()).hexdigest(), text

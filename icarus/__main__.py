@@ -9,11 +9,9 @@ Exit status 1 if any file has an error.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from .errors import IcarusError, LocatedError
-from .knowledge import check_knowledge
-from .parser import parse_knowledge
+from .knowledge import check_knowledge, parse_file
 from .terms import Knowledge
 
 USAGE = "usage: python -m icarus check FILE..."
@@ -29,12 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     errors: dict[str, str] = {}
     for path in paths:
         try:
-            text = Path(path).read_text(encoding="utf-8")
-            parsed[path] = parse_knowledge(text, path)
-        except OSError as exc:
-            errors[path] = f"{path}:1:1: cannot read knowledge file: {exc.strerror}"
-        except UnicodeDecodeError as exc:
-            errors[path] = f"{path}:1:1: not UTF-8 text: {exc.reason}"
+            parsed[path] = parse_file(path)
         except IcarusError as exc:
             errors[path] = str(exc)
     merged = Knowledge()

@@ -10,7 +10,7 @@ from .infer import _stratify
 from .parser import parse_goal, parse_knowledge
 from .terms import Knowledge, Literal
 
-__all__ = ["load_knowledge", "parse_goal", "check_knowledge", "load_text"]
+__all__ = ["load_knowledge", "parse_file", "parse_goal", "check_knowledge", "load_text"]
 
 
 def load_text(text: str, file: str = "<string>") -> Knowledge:
@@ -19,18 +19,34 @@ def load_text(text: str, file: str = "<string>") -> Knowledge:
     return k
 
 
+def parse_file(path: str | Path) -> Knowledge:
+    """Read and parse one knowledge file (checked on its own). An empty file (nothing but
+    whitespace) is an error: a file meant to be empty says so in a comment."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise KnowledgeError(f"cannot read knowledge file: {exc.strerror}", Pos(str(path), 1, 1)) from None
+    except UnicodeDecodeError as exc:
+        raise KnowledgeError(
+            f"not UTF-8 text: {exc.reason} at byte {exc.start} (is this a binary file?)",
+            Pos(str(path), 1, 1),
+        ) from None
+    if not text.strip():
+        raise KnowledgeError(
+            "empty knowledge file: expected at least one form (create-concepts ...), "
+            "(create-skills ...) or (create-goals ...); a file meant to be empty says so "
+            "in a comment",
+            Pos(str(path), 1, 1),
+        )
+    return parse_knowledge(text, str(path))
+
+
 def load_knowledge(paths: Sequence[str | Path]) -> Knowledge:
     """Parse and merge knowledge files, then check the whole."""
     k = Knowledge()
     for p in paths:
-        path = Path(p)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise KnowledgeError(f"cannot read knowledge file: {exc.strerror}", Pos(str(p), 1, 1)) from None
-        except UnicodeDecodeError as exc:
-            raise KnowledgeError(f"not UTF-8 text: {exc.reason}", Pos(str(p), 1, 1)) from None
-        k = k.merge(parse_knowledge(text, str(p)))
+        k = k.merge(parse_file(p))
     check_knowledge(k)
     return k
 

@@ -33,6 +33,12 @@ SExpr = Atom | SList
 MAX_DEPTH = 200  # nesting of lists; deeper input is an error, not a RecursionError
 _QUOTES = "'\u2019\u2018"  # the paper's tables print the quote as a typographic one
 _DELIMS = set("(); \t\r\n\f\"") | set(_QUOTES)
+_WHITE = " \t\r\n\f"
+
+
+def _is_control(c: str) -> bool:
+    """A C0 control character other than whitespace, or DEL: binary data, not text."""
+    return (c < " " and c not in _WHITE) or c == "\x7f"
 
 
 def read(text: str, file: str = "<string>") -> list[SExpr]:
@@ -60,7 +66,7 @@ class _Reader:
         t = self.text
         while self.i < len(t):
             c = t[self.i]
-            if c in " \t\r\n\f":
+            if c in _WHITE:
                 self._advance()
             elif c == ";":
                 while self.i < len(t) and t[self.i] != "\n":
@@ -126,6 +132,11 @@ class _Reader:
             raise ParseError("strings are not part of the knowledge language; use a symbol", start)
         j = self.i
         while j < len(self.text) and self.text[j] not in _DELIMS:
+            if _is_control(self.text[j]):
+                self._advance(j - self.i)
+                raise ParseError(
+                    f"control character U+{ord(self.text[j]):04X} is not allowed here: "
+                    "expected text (is this a binary file?)", self.pos())
             j += 1
         token = self.text[self.i : j]
         self._advance(j - self.i)

@@ -1,0 +1,3 @@
+(create-concepts
+ ((bk-v ?a)
+  :percepts ((block ?a x))))

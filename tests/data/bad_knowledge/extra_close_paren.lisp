@@ -1,0 +1,3 @@
+(create-concepts
+ ((bk-one ?a) :percepts ((block ?a))))
+)

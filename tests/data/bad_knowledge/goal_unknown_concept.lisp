@@ -1,0 +1,2 @@
+(create-goals
+ (bk-undefined ?x ?y))

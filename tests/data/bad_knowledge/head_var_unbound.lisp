@@ -1,0 +1,3 @@
+(create-concepts
+ ((bk-h ?a ?b)
+  :percepts ((block ?a))))

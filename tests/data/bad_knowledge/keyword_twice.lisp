@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-k ?a)
+  :percepts ((block ?a))
+  :percepts ((block ?a))))

@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-l ?a)
+  :percepts ((block ?a x ?x))
+  :tests ((lambda ?x))))

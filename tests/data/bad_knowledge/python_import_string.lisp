@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-pwn ?a)
+  :percepts ((block ?a))
+  :tests ((__import__ "os"))))

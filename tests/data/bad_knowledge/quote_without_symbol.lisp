@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-q ?a)
+  :percepts ((block ?a s ?s))
+  :tests ((eq ?s ' ))))

@@ -1,0 +1,6 @@
+(create-concepts ((bk-sa ?a) :percepts ((block ?a))))
+(create-skills
+ ((bk-sa ?a)
+  :percepts ((block ?a))
+  :subgoals ((bk-sa ?a))
+  :actions ((*grasp ?a))))

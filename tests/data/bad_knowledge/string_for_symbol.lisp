@@ -1,0 +1,3 @@
+(create-concepts
+ ((bk-s ?a)
+  :percepts ((block "b1"))))

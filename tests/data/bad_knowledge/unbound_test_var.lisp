@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-t ?a)
+  :percepts ((block ?a x ?x))
+  :tests ((> ?y 0.1))))

@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-u ?a)
+  :percepts ((block ?a))
+  :relations ((bk-nowhere ?a))))

@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-red ?a)
+  :percepts ((block ?a colour ?c))
+  :colour ((eq ?c 'red))))

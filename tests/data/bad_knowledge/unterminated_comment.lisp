@@ -1,0 +1,3 @@
+(create-concepts ((bk-c ?a) :percepts ((block ?a))))
+#| a comment
+   that never ends

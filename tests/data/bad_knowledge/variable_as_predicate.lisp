@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-vp ?a)
+  :percepts ((block ?a))
+  :relations ((?p ?a))))

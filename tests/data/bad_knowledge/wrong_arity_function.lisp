@@ -1,0 +1,4 @@
+(create-concepts
+ ((bk-abs ?a)
+  :percepts ((block ?a x ?x))
+  :tests ((abs ?x 2))))
