@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= osmesa
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: venv run test lint bench clean
+.PHONY: venv run test lint bench report clean
 
 $(STAMP): requirements.lock pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH"; exit 1; }
@@ -28,6 +28,12 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python experiments/benchmark.py all
+
+# The standard sweep (shipped layouts x solvers + 50 random layouts), the learning experiment
+# and the analysis -> recordings/report/report.md. SIM=mujoco for MuJoCo; ARGS="--random 3".
+SIM ?= kinematic
+report: $(STAMP)
+	$(BIN)/python analysis/report.py --sim $(SIM) $(ARGS)
 
 clean:
 	rm -rf $(VENV)
