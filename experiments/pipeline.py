@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from icarus.errors import IcarusError
-from icarus.layout import Layout, from_mapping
+from icarus.layout import Layout, check_goal_blocks, from_mapping
 
 from . import spec as spec_mod
 from .spec import RunSpec, canonical_json, make_spec
@@ -79,12 +79,17 @@ def build_layout(spec: RunSpec) -> Layout:
     if "blocks" in data:
         data["blocks"] = [{k: v for k, v in b.items() if v is not None} for b in data["blocks"]]
     has_blocks, has_gen = bool(data.get("blocks")), bool(data.get("generator"))
-    source = f"layout {spec.layout_label!r}" + (
-        f" (file {spec.layout_file})" if spec.layout_file else ""
-    )
+    source = layout_source(spec)
     if has_blocks == has_gen:
         raise RunError(f"{source}: give exactly one of 'blocks' or 'generator'")
     return from_mapping(data, source=source)
+
+
+def layout_source(spec: RunSpec) -> str:
+    """How errors name the layout: its label and, if known, its file."""
+    return f"layout {spec.layout_label!r}" + (
+        f" (file {spec.layout_file})" if spec.layout_file else ""
+    )
 
 
 def layout_blocks(layout: Layout) -> list[dict]:
@@ -246,6 +251,8 @@ def execute(
     t0 = time.perf_counter()
     layout = build_layout(spec)
     agent = build_agent(spec)
+    check_goal_blocks(layout, agent.goal, agent.knowledge.concepts, layout_source(spec),
+                      str(spec.config["goal"]))
     rec_cfg = spec.config["recording"]
     want_mcap = bool(rec_cfg["mcap"]) if record is None else record
     world = build_world(spec, layout)

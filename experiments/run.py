@@ -6,6 +6,7 @@ A thin Hydra shell around :func:`experiments.pipeline.run`; see conf/config.yaml
 from __future__ import annotations
 
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -102,9 +103,9 @@ def layout_paths(argv: list[str]) -> list[str]:
     return out
 
 
-def yaml_errors(argv: list[str]) -> list[str]:
-    """YAML syntax errors in the config files this command line selects (Hydra would
-    report them as a traceback): ``file:line:col: problem`` each."""
+def selected_files(argv: list[str]) -> list[tuple[str, Path]]:
+    """The config files this command line selects: ``("", config.yaml)`` of each config
+    dir, then ``(group, <dir>/<group>/<option>.yaml)`` for every group option chosen."""
     import re
 
     import yaml
@@ -125,24 +126,104 @@ def yaml_errors(argv: list[str]) -> list[str]:
     for arg in argv:
         key, eq, value = arg.partition("=")
         if eq and key.lstrip("+~") in GROUPS:
-            chosen[key.lstrip("+~")] = [v.strip() for v in value.split(",") if v.strip()]
-    files = [d / "config.yaml" for d in dirs]
-    files += [d / g / f"{o}.yaml" for g, opts in chosen.items() for o in opts for d in dirs]
+            chosen[key.lstrip("+~")] = [v.strip().strip("'\"") for v in value.split(",")
+                                        if v.strip()]
+    files = [("", d / "config.yaml") for d in dirs]
+    files += [(g, d / g / f"{o}.yaml") for g, opts in chosen.items() for o in opts for d in dirs]
+    return files
+
+
+def yaml_errors(argv: list[str]) -> list[str]:
+    """YAML syntax errors in the config files this command line selects (Hydra would
+    report them as a traceback): ``file:line:col: problem`` each; then, in the layout
+    files, blocks whose x or y is not a number (Hydra would report those without naming
+    the block)."""
+    import yaml
+
     errors = []
-    for f in files:
+    for group, f in selected_files(argv):
         try:
             text = f.read_text()
         except OSError:
             continue
         try:
-            yaml.safe_load(text)
+            data = yaml.safe_load(text)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             where = f"{f}:{mark.line + 1}:{mark.column + 1}" if mark else str(f)
             what = getattr(exc, "problem", None) or str(exc)
             context = getattr(exc, "context", None)
             errors.append(f"{where}: invalid YAML: {what}" + (f" ({context})" if context else ""))
+            continue
+        if group == "layout":
+            errors += layout_value_errors(data, _origin(f))
     return errors
+
+
+def _origin(f: Path) -> str:
+    """A staged layout (``layout=/abs/file.yaml``) is named by its original path."""
+    import json
+
+    return json.loads(os.environ.get("ICARUS_LAYOUT_ORIGINS", "{}")).get(str(f), str(f))
+
+
+def layout_value_errors(data, source: str) -> list[str]:
+    """``layout file F: block NAME (blocks[i]): x must be a number [m], got 'abc'`` for the
+    first block entry that is not a mapping, lacks a coordinate or has one that is not a
+    number (NaN is a number here: the layout's own validation rejects it by name)."""
+    blocks = data.get("blocks") if isinstance(data, dict) else None
+    if not isinstance(blocks, list):
+        return []
+    for i, b in enumerate(blocks):
+        if not isinstance(b, dict):
+            return [f"layout file {source}: blocks[{i}]: expected a mapping "
+                    f"{{name: ..., x: ..., y: ...}}, got {b!r}"]
+        label = f"block {b['name']} (blocks[{i}])" if "name" in b else f"blocks[{i}]"
+        for axis in ("x", "y"):
+            if axis not in b:
+                named = f" for block {b['name']}" if "name" in b else ""
+                return [f"layout file {source}: blocks[{i}].{axis}: missing value{named} "
+                        "(every block needs x and y [m])"]
+            v = b[axis]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                return [f"layout file {source}: {label}: {axis} must be a number [m], "
+                        f"got {v!r}"]
+    return []
+
+
+_LITERAL = re.compile(r"(?i)[+-]?(nan|inf|infinity|true|false|null|[0-9][0-9_]*(\.[0-9_]*)?"
+                      r"([e][+-]?[0-9]+)?|\.[0-9]+)")
+
+
+def quote_group_literals(argv: list[str]) -> list[str]:
+    """``layout=nan`` or ``layout=1``: Hydra reads such an option as a number, bool or null
+    and fails with a traceback; quote it so it is looked up as the option name."""
+    out = []
+    for arg in argv:
+        key, eq, value = arg.partition("=")
+        if eq and key.lstrip("+~") in GROUPS and "(" not in value:
+            parts = value.split(",")
+            if any(_LITERAL.fullmatch(v.strip()) for v in parts):
+                arg = f"{key}=" + ",".join(
+                    f"'{v.strip()}'" if _LITERAL.fullmatch(v.strip()) else v for v in parts)
+        out.append(arg)
+    return out
+
+
+_HYDRA_SPECIAL = {"_target_", "_args_", "_partial_", "_convert_", "_recursive_"}
+
+
+def instantiation_errors(argv: list[str]) -> list[str]:
+    """An override setting ``_target_`` (or another key of Hydra's ``instantiate``) is
+    refused: no config imports classes or calls functions by name, and a command line must
+    not add one (``+hydra.callbacks.x._target_=os.system`` would be called by Hydra)."""
+    out = []
+    for arg in argv:
+        key, eq, _ = arg.partition("=")
+        if eq and _HYDRA_SPECIAL & set(key.lstrip("+~").split(".")):
+            out.append(f"override {arg!r}: keys {', '.join(sorted(_HYDRA_SPECIAL))} are not "
+                       "allowed (configs never name classes or functions to call)")
+    return out
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
@@ -151,8 +232,8 @@ def main(cfg: DictConfig) -> dict | None:
 
 
 if __name__ == "__main__":
-    sys.argv[1:] = layout_paths(quote_goal_overrides(sys.argv[1:]))
-    problems = yaml_errors(sys.argv[1:])
+    sys.argv[1:] = layout_paths(quote_group_literals(quote_goal_overrides(sys.argv[1:])))
+    problems = instantiation_errors(sys.argv[1:]) or yaml_errors(sys.argv[1:])
     if problems:
         for p in problems:
             print(f"error: {p}", file=sys.stderr)

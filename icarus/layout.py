@@ -94,6 +94,39 @@ def validate(layout: Layout, source: str = "layout") -> Layout:
     return layout
 
 
+def check_goal_blocks(layout: Layout, goal, concepts, source: str = "layout",
+                      goal_text: str | None = None, block_type: str = "block") -> None:
+    """Before a run: the layout has every block the goal names and at least as many blocks
+    as the goal needs: its distinct block arguments (variables or names), and no fewer
+    than the clause's ``(block ...)`` percept patterns (two patterns never match one
+    percept). A goal argument is a block where the clause binds its head variable by a
+    ``(block ?v ...)`` percept; of several clauses (a disjunction) the one needing fewest
+    blocks counts."""
+    from .terms import Var
+
+    shown = goal_text or f"({goal.pred} ...)"
+    names = {b.name for b in layout.blocks}
+    need = None
+    for c in concepts:
+        if c.head.pred != goal.pred or c.head.arity != goal.arity:
+            continue
+        typed = {p.name for p in c.percepts if isinstance(p.name, Var) and p.type == block_type}
+        args = [g for h, g in zip(c.head.args, goal.args, strict=True) if h in typed]
+        for g in args:
+            if isinstance(g, str) and g not in names:
+                raise LayoutError(
+                    f"{source}: goal {shown} names block {g}, which the layout does not have "
+                    f"(its blocks: {', '.join(sorted(names)) or 'none'})"
+                )
+        n = max(len(set(args)), sum(p.type == block_type for p in c.percepts))
+        need = n if need is None else min(need, n)
+    if need is not None and need > len(layout.blocks):
+        raise LayoutError(
+            f"{source}: {len(layout.blocks)} block(s), but goal {shown} needs {need} distinct "
+            f"blocks ({need - len(layout.blocks)} missing)"
+        )
+
+
 def from_mapping(data: dict, source: str = "layout") -> Layout:
     """Build and validate a layout from plain data (a resolved Hydra config, a dict)."""
     try:
@@ -111,7 +144,10 @@ def from_mapping(data: dict, source: str = "layout") -> Layout:
                 raise LayoutError(
                     f"{source}: unknown generator {kind!r}; known: {', '.join(sorted(GENERATORS))}"
                 )
-            specs = GENERATORS[kind](table=table, width=w, **gen)
+            try:
+                specs = GENERATORS[kind](table=table, width=w, **gen)
+            except LayoutError as exc:
+                raise LayoutError(f"{source}: {exc}") from None
         else:
             specs = []
             for i, b in enumerate(data.get("blocks") or ()):
@@ -149,11 +185,18 @@ def random_layout(
     lo_y, hi_y = table.ymin + width / 2, table.ymax - width / 2
     nx = int((hi_x - lo_x) / resolution)
     ny = int((hi_y - lo_y) / resolution)
+    fit = int((table.xmax - table.xmin) / width + 1e-9) * int((table.ymax - table.ymin) / width + 1e-9)
+    if count > fit // 2:  # random placement jams long before a perfect packing
+        raise LayoutError(
+            f"random: {count} blocks of {width} m do not fit at random on the table "
+            f"(at most {fit // 2}: half of the {fit} a perfect packing holds)"
+        )
     tries = 0
     while len(specs) < count:
         tries += 1
-        if tries > 10000 * max(count, 1):
-            raise LayoutError(f"random: could not place {count} blocks without overlap")
+        if tries > 1000 * max(count, 1):
+            raise LayoutError(f"random: could not place {count} blocks without overlap "
+                              f"(seed {seed}, {tries - 1} draws)")
         x = round(lo_x + rng.randint(0, nx) * resolution, 6)
         y = round(lo_y + rng.randint(0, ny) * resolution, 6)
         if all(abs(s.x - x) >= width + 1e-9 or abs(s.y - y) >= width + 1e-9 for s in specs):
