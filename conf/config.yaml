@@ -7,6 +7,7 @@ defaults:
   - sim: mujoco
   - knowledge: default
   - recording: default
+  - faults: none
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: default
   - _self_

@@ -169,6 +169,29 @@ def mujoco_config(spec: RunSpec):
 
 
 def build_world(spec: RunSpec, layout: Layout):
+    world = build_plain_world(spec, layout)
+    faults = fault_config(spec)
+    if faults.kind == "none":
+        return world
+    from icarus.faults import FaultyWorld
+
+    return FaultyWorld(world, faults)
+
+
+def fault_config(spec: RunSpec):
+    """The ``faults`` group as an :class:`icarus.faults.FaultConfig` (seed: the run's if unset)."""
+    from icarus.faults import FaultConfig
+
+    f = dict(spec.config.get("faults") or {"kind": "none"})
+    if f.get("seed") is None:
+        f["seed"] = int(spec.config["seed"])
+    try:
+        return FaultConfig(**{k: v for k, v in f.items() if v is not None})
+    except (TypeError, ValueError) as exc:
+        raise RunError(f"faults: {exc}") from None
+
+
+def build_plain_world(spec: RunSpec, layout: Layout):
     kind = spec.config["sim"]["kind"]
     if kind == "kinematic":
         from icarus.blocksworld import KinematicWorld
@@ -186,8 +209,12 @@ def build_world(spec: RunSpec, layout: Layout):
 def episode(agent, world, max_cycles: int) -> Iterator[dict]:
     from icarus.runner import run_episode
 
+    take = getattr(world, "take_new", None)  # icarus.faults.FaultyWorld
     for rec in run_episode(agent, world, max_cycles):
-        yield rec.to_json()
+        out = rec.to_json()
+        if take is not None:  # faults injected before this cycle perceived, as events
+            out["events"] = [{**f, "kind": "fault", "fault": f["kind"]} for f in take()] + out["events"]
+        yield out
 
 
 # -- results ---------------------------------------------------------------------------------
@@ -222,7 +249,20 @@ def outcome(spec: RunSpec, agent, world, cycles: int, complete: bool, reason: st
         "final_state_hash": final_state_hash(world) if world is not None else None,
         "complete": complete,
         "failure_reason": reason,
+        **end_fields(agent, complete, reason),
+        "faults": str((c.get("faults") or {}).get("kind", "none")),
+        "faults_injected": list(getattr(world, "injected", ())),
     }
+
+
+def end_fields(agent, complete: bool, reason: str | None) -> dict:
+    """``end`` (success | failure | limit) and ``end_cause`` (see icarus.agent.end_of)."""
+    from icarus.agent import end_of
+
+    if not complete or agent is None:
+        return {"end": "failure", "end_cause": "incomplete"}
+    end, cause = end_of(bool(agent.success), reason or "")
+    return {"end": end, "end_cause": cause}
 
 
 def write_json(path: Path, data: dict) -> None:

@@ -101,6 +101,29 @@ class RecordingSchema:
     compression: Compression = Compression.zstd
 
 
+class FaultKind(enum.Enum):
+    none = "none"
+    push = "push"
+    slip = "slip"
+    noise = "noise"
+
+
+@dataclass
+class FaultsSchema:
+    """Faults injected during the run (icarus/faults.py:FaultConfig); seed null = the run's."""
+
+    kind: FaultKind = FaultKind.none
+    seed: Optional[int] = None  # noqa: UP045
+    move: int = 1
+    at_cycle: int = 0
+    block: str = ""
+    offset_min: float = 0.03  # [m]
+    offset_max: float = 0.06  # [m]
+    times: int = 1
+    noise_std: float = 0.001  # [m]
+    noise_z: bool = False
+
+
 _OMEGACONF_SCALARS = (int, float, str, bool)
 
 
@@ -163,6 +186,7 @@ class Config:
     sim: SimSchema = field(default_factory=SimSchema)  # type: ignore[valid-type]
     knowledge: KnowledgeSchema = field(default_factory=KnowledgeSchema)
     recording: RecordingSchema = field(default_factory=RecordingSchema)
+    faults: FaultsSchema = field(default_factory=FaultsSchema)
     seed: int = 0
     goal: str = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
     max_cycles: int = 600

@@ -25,6 +25,35 @@ from .unparse import literal_text, skill_text, term_text
 
 GROUNDINGS = ("none", "name", "random")
 MAX_REPEATS = 3  # starts of one skill instance in one world state before it is banned
+MAX_ACTION_ATTEMPTS = 3  # failures of one action (skill instance) before the run ends
+RETRY_LIMIT = "action failed past its retry limit"
+ENDS = {  # end_cause -> end
+    "goal-achieved": "success",
+    "unsatisfiable-goal": "failure",
+    "no-applicable-skill": "failure",
+    "action-retry-limit": "failure",
+    "max-cycles": "limit",
+    "depth-limit": "limit",
+}
+
+
+def end_of(success: bool, reason: str) -> tuple[str, str]:
+    """How a run ended, from the agent's outcome: (``end``, ``end_cause``) with ``end`` one of
+    success | failure | limit and ``end_cause`` a key of :data:`ENDS`."""
+    if success:
+        cause = "goal-achieved"
+    elif reason.startswith("max_cycles"):
+        cause = "max-cycles"
+    elif reason.startswith(RETRY_LIMIT):
+        cause = "action-retry-limit"
+    elif any(t in reason for t in ("goal unsatisfiable", "no binding set",
+                                   "no feasible placement", "not enough free objects")):
+        cause = "unsatisfiable-goal"
+    elif "depth limit" in reason:
+        cause = "depth-limit"
+    else:
+        cause = "no-applicable-skill"
+    return ENDS[cause], cause
 
 
 @dataclass(frozen=True)
@@ -75,6 +104,8 @@ class Agent:
         self._started = False
         self._constants: tuple[str, ...] = ()
         self._starts: dict = {}
+        self._failures: dict = {}  # action key -> failures so far
+        self._failed_in: dict = {}  # banned (index, bindings) -> the state it failed in
 
     # -- the cycle ------------------------------------------------------------------------
 
@@ -90,6 +121,7 @@ class Agent:
         actions: tuple[Action, ...] = ()
         impasse = None
         waiting = False
+        self._lift_bans(percepts)
         if not self._handled and status.action == self._last_action:
             if status.status is Status.SUCCEEDED:
                 self._handled = True
@@ -98,10 +130,10 @@ class Agent:
                 events.append({"kind": "action-succeeded", "action": self._last_action.to_sexpr()})
             elif status.status is Status.FAILED:
                 self._handled = True
-                self.solver.banned.add((self._last_inst.index, self._last_inst.bindings))
                 self._path = ()
                 events.append({"kind": "action-failed", "action": self._last_action.to_sexpr(),
                                "reason": status.reason})
+                self._action_failed(percepts, status.reason, events)
             elif status.status is Status.ONGOING:
                 waiting = True
         if not self._started:
@@ -161,6 +193,34 @@ class Agent:
             success=self.success,
             failure_reason=self.failure_reason,
         )
+
+    def _action_failed(self, percepts, reason: str, events: list[dict]) -> None:
+        """A failed action is not retried in the state it failed in (banned until the world
+        changes); the same action failing MAX_ACTION_ATTEMPTS times ends the run."""
+        inst = self._last_inst
+        key = (inst.index, tuple((v, x) for v, x in inst.bindings if isinstance(x, str)))
+        n = self._failures.get(key, 0) + 1
+        self._failures[key] = n
+        if n >= MAX_ACTION_ATTEMPTS:
+            events.append({"kind": "retry-limit", "action": self._last_action.to_sexpr(),
+                           "attempts": n})
+            self._finish(False, f"{RETRY_LIMIT} ({MAX_ACTION_ATTEMPTS} attempts): "
+                         f"{self._last_action.to_sexpr()}: {reason}")
+            return
+        ban = (inst.index, inst.bindings)
+        if ban not in self.solver.banned:
+            self.solver.banned.add(ban)
+            self._failed_in[ban] = _coarse(percepts)
+
+    def _lift_bans(self, percepts) -> None:
+        """Re-perceive: an action that failed may be tried again once the world has changed."""
+        if not self._failed_in:
+            return
+        now = _coarse(percepts)
+        for ban, state in list(self._failed_in.items()):
+            if state != now:
+                del self._failed_in[ban]
+                self.solver.banned.discard(ban)
 
     def _looping(self, percepts, inst, events: list[dict]) -> bool:
         """The same primitive skill instance started again in the same world state (to the

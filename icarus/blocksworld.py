@@ -8,6 +8,7 @@ off the table, out of reach, or onto another block fails with a reason.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from .env import Action, ActionStatus, Percept, Status
@@ -16,6 +17,7 @@ from .layout import Layout, validate
 
 CARRY_HEIGHT = 0.20  # [m] above the table top, where a held block is
 CYCLE_TIME = 0.1  # [s] of simulated time per cognitive cycle
+OCCUPIED_SLACK = 0.001  # [m] a put-down overlapping a neighbour by less ends up touching it
 
 
 class KinematicWorld:
@@ -79,6 +81,22 @@ class KinematicWorld:
     def block_positions(self) -> dict[str, tuple[float, float, float]]:
         return dict(sorted(self.blocks.items()))
 
+    # -- faults (icarus.faults) -----------------------------------------------------------
+
+    def displace_block(self, name: str, x: float, y: float) -> None:
+        """Put block ``name`` (on the table, not held) down at (x, y): a push."""
+        self.blocks[name] = (float(x), float(y), self.z0)
+
+    def drop_held(self, x: float, y: float) -> tuple[float, float] | None:
+        """The held block falls out of the gripper onto the table at (x, y): a slip.
+        Returns where it landed (None if nothing was held)."""
+        for g, b in self.grippers.items():
+            if b is not None:
+                self.grippers[g] = None
+                self.blocks[b] = (float(x), float(y), self.z0)
+                return float(x), float(y)
+        return None
+
     # -- actions --------------------------------------------------------------------------
 
     def _grasp(self, args: tuple) -> str:
@@ -116,12 +134,21 @@ class KinematicWorld:
             return f"({x:.3f}, {y:.3f}) is off the table"
         if not self._reachable(x, y):
             return f"({x:.3f}, {y:.3f}) is out of reach"
+        x, y = float(x), float(y)
         for other, (ox, oy, oz) in self.blocks.items():
             if other != block and abs(oz - self.z0) < 1e-6:
-                if abs(ox - x) < w - 1e-6 and abs(oy - y) < w - 1e-6:
-                    return f"({x:.3f}, {y:.3f}) is occupied by block {other}"
+                over_x, over_y = w - abs(ox - x), w - abs(oy - y)
+                if over_x > 1e-6 and over_y > 1e-6:
+                    if min(over_x, over_y) > OCCUPIED_SLACK:
+                        return f"({x:.3f}, {y:.3f}) is occupied by block {other}"
+                    # a target a hair into a neighbour (from noisy percepts): the block comes
+                    # to rest against it, as in the MuJoCo world (robot/actions.py _beside)
+                    if over_x < over_y:
+                        x += math.copysign(over_x, x - ox)
+                    else:
+                        y += math.copysign(over_y, y - oy)
         self.grippers[holder] = None
-        self.blocks[block] = (float(x), float(y), self.z0)
+        self.blocks[block] = (x, y, self.z0)
         return ""
 
     def _reachable(self, x: float, y: float) -> bool:

@@ -391,7 +391,9 @@ def _pred_counts(lits) -> dict[str, int]:
 
 
 def _free_order(pi: PerceptIndex, bi: BeliefIndex) -> list[str]:
-    """Objects for instantiation: free ones (in no relation) first, then by name."""
+    """Objects for instantiation: free ones (in no relation) first, then by name; blocks
+    out of the robot's reach (no ``in-reach`` belief) after all the others."""
     names = sorted({p.name for p in pi.percepts if p.type == "block"})
     free = {a[0] for a in bi.facts.get("free", ())}
-    return [n for n in names if n in free] + [n for n in names if n not in free]
+    reach = {a[0] for a in bi.facts.get("in-reach", ())}
+    return sorted(names, key=lambda n: (n not in reach, n not in free))

@@ -155,6 +155,20 @@ class MujocoWorld:
         self._controller = None
         self.robot.sync_commands()
 
+    def displace_block(self, name: str, x: float, y: float) -> None:
+        """Move block ``name`` to (x, y) at its height, at rest (a push; icarus.faults)."""
+        j = self.model.joint(f"{name}_joint")
+        a, d = int(j.qposadr[0]), int(j.dofadr[0])
+        self.data.qpos[a : a + 2] = (x, y)
+        self.data.qvel[d : d + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def drop_held(self, x: float | None = None, y: float | None = None) -> None:
+        """Switch the grasp weld off: the held block falls where it is (a slip; icarus.faults;
+        ``x``, ``y`` are ignored, physics decides where it lands, so None is returned)."""
+        self.robot.weld(None)
+        mujoco.mj_forward(self.model, self.data)
+
     def block_positions(self) -> dict[str, tuple[float, float, float]]:
         """Block centres [m], world frame, unrounded."""
         return {b: tuple(float(v) for v in self.robot.block(b)) for b in self.robot.blocks}
