@@ -78,7 +78,8 @@ def _read_mcap(path: Path) -> tuple[Any, str]:
     except Exception as exc:  # noqa: BLE001 - any unreadable file is reported, not raised
         return None, f"{path.name} unreadable ({type(exc).__name__}: {exc})"
     if rec.truncated:
-        return rec, f"{path.name} truncated ({rec.error}; {len(rec.topic('/icarus/cycle'))} cycles readable)"
+        n = len(rec.topic("/icarus/cycle"))
+        return rec, f"{path.name} truncated or corrupt ({rec.error}; {n} cycles readable)"
     return rec, ""
 
 
@@ -426,6 +427,7 @@ def analyse(df: pd.DataFrame, out: Path) -> dict[str, Any]:
     plots = {}
     for name, fn, t in (("moves", plot_moves, moves), ("gap_random", plot_gaps, pairs),
                         ("ps_cycles", plot_ps, ps)):
+        (out / f"{name}.png").unlink(missing_ok=True)  # no stale plot when there is no data
         p = fn(t, out / f"{name}.png")
         plots[name] = p
         files += [p] if p else []

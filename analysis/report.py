@@ -233,6 +233,12 @@ def _findings(df, moves) -> list[str]:
     return out
 
 
+def _image(out: Path, line: str) -> list[str]:
+    """The Markdown image line if its PNG was written (no data, no plot)."""
+    name = line.rsplit("(", 1)[1].rstrip(")")
+    return [line] if (out / name).is_file() else ["(no plot: no data)"]
+
+
 def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[str]],
                  res: dict, df, learn_table, elapsed: dict[str, float]) -> Path:
     commit = _git("rev-parse", "HEAD") or "unknown"
@@ -290,7 +296,7 @@ def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[st
         compare.to_markdown(res["moves"]),
         *[f"- {f}" for f in _findings(df, res["moves"])],
         "",
-        "![moves per solver per layout](moves.png)",
+        *_image(out, "![moves per solver per layout](moves.png)"),
         "",
         "## Optimality gap against `optimal`",
         "",
@@ -302,7 +308,7 @@ def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[st
         "Gap distribution over the random layouts (number of layouts):",
         "",
         compare.to_markdown(res["gap_random"]),
-        "![gap distribution over random layouts](gap_random.png)",
+        *_image(out, "![gap distribution over random layouts](gap_random.png)"),
         "",
         "## Learning: skills carried from task to task",
         "",
@@ -311,12 +317,12 @@ def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[st
         "(`ps_*`), moves and success per task:",
         "",
         compare.to_markdown(learn_table),
-        "![problem-solving cycles per task, fresh and carry](learning.png)",
+        *_image(out, "![problem-solving cycles per task, fresh and carry](learning.png)"),
         "",
         "Per task, mean problem-solving cycles without and with previously learned skills:",
         "",
         compare.to_markdown(res["ps_cycles"]),
-        "![problem solving with and without learned skills](ps_cycles.png)",
+        *_image(out, "![problem solving with and without learned skills](ps_cycles.png)"),
         "",
     ]
     path = out / "report.md"
@@ -385,6 +391,8 @@ def main(argv: list[str] | None = None) -> int:
     res["ps_cycles"] = ps
     ps.to_csv(out / "ps_cycles.csv", index=False)
     (out / "ps_cycles.md").write_text(compare.to_markdown(ps))
+    for png in ("ps_cycles.png", "learning.png"):
+        (out / png).unlink(missing_ok=True)
     compare.plot_ps(ps, out / "ps_cycles.png")
     lt = learning.learning_table(seq)
     lt.to_csv(out / "learning.csv", index=False)

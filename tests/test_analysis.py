@@ -150,6 +150,12 @@ def test_truncated_mcap_alone_is_an_error_with_salvage(sweep, tmp_path):
     line = [x for x in r.stderr.splitlines() if x.startswith("error:")]
     assert line and f"{cut}: run.mcap truncated" in line[0] and "salvaged" in line[0]
     assert "scattered" in r.stdout and "extended" in r.stdout  # the salvaged row
+    junk = tmp_path / "junk" / "run.mcap"
+    junk.parent.mkdir()
+    junk.write_bytes(b"not an mcap file at all" * 10)
+    r = run_cli("analysis/compare.py", str(junk))
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert f"error: {junk}: run.mcap truncated or corrupt" in r.stderr
     assert compare.main([str(tmp_path / "nothing")]) == 1
 
 
