@@ -317,7 +317,7 @@ def ps_table(df: pd.DataFrame) -> pd.DataFrame:
     ok["skills"] = ok["extra_knowledge"].map(lambda n: "with learned" if n else "without")
     t = ok.pivot_table(index="task", columns="skills", values="problem_solving_cycles",
                        aggfunc="mean")
-    return t.reset_index()
+    return t[[c for c in ("without", "with learned") if c in t.columns]].reset_index()
 
 
 def to_markdown(t: pd.DataFrame) -> str:
