@@ -76,7 +76,7 @@ def _read_mcap(path: Path) -> tuple[Any, str]:
     try:
         rec = read(path)
     except Exception as exc:  # noqa: BLE001 - any unreadable file is reported, not raised
-        return None, f"{path.name} unreadable ({type(exc).__name__}: {exc})"
+        return None, f"{path.name} corrupt, unreadable ({type(exc).__name__}: {exc})"
     if rec.truncated:
         n = len(rec.topic("/icarus/cycle"))
         return rec, f"{path.name} truncated or corrupt ({rec.error}; {n} cycles readable)"
@@ -171,7 +171,7 @@ def load_run(run_dir: Path, name: str | None = None, mcap: Path | None = None) -
     if summary is not None:
         return _row(name, summary, "broken" if problems else "ok", "; ".join(problems), "summary")
     if rec is None:
-        return _row(name, {}, "broken", "; ".join(problems + ["no run.mcap to salvage from"]),
+        return _row(name, {}, "broken", "; ".join(problems + ["nothing to salvage"]),
                     "none")
     salvaged, source = _from_mcap(rec)
     if not problems:

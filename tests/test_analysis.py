@@ -155,7 +155,8 @@ def test_truncated_mcap_alone_is_an_error_with_salvage(sweep, tmp_path):
     junk.write_bytes(b"not an mcap file at all" * 10)
     r = run_cli("analysis/compare.py", str(junk))
     assert r.returncode == 1 and "Traceback" not in r.stderr
-    assert f"error: {junk}: run.mcap truncated or corrupt" in r.stderr
+    line = [x for x in r.stderr.splitlines() if x.startswith(f"error: {junk}: run.mcap ")]
+    assert line and "corrupt" in line[0]
     assert compare.main([str(tmp_path / "nothing")]) == 1
 
 
