@@ -57,15 +57,22 @@ def load_layout(path: str | Path) -> Layout:
     return from_mapping(yaml.safe_load(Path(path).read_text()), str(path))
 
 
+EPISODE_FIELDS = ("wall_s", "sim_s", "rtf", "physics_s", "ik_s", "cognition_s", "other_s",
+                  "build_s")
+
+
+def episode_row(e) -> dict[str, float]:
+    """Times [s] of one agent episode (:class:`robot.letters.Episode`) by ``EPISODE_FIELDS``;
+    ``other_s`` = wall − physics − IK − cognition (primitives, bookkeeping)."""
+    other = e.wall - e.physics - e.ik - e.cognition
+    values = (e.wall, e.sim_time, e.rtf, e.physics, e.ik, e.cognition, other, e.build)
+    return dict(zip(EPISODE_FIELDS, values, strict=True))
+
+
 def episode_table(runs) -> str:
     """Per-run rows and the median row of agent episodes (:class:`robot.letters.Episode`)."""
     cols = ("wall s", "sim s", "RTF", "physics s", "IK s", "cognition s", "other s", "build s")
-
-    def row(e) -> tuple[float, ...]:
-        other = e.wall - e.physics - e.ik - e.cognition
-        return (e.wall, e.sim_time, e.rtf, e.physics, e.ik, e.cognition, other, e.build)
-
-    rows = [row(e) for e in runs]
+    rows = [tuple(episode_row(e).values()) for e in runs]
     lines = [f"{'run':8}" + "".join(f"{c:>12}" for c in cols)]
     for i, r in enumerate(rows):
         lines.append(f"{i + 1:<8}" + "".join(f"{v:12.2f}" for v in r))
