@@ -27,7 +27,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q $(ARGS)
 
 bench: $(STAMP)
-	$(BIN)/python experiments/benchmark.py all
+	$(BIN)/python experiments/benchmark.py $(ARGS)
 
 # The standard sweep (shipped layouts x solvers + 50 random layouts), the learning experiment
 # and the analysis -> recordings/report/report.md. SIM=mujoco for MuJoCo; ARGS="--random 3".
