@@ -52,8 +52,28 @@ class Recording:
 
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     messages: list[Msg] = field(default_factory=list)
-    truncated: bool = False
+    truncated: bool = False  # cut short or damaged: ``error`` says where
     error: str = ""
+    cut_offset: int | None = None  # [byte] where the readable part ends
+
+    def last_cycle(self) -> int | None:
+        """The last cognitive cycle recorded (readable), or ``None``."""
+        last = None
+        for m in self.topic("/icarus/cycle"):
+            try:
+                c = m.json().get("cycle")
+            except (ValueError, AttributeError):
+                continue
+            last = c if isinstance(c, int) else last
+        return last
+
+    def cut_note(self) -> str:
+        """``truncated at byte N ...; readable: M messages, cycles up to K`` or ``""``."""
+        if not self.truncated:
+            return ""
+        k = self.last_cycle()
+        cycles = f"after cycle {k}" if k is not None else "before the first cycle"
+        return f"{self.error}; readable: {len(self.messages)} messages, {cycles}"
 
     def config(self) -> dict[str, Any]:
         try:
@@ -79,23 +99,105 @@ class Recording:
             )
 
 
+MAGIC = b"\x89MCAP0\r\n"
+_CHUNK = 0x06
+
+
+def _check_magic(path: Path, data: bytes) -> None:
+    if not data:
+        raise RecordingError(f"{path}: empty file (0 bytes), not an MCAP recording")
+    if not data.startswith(MAGIC):
+        raise RecordingError(
+            f"{path}: not an MCAP file (starts with {data[:8]!r}; an MCAP file starts with "
+            f"{MAGIC!r})"
+        )
+
+
+def _outer_record_at(data: bytes, offset: int) -> tuple[int, int, int] | None:
+    """(start, opcode, end) of the top-level record that holds byte ``offset``."""
+    p = len(MAGIC)
+    while p + 9 <= len(data):
+        op = data[p]
+        end = p + 9 + int.from_bytes(data[p + 1 : p + 9], "little")
+        if offset < end or end > len(data):
+            return p, op, end
+        p = end
+    return None
+
+
+def _salvage_chunk(content: bytes) -> list[Any]:
+    """The complete records at the start of a chunk cut short: decompress what is there
+    (zstd and lz4 frames decode incrementally) and parse records up to the cut."""
+    import io
+    import struct
+
+    try:
+        head = 8 + 8 + 8 + 4
+        n = struct.unpack_from("<I", content, head)[0]
+        compression = content[head + 4 : head + 4 + n].decode()
+        body = content[head + 4 + n + 8 :]
+        if compression == "zstd":
+            import zstandard
+
+            raw = zstandard.ZstdDecompressor().decompressobj().decompress(body)
+        elif compression == "lz4":
+            import lz4.frame
+
+            raw = lz4.frame.LZ4FrameDecompressor().decompress(body)
+        elif compression == "":
+            raw = body
+        else:
+            return []
+    except Exception:  # noqa: BLE001 - a header cut short: nothing to salvage
+        return []
+    out = []
+    try:
+        for r in StreamReader(io.BytesIO(raw), skip_magic=True).records:
+            out.append(r)
+    except Exception:  # noqa: BLE001 - the cut: keep the records before it
+        pass
+    return out
+
+
 def iter_records(path: str | Path) -> Iterator[Any]:
-    """Raw MCAP records in file order; stops quietly at a truncation."""
-    with open(path, "rb") as f:
-        reader = StreamReader(f, record_size_limit=1 << 31)
-        try:
-            yield from reader.records
-        except Exception as exc:  # noqa: BLE001 - any decode error at the cut ends the stream
-            yield _Cut(f"{type(exc).__name__}: {exc}")
+    """Raw MCAP records in file order (CRCs checked). At a truncation or damage: the
+    complete records of a chunk cut short, then a :class:`_Cut` saying where and why, and
+    the stream ends. An empty or non-MCAP file raises :class:`RecordingError`."""
+    import io
+
+    path = Path(path)
+    data = path.read_bytes()
+    _check_magic(path, data)
+    reader = StreamReader(io.BytesIO(data), record_size_limit=1 << 31, validate_crcs=True)
+    try:
+        yield from reader.records
+        return
+    except Exception as exc:  # noqa: BLE001 - any decode error ends the stream
+        why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        at = reader._stream.count  # bytes consumed when it failed
+    rec = _outer_record_at(data, max(at - 1, len(MAGIC)))
+    if rec is None or rec[2] > len(data):
+        salvaged = []
+        if rec is not None and rec[1] == _CHUNK:
+            salvaged = _salvage_chunk(data[rec[0] + 9 :])
+        yield from salvaged
+        where = f" inside a record starting at byte {rec[0]}" if rec else ""
+        extra = f" ({len(salvaged)} records of the cut chunk salvaged)" if salvaged else ""
+        yield _Cut(f"truncated at byte {len(data)}{where}{extra}", len(data))
+        return
+    yield _Cut(f"corrupted record (opcode 0x{rec[1]:02x}) at bytes {rec[0]}..{rec[2]}: {why}",
+               rec[0])
 
 
 @dataclass(frozen=True, slots=True)
 class _Cut:
     reason: str
+    offset: int = 0  # [byte] where the readable part ends
 
 
 def read(path: str | Path) -> Recording:
-    """Metadata and messages of a recording (complete or truncated)."""
+    """Metadata and messages of a recording (complete, truncated or damaged: everything
+    before the cut). An empty or non-MCAP file raises :class:`RecordingError`."""
     path = Path(path)
     if not path.is_file():
         raise RecordingError(f"{path}: no such file")
@@ -105,7 +207,7 @@ def read(path: str | Path) -> Recording:
     footer = False
     for r in iter_records(path):
         if isinstance(r, _Cut):
-            rec.truncated, rec.error = True, r.reason
+            rec.truncated, rec.error, rec.cut_offset = True, r.reason, r.offset
             break
         if isinstance(r, Schema):
             schemas[r.id] = r.name
@@ -124,6 +226,7 @@ def read(path: str | Path) -> Recording:
             footer = True
     if not footer and not rec.truncated:
         rec.truncated, rec.error = True, "no footer"
+        rec.cut_offset = path.stat().st_size
     return rec
 
 

@@ -4,6 +4,10 @@
     python experiments/replay.py RUN.mcap --cycle K        # percepts, beliefs, goals, skill path
     python experiments/replay.py RUN.mcap --render K OUT.png   # MuJoCo state of cycle K, offscreen
     python experiments/replay.py RUN.mcap --rrd OUT.rrd    # the Rerun view, from the MCAP alone
+    python experiments/replay.py RUN.mcap                  # what it holds; exit 1 if cut short
+
+A truncated or damaged recording: one ``error:`` line saying where it ends (byte, cycle),
+what is readable is shown or compared, and ``--verify`` exits 1.
 """
 
 from __future__ import annotations
@@ -82,9 +86,12 @@ def diff(a: Any, b: Any, path: str = "") -> tuple[str, Any, Any] | None:
 
 
 def verify(path: Path) -> tuple[int, str | None]:
-    """(messages compared, first divergence as a line or ``None``)."""
+    """(messages compared, first divergence as a line or ``None``). A truncated or damaged
+    recording is compared as far as it is readable and never passes."""
     original = mcapio.read(path)
     spec = recorded_spec(original)
+    if original.truncated:
+        return _verify_prefix(original, spec, path)
     with tempfile.TemporaryDirectory(prefix="icarus-replay-") as tmp:
         pipeline.execute(spec, tmp, rrd=False)
         again = mcapio.read(Path(tmp) / pipeline.MCAP)
@@ -118,6 +125,47 @@ def verify(path: Path) -> tuple[int, str | None]:
         d = diff(ra, rb) or ("icarus.result", ra, rb)
         return len(a), f"result metadata differs: field {d[0]}: recorded {d[1]}, replayed {d[2]}"
     return len(a), None
+
+
+def _verify_prefix(original: mcapio.Recording, spec: RunSpec, path: Path) -> tuple[int, str]:
+    """Re-execute and compare the readable messages of a truncated recording: an
+    ``error:`` line saying where it ends and how the readable part compares."""
+    with tempfile.TemporaryDirectory(prefix="icarus-replay-") as tmp:
+        pipeline.execute(spec, tmp, rrd=False)
+        again = mcapio.read(Path(tmp) / pipeline.MCAP)
+    a = [m for m in original.messages if m.topic in DETERMINISTIC_TOPICS]
+    b = [m for m in again.messages if m.topic in DETERMINISTIC_TOPICS]
+    for i, (x, y) in enumerate(zip(a, b, strict=False)):
+        if x.topic != y.topic or x.data != y.data or x.log_time != y.log_time:
+            return i, (f"error: {path}: {original.cut_note()}; the readable part diverges from the "
+                       f"re-execution at message {i} (channel {x.topic})")
+    if len(a) > len(b):
+        return len(b), (f"error: {path}: {original.cut_note()}; the re-execution has only {len(b)} of its "
+                        f"{len(a)} messages")
+    return len(a), (f"error: {path}: {original.cut_note()}; the {len(a)} readable messages match the "
+                    f"re-execution (which has {len(b)})")
+
+
+def overview(rec: mcapio.Recording, path: Path) -> str:
+    """What a recording holds (or, cut short, what of it is readable)."""
+    cycles = [m.json().get("cycle") for m in rec.topic("/icarus/cycle")]
+    run = rec.metadata.get("icarus.run", {})
+    lines = [f"{path}: run {run.get('run_id', '?')}, schema {run.get('schema_version', '?')}",
+             f"  messages: {len(rec.messages)} on "
+             f"{len({m.topic for m in rec.messages})} channels",
+             f"  cycles: {cycles[0]}..{cycles[-1]}" if cycles else "  cycles: none"]
+    try:
+        c = rec.config()
+        lines.append(f"  goal {c.get('goal')}, layout {c.get('layout', {}).get('name')}, "
+                     f"solver {c.get('solver', {}).get('variant')}, "
+                     f"sim {c.get('sim', {}).get('kind')}")
+    except mcapio.RecordingError as exc:
+        lines.append(f"  config: {exc}")
+    result = rec.metadata.get("icarus.result")
+    if result:
+        lines.append("  result: " + json.dumps(result, sort_keys=True))
+    lines.append(f"  incomplete: {rec.cut_note()}" if rec.truncated else "  complete")
+    return "\n".join(lines)
 
 
 # -- inspect and render ----------------------------------------------------------------------
@@ -179,7 +227,7 @@ def render(rec: mcapio.Recording, k: int, out: Path, width: int, height: int) ->
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Verify, inspect or convert a recorded run.")
     ap.add_argument("mcap", type=Path)
-    g = ap.add_mutually_exclusive_group(required=True)
+    g = ap.add_mutually_exclusive_group()  # none: what the recording holds
     g.add_argument("--verify", action="store_true", help="re-execute and compare messages")
     g.add_argument("--cycle", type=int, metavar="K", help="print cycle K")
     g.add_argument("--render", nargs=2, metavar=("K", "OUT.png"), help="render cycle K")
@@ -187,10 +235,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--size", nargs=2, type=int, default=(640, 480), metavar=("W", "H"))
     args = ap.parse_args(argv)
     try:
+        if not (args.verify or args.cycle is not None or args.render or args.rrd):
+            rec = mcapio.read(args.mcap)
+            print(overview(rec, args.mcap))
+            if rec.truncated:
+                print(f"error: {args.mcap}: {rec.cut_note()}", file=sys.stderr)
+                return 1
+            return 0
         if args.verify:
             n, divergence = verify(args.mcap)
             if divergence:
-                print(divergence)
+                print(divergence, file=sys.stderr if divergence.startswith("error:") else sys.stdout)
                 return 1
             print(f"identical: {n} messages compared")
             return 0
@@ -200,6 +255,8 @@ def main(argv: list[str] | None = None) -> int:
             print(mcap_to_rrd(args.mcap, args.rrd))
             return 0
         rec = mcapio.read(args.mcap)
+        if rec.truncated:
+            print(f"warning: {args.mcap}: {rec.cut_note()}", file=sys.stderr)
         if args.cycle is not None:
             print(show_cycle(rec, args.cycle))
             return 0
@@ -209,6 +266,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except IcarusError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except (OSError, ValueError) as exc:  # unreadable file, a payload that is not JSON
+        print(f"error: {args.mcap}: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
 
 
