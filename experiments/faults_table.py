@@ -1,7 +1,8 @@
 """Faults x solvers: does the letter still get built, with how many extra moves and cycles?
 
     python experiments/faults_table.py              # kinematic, every fault x solver
-    python experiments/faults_table.py --mujoco     # also MuJoCo push and slip on partial_L
+    python experiments/faults_table.py --mujoco     # also MuJoCo push, slip, noise on partial_L
+    python experiments/faults_table.py --noise      # completion vs noise std (kinematic)
 
 Each row is a real run through ``pipeline.execute`` (no recording); "extra" is moves over the
 fault-free partial_L run with the same solver (the unreachable layouts are partial_L with
@@ -46,13 +47,15 @@ FAULTS = {  # label -> (overrides, layout: None = partial_L)
     "push after move 2": (["faults=push", "faults.move=2"], None),
     "push at cycle 4": (["faults=push", "faults.at_cycle=4"], None),
     "slip, move 1": (["faults=slip", "faults.move=1"], None),
-    "slip, moves 1-2": (["faults=slip", "faults.move=1", "faults.times=2"], None),
+    "slip, 2 carries in a row": (["faults=slip", "faults.move=1", "faults.times=2"], None),
     "noise 1 mm": (["faults=noise", "faults.noise_std=0.001"], None),
     "noise 2 mm": (["faults=noise", "faults.noise_std=0.002"], None),
     "unreachable block": ([], UNREACHABLE_BLOCK),
     "unreachable spot": ([], UNREACHABLE_SPOT),
 }
-MUJOCO_FAULTS = ("none", "push after move 1", "slip, move 1")
+MUJOCO_FAULTS = ("none", "push after move 1", "slip, move 1", "noise 1 mm")
+NOISE_STDS = (0.0005, 0.001, 0.0015, 0.002, 0.003, 0.004)  # [m] for --noise
+NOISE_SEEDS = range(5)
 
 
 def layout_yaml(layout: dict) -> str:
@@ -109,31 +112,69 @@ def table(sims: list[str], faults: dict = FAULTS, solvers: dict = SOLVERS,
                            "completed": bool(s["success"]), "moves": s["moves"],
                            "extra": s["moves"] - base.get((sim, sname), s["moves"]),
                            "cycles": s["cycles"], "end": s["end_cause"],
-                           "injected": len(s["faults_injected"])}
+                           "injected": "; ".join(describe(f) for f in s["faults_injected"])}
                     rows.append(row)
                     progress(f"{sim:9} {label:20} {sname:25} completed={row['completed']} "
                              f"moves={row['moves']} cycles={row['cycles']} end={row['end']}")
     return rows
 
 
+def describe(f: dict) -> str:
+    """One injected fault, short: ``push b5 4.9 cm @c3``."""
+    if f["kind"] == "push":
+        what = f"push {f['block']} {f['distance'] * 100:.1f} cm" if "block" in f else "push skipped"
+    elif f["kind"] == "slip":
+        what = f"slip {f['block']}"
+    else:
+        return f"noise {f['std'] * 1000:g} mm"
+    return f"{what} @c{f['cycle']}"
+
+
 def markdown(rows: list[dict]) -> str:
-    out = ["| sim | fault | solver | completed | moves (extra) | cycles | end |",
-           "|---|---|---|---|---|---|---|"]
+    out = ["| sim | fault | solver | completed | moves (extra) | cycles | end | injected |",
+           "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         extra = f"{r['extra']:+d}" if r["fault"] != "none" else "—"
         out.append(f"| {r['sim']} | {r['fault']} | {r['solver']} | "
                    f"{'yes' if r['completed'] else 'no'} | {r['moves']} ({extra}) | "
-                   f"{r['cycles']} | {r['end']} |")
+                   f"{r['cycles']} | {r['end']} | {r['injected'] or '—'} |")
     return "\n".join(out)
+
+
+def noise_sweep(progress=print) -> str:
+    """Kinematic partial_L: runs completed out of len(NOISE_SEEDS) seeds, per noise std and
+    solver (mean moves of the completed runs in brackets)."""
+    head = ["| noise std | " + " | ".join(SOLVERS) + " |", "|---" * (len(SOLVERS) + 1) + "|"]
+    lines = []
+    with tempfile.TemporaryDirectory(prefix="faults-noise-") as d:
+        for std in NOISE_STDS:
+            cells = []
+            for sname, solver_ov in SOLVERS.items():
+                done = []
+                for seed in NOISE_SEEDS:
+                    s = run_one(["sim=kinematic", "layout=partial_L", *solver_ov, "faults=noise",
+                                 f"faults.noise_std={std}", f"seed={seed}"], Path(d) / "run")
+                    if s["success"]:
+                        done.append(s["moves"])
+                mean = f" ({sum(done) / len(done):.1f})" if done else ""
+                cells.append(f"{len(done)}/{len(NOISE_SEEDS)}{mean}")
+                progress(f"noise {std * 1000:.1f} mm {sname:25} {cells[-1]}")
+            lines.append(f"| {std * 1000:.1f} mm | " + " | ".join(cells) + " |")
+    return "\n".join(head + lines)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--mujoco", action="store_true", help="also MuJoCo push and slip (slow)")
+    ap.add_argument("--noise", action="store_true",
+                    help="instead: completion vs perception noise std, seeds 0-4 (kinematic)")
     args = ap.parse_args(argv)
+    progress = lambda m: print(m, file=sys.stderr, flush=True)  # noqa: E731
+    if args.noise:
+        print(noise_sweep(progress))
+        return 0
     sims = ["kinematic", *(["mujoco"] if args.mujoco else [])]
-    rows = table(sims, progress=lambda m: print(m, file=sys.stderr, flush=True))
-    print(markdown(rows))
+    print(markdown(table(sims, progress=progress)))
     return 0
 
 

@@ -137,7 +137,7 @@ class Agent:
             elif status.status is Status.ONGOING:
                 waiting = True
         if not self._started:
-            self._start(pi, events)
+            self._start(pi, bi, events)
         if self.done:
             pass
         elif waiting:
@@ -236,12 +236,12 @@ class Agent:
                        "note": "same action in the same state again; instance banned"})
         return True
 
-    def _start(self, pi: PerceptIndex, events: list[dict]) -> None:
+    def _start(self, pi: PerceptIndex, bi: BeliefIndex, events: list[dict]) -> None:
         self._started = True
         goal = self.goal
         sc = self.config.solver
         if goal.vars() and sc.grounding != "none":
-            goal = self._ground(goal, pi, sc, events)
+            goal = self._ground(goal, pi, bi, sc, events)
         elif goal.vars() and sc.variant == "original":
             consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
             self._constants = tuple(str(v) for v in dict.fromkeys(goal.vars()))
@@ -253,7 +253,10 @@ class Agent:
         self.goal = goal
         self.solver.stack = [Frame(goal, 0)]
 
-    def _ground(self, goal: Literal, pi: PerceptIndex, sc: SolverConfig, events) -> Literal:
+    def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
+                events) -> Literal:
+        """Bind the goal's variables up front: objects of each type in name order (or a seeded
+        shuffle), those out of the robot's reach (no ``in-reach`` belief) last."""
         types = {}  # goal variable -> percept type, from the goal concept's first clause
         c = next((c for c in self.knowledge.concepts if c.head.pred == goal.pred), None)
         if c is not None:
@@ -262,6 +265,7 @@ class Agent:
                 if isinstance(g, Var) and h in objects:
                     types[g] = objects[h]
         used = {a for a in goal.args if not isinstance(a, Var)}
+        reach = {a[0] for a in bi.facts.get("in-reach", ())}
         pool: dict[str, list[str]] = {}
         for p in pi.percepts:
             if p.name not in used:
@@ -270,6 +274,7 @@ class Agent:
             names.sort()
             if sc.grounding == "random":
                 random.Random(sc.seed).shuffle(names)
+            names.sort(key=lambda n: n not in reach)  # stable: keeps the order otherwise
         b: dict[Var, object] = {}
         for v in dict.fromkeys(goal.vars()):
             names = pool.get(types.get(v, "block"), [])

@@ -143,13 +143,13 @@ def test_noise_changes_percepts_not_the_world():
 
 
 # -- unreachable -------------------------------------------------------------------------------
-@pytest.mark.parametrize("solver", ["extended", "optimal"])
+@pytest.mark.parametrize("solver", sorted(SOLVERS))
 def test_unreachable_block_is_not_chosen(tmp_path, solver):
-    """b7 lies out of reach (on the table): the solvers build the T from b5, b6 and b8
-    instead, in 3 moves, and b7 never moves."""
+    """b7 lies out of reach (on the table): the solvers (and the up-front grounding) take
+    b8 instead, in the fault-free number of moves, and b7 never moves."""
     s = kin(tmp_path, *layout_overrides(UNREACHABLE_BLOCK, tmp_path), *SOLVERS[solver],
             record=True)
-    assert s["success"] and s["moves"] == 3
+    assert s["success"] and s["moves"] == BASE_MOVES[solver]
     assert not events(tmp_path / "run", "action-failed")
     rec = mcapio.read(tmp_path / "run" / "run.mcap")
     last = rec.topic("/icarus/cycle")[-1].json()["percepts"]
