@@ -71,3 +71,19 @@ def test_layout_by_absolute_path(tmp_path):
     assert '"layout": "my_line"' in r.stdout and '"success": true' in r.stdout
     r = run(tmp_path, f"layout={tmp_path / 'missing.yaml'}")
     assert r.returncode == 1 and "not found" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_group_option_that_reads_as_a_number(tmp_path):
+    """``layout=nan`` / ``layout=1``: Hydra would parse the option as a float or int and
+    fail with a traceback; run.py quotes it, so it is an unknown option listing the valid
+    ones (and a layout file named nan.yaml is found)."""
+    (tmp_path / "conf" / "layout").mkdir(parents=True)
+    (tmp_path / "conf" / "layout" / "nan.yaml").write_text(
+        "name: nan\nblocks:\n  - {name: b1, x: .nan, y: 0.0}\n")
+    sp = f"hydra.searchpath=[file://{tmp_path / 'conf'}]"
+    for opt, needle in (("1", "Could not find 'layout/1'"),
+                        ("nan", "block b1: x must be a number, got nan")):
+        r = run(tmp_path, sp, f"layout={opt}")
+        out = r.stdout + r.stderr
+        assert r.returncode == 1 and needle in out and "Traceback" not in out, out
+        assert "partial_L" in out or opt == "nan", out
