@@ -50,14 +50,14 @@ K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters
 DEFAULT_OUT = ROOT / "recordings" / "benchmark"
 TOL = 0.005  # [m] the interpreter's default numeric tolerance
 
-# Sizes and repeats: (full, quick).
+# Sizes, repeats and pairs: (full, quick).
 INFERENCE_BLOCKS = ((7, 10, 15, 25, 35, 50, 70, 100), (7, 15, 30))
 BINDING_BLOCKS = ((15, 25, 35, 50, 70, 100), (20,))  # plus the letter's own size
 BINDING_LETTERS = (None, ("i", "t", "u"))  # None: every shipped letter
 BINDING_BUDGET_S = (2.0, 0.3)  # time per point; a point slower than it ends its curve
 REPEATS = {"inference": (21, 3), "bindings": (11, 3), "episode": (21, 3), "mujoco": (3, 1)}
 # (sim, pairs): a kinematic episode is ~30 ms, so it takes more pairs for a stable ratio.
-RECORDING_SIMS = ((("kinematic", 9), ("mujoco", 3)), (("kinematic", 1),))
+RECORDING_SIMS = ((("kinematic", 9), ("mujoco", 5)), (("kinematic", 1),))
 
 
 def progress(section: str, text: str) -> None:
@@ -177,21 +177,24 @@ def bindings(quick: bool, repeats: int) -> dict:
         "extended": lambda c, pi, bi, f: select_extended(c, {}, pi, bi, f, TOL),
         "optimal": lambda c, pi, bi, f: select_optimal(c, {}, pi, TOL, f),
     }
-    for solver, select in solvers.items():
-        for cells, letter in letters:
-            c = concepts[f"letter-{letter}"]
-            for n in (n for n in sizes if n >= cells):
-                if n not in worlds:
-                    pi = PerceptIndex(_world(n).percepts())
-                    bi = inf.infer(pi)
-                    worlds[n] = (pi, bi, _free_order(pi, bi))
-                pi, bi, free = worlds[n]
+    # Letter by letter, size by size, the two solvers back to back on the same world (so
+    # their ratio is measured under the same load); a solver's curve ends at the budget.
+    for cells, letter in letters:
+        c = concepts[f"letter-{letter}"]
+        active = dict(solvers)
+        for n in (n for n in sizes if n >= cells):
+            if n not in worlds:
+                pi = PerceptIndex(_world(n).percepts())
+                bi = inf.infer(pi)
+                worlds[n] = (pi, bi, _free_order(pi, bi))
+            pi, bi, free = worlds[n]
+            for solver, select in list(active.items()):
                 times, first = _times(lambda c=c, pi=pi, bi=bi, f=free, s=select: s(c, pi, bi, f),
                                       repeats, budget)
                 ms = statistics.median(times) * 1e3
                 rows.append({"solver": solver, "letter": letter.upper(), "cells": cells,
                              "blocks": n, "ms": ms, "repeats": len(times)})
-                progress("bindings", f"{solver} {letter.upper()} ({cells} cells), {n} blocks: "
+                progress("bindings", f"{letter.upper()} ({cells} cells), {n} blocks, {solver}: "
                          f"{ms:.3f} ms (median of {len(times)})")
                 later = [m for m in sizes if m > n]
                 curve = [(r["blocks"], r["ms"] / 1e3) for r in rows
@@ -200,12 +203,18 @@ def bindings(quick: bool, repeats: int) -> dict:
                 if later and max(first, guess) > budget:
                     stopped.append({"solver": solver, "letter": letter.upper(), "blocks": n,
                                     "not_measured": later, "predicted_next_s": guess})
-                    break
+                    del active[solver]
+            if not active:
+                break
+    by_point = {(r["letter"], r["blocks"], r["solver"]): r["ms"] for r in rows}
+    ratios = [{"letter": le, "blocks": n, "optimal_over_extended": by_point[(le, n, "optimal")] / ms}
+              for (le, n, solver), ms in by_point.items()
+              if solver == "extended" and (le, n, "optimal") in by_point]
     curves = {}
     for r in rows:
         curves.setdefault(f"{r['solver']} {r['letter']}", []).append((r["blocks"], r["ms"]))
     return {"unit": "ms per selection", "repeats_max": repeats, "budget_s": budget,
-            "rows": rows, "stopped": stopped,
+            "rows": rows, "stopped": stopped, "ratios": ratios,
             "slope": {name: slope(pts) for name, pts in curves.items()},
             "note": "worlds of n blocks: the paper's partial T plus seeded random blocks; a "
                     "curve stops when a point, or the next one extrapolated from the last two "
@@ -346,7 +355,7 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
         curves: dict = {}
         for r in d["rows"]:
             curves.setdefault((r["solver"], r["letter"], r["cells"]), []).append(r)
-        for (solver, letter, cells), rs in curves.items():
+        for (solver, letter, cells), rs in sorted(curves.items(), key=lambda kv: kv[0][0]):
             text = ", ".join(f"{r['blocks']}: {_g(r['ms'])}" for r in rs)
             text += f" ({_slope_text(d['slope'][f'{solver} {letter}'])})"
             if (solver, letter) in stopped:
@@ -355,6 +364,13 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
                          f"(predicted {_g(st['predicted_next_s'])} s or more)")
             out.append((f"binding selection, {solver}", f"{letter} ({cells} cells): ms at blocks",
                         text))
+        ratios: dict = {}
+        for r in d["ratios"]:
+            ratios.setdefault(r["letter"], []).append(r)
+        for letter, rs in ratios.items():
+            out.append(("binding selection, optimal / extended", f"{letter}: ratio at blocks",
+                        ", ".join(f"{r['blocks']}: {_g(r['optimal_over_extended'])}"
+                                  for r in rs)))
     elif name == "episode":
         for r in d["rows"]:
             g = "" if r["grounding"] == "none" else f", grounding={r['grounding']}"
@@ -439,9 +455,20 @@ def plots(data: dict, out: Path) -> list[str]:
     bnd = data["sections"].get("bindings")
     if bnd and "rows" in bnd:
         solvers = list(dict.fromkeys(r["solver"] for r in bnd["rows"]))
-        fig, axes = plt.subplots(1, len(solvers), figsize=(6 * len(solvers), 4.5), sharey=True,
+        fig, axes = plt.subplots(1, len(solvers) + 1, figsize=(6 * (len(solvers) + 1), 4.5),
                                  squeeze=False)
-        for ax, solver in zip(axes[0], solvers, strict=True):
+        axes[0][1].sharey(axes[0][0])
+        ratio_ax = axes[0][-1]
+        ratios: dict = {}
+        for r in bnd["ratios"]:
+            ratios.setdefault(r["letter"], []).append(r)
+        for letter, rs in ratios.items():
+            ratio_ax.plot([r["blocks"] for r in rs], [r["optimal_over_extended"] for r in rs],
+                          "o-", label=letter)
+        ratio_ax.axhline(1.0, color="grey", lw=0.8)
+        _loglog(ratio_ax, "optimal / extended (same world, back to back)", "ratio")
+        ratio_ax.set_ylabel("time ratio, medians")
+        for ax, solver in zip(axes[0], solvers, strict=False):
             curves: dict = {}
             for r in bnd["rows"]:
                 if r["solver"] == solver:

@@ -63,6 +63,11 @@ def test_quick_suite_writes_json_table_and_plots(tmp_path):
     assert len({row["letter"] for row in bnd}) >= 2
     for row in bnd:
         assert _positive(row["ms"]) and row["blocks"] >= row["cells"] and row["repeats"] >= 1
+    ms = {(row["letter"], row["blocks"], row["solver"]): row["ms"] for row in bnd}
+    assert secs["bindings"]["ratios"]
+    for q in secs["bindings"]["ratios"]:
+        p = (q["letter"], q["blocks"])
+        assert q["optimal_over_extended"] == pytest.approx(ms[(*p, "optimal")] / ms[(*p, "extended")])
 
     eps = {row["solver"]: row for row in secs["episode"]["rows"]}
     assert eps["extended"]["moves"] == 3 and eps["original"]["moves"] == 9
