@@ -10,6 +10,8 @@ medians over repeats on whatever machine runs them; compare ratios rather than a
     python experiments/benchmark.py recording   # recording on/off ratio, run.mcap/run.rrd bytes
     python experiments/benchmark.py moves       # move counts: solvers x layouts x letters
 
+Core timings (inference, bindings, kinematic episodes) are CPU time (``time.process_time``;
+wall time too in the JSON): on a shared machine it does not count the waits for a core.
 The full run (DIR defaults to recordings/benchmark/) runs each section in its own process
 (so its peak memory, ``ru_maxrss``, is its own), prints progress to stderr and the table to
 stdout. ``--quick``: few repeats and small sizes (one short MuJoCo episode) for the tests.
@@ -64,24 +66,26 @@ def progress(section: str, text: str) -> None:
     print(f"[{section}] {text}", file=sys.stderr, flush=True)
 
 
-def _times(fn, repeats: int, budget_s: float | None = None) -> tuple[list[float], float]:
-    """Warm up once (plans, caches), then up to ``repeats`` timed calls [s]; with a budget,
-    as many as fit in it (at least one). Returns (times, warm-up time)."""
-    t = time.perf_counter()
+def _call(fn) -> tuple[float, float]:
+    """One call of ``fn``: (CPU time, wall time) [s]. CPU time (``time.process_time``) leaves
+    out the time the process waits for a core, which a shared machine makes erratic."""
+    w, c = time.perf_counter(), time.process_time()
     fn()
-    first = time.perf_counter() - t
+    return time.process_time() - c, time.perf_counter() - w
+
+
+def _times(fn, repeats: int, budget_s: float | None = None):
+    """Warm up once (plans, caches), then up to ``repeats`` timed calls; with a budget [s],
+    as many as fit in it (at least one). Returns (CPU times, wall times, warm-up wall time)."""
+    first = _call(fn)[1]
     if budget_s is not None:
         repeats = max(1, min(repeats, int(budget_s / max(first, 1e-9))))
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return times, first
+    cpu, wall = zip(*(_call(fn) for _ in range(repeats)), strict=True)
+    return list(cpu), list(wall), first
 
 
-def _median_ms(fn, repeats: int) -> float:
-    return statistics.median(_times(fn, repeats)[0]) * 1e3
+def _median_ms(times) -> float:
+    return statistics.median(times) * 1e3
 
 
 def slope(points) -> float | None:
@@ -143,17 +147,17 @@ def inference(quick: bool, repeats: int) -> dict:
     for i in range(repeats):
         for n, p in percepts.items():
             for name, inf in sets.items():
-                t = time.perf_counter()
-                inf.infer(p)
-                times.setdefault((n, name), []).append(time.perf_counter() - t)
+                times.setdefault((n, name), []).append(_call(lambda i=inf, p=p: i.infer(p)))
         if (i + 1) % max(1, repeats // 3) == 0 or i + 1 == repeats:
             progress("inference", f"repeat {i + 1}/{repeats} of {len(percepts)} sizes")
     for row in rows:
         for name in sets:
-            row[f"{name}_ms"] = statistics.median(times[(row["blocks"], name)]) * 1e3
+            cpu, wall = zip(*times[(row["blocks"], name)], strict=True)
+            row[f"{name}_ms"], row[f"{name}_wall_ms"] = _median_ms(cpu), _median_ms(wall)
         progress("inference", f"{row['blocks']} blocks: letter-T {row['letter_T_ms']:.3f} ms, "
                  f"shipped {row['shipped_ms']:.3f} ms")
-    return {"unit": "ms per inference (one cycle)", "repeats": repeats, "rows": rows,
+    return {"unit": "ms CPU time per inference (one cycle); *_wall_ms: wall time",
+            "repeats": repeats, "rows": rows,
             "slope": {s: slope((r["blocks"], r[f"{s}_ms"]) for r in rows) for s in sets},
             "note": "letter_T = Table I's concepts plus next-on-y-axis; shipped = every "
                     "concept of blocks.lisp + letters.lisp (what a run infers)"}
@@ -189,11 +193,12 @@ def bindings(quick: bool, repeats: int) -> dict:
                 worlds[n] = (pi, bi, _free_order(pi, bi))
             pi, bi, free = worlds[n]
             for solver, select in list(active.items()):
-                times, first = _times(lambda c=c, pi=pi, bi=bi, f=free, s=select: s(c, pi, bi, f),
-                                      repeats, budget)
-                ms = statistics.median(times) * 1e3
+                times, wall, first = _times(
+                    lambda c=c, pi=pi, bi=bi, f=free, s=select: s(c, pi, bi, f), repeats, budget)
+                ms = _median_ms(times)
                 rows.append({"solver": solver, "letter": letter.upper(), "cells": cells,
-                             "blocks": n, "ms": ms, "repeats": len(times)})
+                             "blocks": n, "ms": ms, "wall_ms": _median_ms(wall),
+                             "repeats": len(times)})
                 progress("bindings", f"{letter.upper()} ({cells} cells), {n} blocks, {solver}: "
                          f"{ms:.3f} ms (median of {len(times)})")
                 later = [m for m in sizes if m > n]
@@ -213,7 +218,8 @@ def bindings(quick: bool, repeats: int) -> dict:
     curves = {}
     for r in rows:
         curves.setdefault(f"{r['solver']} {r['letter']}", []).append((r["blocks"], r["ms"]))
-    return {"unit": "ms per selection", "repeats_max": repeats, "budget_s": budget,
+    return {"unit": "ms CPU time per selection; wall_ms: wall time", "repeats_max": repeats,
+            "budget_s": budget,
             "rows": rows, "stopped": stopped, "ratios": ratios,
             "slope": {name: slope(pts) for name, pts in curves.items()},
             "note": "worlds of n blocks: the paper's partial T plus seeded random blocks; a "
@@ -237,14 +243,17 @@ def episode(quick: bool, repeats: int) -> dict:
                 pass
             out["a"] = a
 
-        ms = _median_ms(run, repeats)
+        cpu, wall, _ = _times(run, repeats)
+        ms = _median_ms(cpu)
         a = out["a"]
         rows.append({"solver": variant, "grounding": grounding, "ms": ms,
+                     "wall_ms": _median_ms(wall),
                      "episodes_per_s": 1e3 / ms, "moves": a.moves, "cycles": a.cycle,
                      "ms_per_cycle": ms / a.cycle, "success": bool(a.success)})
         progress("episode", f"{variant} grounding={grounding}: {ms:.2f} ms "
                  f"({1e3 / ms:.1f} episodes/s)")
-    return {"layout": "partial_L", "repeats": repeats, "rows": rows}
+    return {"layout": "partial_L", "repeats": repeats, "rows": rows,
+            "unit": "ms CPU time per episode (agent + kinematic world); wall_ms: wall time"}
 
 
 def mujoco(quick: bool, repeats: int) -> dict:
@@ -347,7 +356,7 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
     if name == "inference":
         ns = "/".join(str(r["blocks"]) for r in d["rows"])
         for s, label in (("letter_T", "letter-T concepts"), ("shipped", "all shipped concepts")):
-            out.append((f"inference per cycle, {label}", f"ms at {ns} blocks",
+            out.append((f"inference per cycle, {label}", f"CPU ms at {ns} blocks",
                         " / ".join(_g(r[f"{s}_ms"]) for r in d["rows"])
                         + f" ({_slope_text(d['slope'][s])})"))
     elif name == "bindings":
@@ -362,7 +371,7 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
                 st = stopped[(solver, letter)]
                 text += (f"; not run at {', '.join(map(str, st['not_measured']))} blocks "
                          f"(predicted {_g(st['predicted_next_s'])} s or more)")
-            out.append((f"binding selection, {solver}", f"{letter} ({cells} cells): ms at blocks",
+            out.append((f"binding selection, {solver}", f"{letter} ({cells} cells): CPU ms at blocks",
                         text))
         ratios: dict = {}
         for r in d["ratios"]:
@@ -375,7 +384,7 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
         for r in d["rows"]:
             g = "" if r["grounding"] == "none" else f", grounding={r['grounding']}"
             out.append(("kinematic episode, partial_L", f"{r['solver']}{g}",
-                        f"{r['episodes_per_s']:.1f} episodes/s ({_g(r['ms'])} ms, {r['moves']} "
+                        f"{r['episodes_per_s']:.1f} episodes/s ({_g(r['ms'])} CPU ms, {r['moves']} "
                         f"moves, {r['cycles']} cycles, {_g(r['ms_per_cycle'])} ms/cycle)"))
     elif name == "mujoco":
         m, s = d["median"], d["share_of_wall"]
@@ -450,7 +459,7 @@ def plots(data: dict, out: Path) -> list[str]:
         for s, label in (("letter_T", "letter-T concepts"), ("shipped", "all shipped concepts")):
             ax.plot([r["blocks"] for r in inf["rows"]], [r[f"{s}_ms"] for r in inf["rows"]],
                     "o-", label=f"{label} ({_slope_text(inf['slope'][s])})")
-        _loglog(ax, "inference per cycle", "ms")
+        _loglog(ax, "inference per cycle", "ms CPU")
         written.append(_save(fig, out / "inference.png"))
     bnd = data["sections"].get("bindings")
     if bnd and "rows" in bnd:
@@ -467,7 +476,7 @@ def plots(data: dict, out: Path) -> list[str]:
                           "o-", label=letter)
         ratio_ax.axhline(1.0, color="grey", lw=0.8)
         _loglog(ratio_ax, "optimal / extended (same world, back to back)", "ratio")
-        ratio_ax.set_ylabel("time ratio, medians")
+        ratio_ax.set_ylabel("CPU time ratio, medians")
         for ax, solver in zip(axes[0], solvers, strict=False):
             curves: dict = {}
             for r in bnd["rows"]:
@@ -477,7 +486,7 @@ def plots(data: dict, out: Path) -> list[str]:
                 ax.plot([r["blocks"] for r in rs], [r["ms"] for r in rs], "o-",
                         label=f"{letter} ({cells} cells, "
                               f"{_slope_text(bnd['slope'][f'{solver} {letter}'])})")
-            _loglog(ax, f"binding selection, {solver}", "ms")
+            _loglog(ax, f"binding selection, {solver}", "ms CPU")
         written.append(_save(fig, out / "bindings.png"))
     return written
 
