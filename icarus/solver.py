@@ -158,6 +158,13 @@ class ProblemSolver:
             return self._next_subgoal(top, pi, bi, events)
         if top.depth >= self.depth_limit:
             return self._fail(top, f"depth limit {self.depth_limit} reached", pi, bi, events)
+        if self.variant != "original" and not top.concept_tried and _has_vars(top.goal):
+            # An underspecified goal: skill chaining would bind its variables by percept
+            # order (a learned letter skill's start conditions on b1, b2, ...), which is the
+            # grounding the extension replaces; decompose with chosen bindings first.
+            top.concept_tried = True
+            if self._concept_chain(top, pi, bi, events):
+                return ""
         if self._skill_chain(top, pi, bi, events):
             return ""
         if not top.concept_tried:
@@ -326,10 +333,9 @@ class ProblemSolver:
         if self.variant != "original":
             # work outward from what stays in place: a subgoal joining an anchored object
             # to a free one first; one with no anchored object only when none is left
+            # (a relation that holds outside the chosen consistent part is in the wrong
+            # place: its objects are not anchors, it will be broken and redone)
             anch = set(top.protected)
-            for sg in top.subgoals:
-                if holds(sg, bi):
-                    anch.update(a for a in sg.args if isinstance(a, str))
 
             def category(sg):
                 n = sum(1 for a in sg.args if a in anch)
@@ -397,3 +403,7 @@ def _free_order(pi: PerceptIndex, bi: BeliefIndex) -> list[str]:
     free = {a[0] for a in bi.facts.get("free", ())}
     reach = {a[0] for a in bi.facts.get("in-reach", ())}
     return sorted(names, key=lambda n: (n not in reach, n not in free))
+
+
+def _has_vars(lit: Literal) -> bool:
+    return any(isinstance(a, Var) for a in lit.args)

@@ -6,7 +6,7 @@ from icarus.errors import IcarusError
 from icarus.knowledge import load_text
 from icarus.learning import canonical
 from icarus.parser import parse_knowledge
-from tests.core_helpers import PRIMITIVE, T_GOAL, blocks, episode, events, layout
+from tests.core_helpers import PRIMITIVE, T_GOAL, blocks, episode, events, failed_actions, layout
 
 
 def subgoal_events(recs):
@@ -77,6 +77,54 @@ def test_learned_skills_print_save_and_load_with_no_problem_solving(tmp_path):
     assert again.success and again.moves == 3
     assert again.problem_solving_cycles == 0 and not again.learned_skills
     assert not any(r.problem_solving for r in recs2)
+
+
+@pytest.mark.parametrize("variant", ["extended", "optimal"])
+def test_carried_skills_do_not_hurt_other_layouts(tmp_path, variant):
+    """A letter skill learned on partial_L, carried to layouts where its start does not
+    hold: the underspecified goal is still decomposed with chosen bindings (not skill-chained
+    on percept-order bindings), so every task succeeds with the fresh move count."""
+    agent, _, _ = episode(layout("partial_L"), variant=variant)
+    path = tmp_path / "learned.lisp"
+    path.write_text(agent.learned_skills_text())
+    for lay in (layout("scattered"), layout("random", seed=1), layout("random", seed=3)):
+        fresh, _, _ = episode(lay, variant=variant)
+        carry, recs, _ = episode(lay, variant=variant, extra=[path])
+        assert fresh.success and carry.success, (lay.name, carry.failure_reason)
+        assert carry.moves == fresh.moves
+        assert not events(recs, "skill-chain") or events(recs, "decompose")
+
+
+def test_skill_learned_on_one_layout_applies_on_another(tmp_path):
+    """The letter skill learned from scattered blocks needs no problem solving on the same
+    layout moved as a whole; where its start holds but its put-downs would leave the table
+    (moved against the table's edge), problem solving repairs what it built."""
+    agent, _, _ = episode(layout("scattered"))
+    path = tmp_path / "learned.lisp"
+    path.write_text(agent.learned_skills_text())
+    base = layout("scattered").blocks
+    for (dx, dy), zero_ps in (((0.05, 0.05), True), ((0.15, 0.2), True), ((0.0, 0.05), False)):
+        shifted = blocks(*[(round(b.x + dx, 4), round(b.y + dy, 4)) for b in base])
+        fresh, _, _ = episode(shifted)
+        carry, _, _ = episode(shifted, extra=[path])
+        assert fresh.success and carry.success, (dx, dy, carry.failure_reason)
+        assert fresh.problem_solving_cycles > 0
+        if zero_ps:
+            assert carry.problem_solving_cycles == 0 and carry.moves == fresh.moves
+        else:
+            assert 0 < carry.problem_solving_cycles < fresh.problem_solving_cycles
+
+
+@pytest.mark.parametrize("variant", ["extended", "optimal"])
+def test_relations_holding_in_the_wrong_place_are_redone(variant):
+    """Five blocks in a column at the table's left edge, one beside its top: the column's
+    y relations hold but cannot be the stem (the crossbar would leave the table), so the
+    chosen T is built beside it: the four column blocks and the far one move (5 moves)."""
+    lay = blocks((-0.55, -0.2), (-0.55, -0.25), (-0.55, -0.15), (-0.55, -0.1), (-0.55, -0.05),
+                 (-0.5, -0.05), (0.35, -0.2))
+    agent, recs, _ = episode(lay, variant=variant)
+    assert agent.success, agent.failure_reason
+    assert agent.moves == 5 and not failed_actions(recs)
 
 
 def test_concept_chaining_learns_ordered_subgoals_with_start():
