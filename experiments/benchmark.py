@@ -263,17 +263,21 @@ def mujoco(quick: bool, repeats: int) -> dict:
     layout = partial_l()
     runs = []
     for i in range(repeats):
+        c0 = time.process_time()
         e = run("t", layout, "mujoco")
+        cpu = time.process_time() - c0
         if not e.success:
             raise RuntimeError(f"MuJoCo partial_L episode {i + 1} failed: {e.failure_reason}")
-        runs.append(dict(episode_row(e), moves=e.moves, cycles=e.cycles))
+        runs.append(dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles))
         progress("mujoco", f"episode {i + 1}/{repeats}: wall {e.wall:.2f} s, sim "
                  f"{e.sim_time:.1f} s, RTF {e.rtf:.1f}")
-    median = {f: statistics.median(r[f] for r in runs) for f in EPISODE_FIELDS}
+    median = {f: statistics.median(r[f] for r in runs) for f in (*EPISODE_FIELDS, "cpu_s")}
     share = {f: median[f] / median["wall_s"] for f in ("physics_s", "ik_s", "cognition_s",
                                                        "other_s")}
     return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs,
-            "median": median, "share_of_wall": share}
+            "median": median, "share_of_wall": share,
+            "note": "times [s] are wall time (rtf = sim_s / wall_s); cpu_s = CPU time of the "
+                    "whole call, world construction included"}
 
 
 def recording(quick: bool, repeats: int) -> dict:
@@ -390,7 +394,7 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
         m, s = d["median"], d["share_of_wall"]
         out.append(("MuJoCo episode, partial_L", f"median of {d['repeats']}",
                     f"{m['wall_s']:.2f} s wall for {m['sim_s']:.1f} s sim, RTF {m['rtf']:.1f} "
-                    f"(build {m['build_s']:.2f} s)"))
+                    f"(build {m['build_s']:.2f} s; CPU {m['cpu_s']:.2f} s with the build)"))
         out.append(("MuJoCo episode, partial_L", "split of wall",
                     ", ".join(f"{label} {100 * s[f]:.0f} %" for f, label in (
                         ("physics_s", "physics"), ("ik_s", "IK"), ("cognition_s", "cognition"),
@@ -435,8 +439,15 @@ def memory_rows(sections: dict) -> list[tuple[str, str, str]]:
         if m:
             out.append(("peak memory (own process)", name,
                         f"{m['maxrss_mb']:.0f} MB max RSS (+{m['work_mb']:.0f} MB in the "
-                        f"section); section took {sec['wall_s']:.1f} s"))
+                        f"section); section took {sec['wall_s']:.1f} s"
+                        + _load_text(sec.get("load_average_1min"))))
     return out
+
+
+def _load_text(load: dict | None) -> str:
+    if not load or load.get("start") is None:
+        return ""
+    return f", load average {load['start']:.1f} -> {load['end']:.1f}"
 
 
 def markdown(rows) -> str:
@@ -549,10 +560,13 @@ def _maxrss_mb() -> float:
 def run_section(name: str, quick: bool, repeats: int | None) -> dict:
     """Run one section here; its data plus wall time and this process's peak memory."""
     base = _maxrss_mb()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     t = time.perf_counter()
     default = REPEATS[name][quick] if name in REPEATS else None
     data = SECTIONS[name](quick, repeats or default)
     data["wall_s"] = time.perf_counter() - t
+    data["load_average_1min"] = {"start": load, "end": os.getloadavg()[0] if load is not None
+                                 else None}
     peak = _maxrss_mb()
     data["memory"] = {"maxrss_mb": peak, "work_mb": peak - base,
                       "what": "ru_maxrss of the section's own process (peak resident set, "

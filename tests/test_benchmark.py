@@ -80,7 +80,7 @@ def test_quick_suite_writes_json_table_and_plots(tmp_path):
     med = mj["median"]
     assert med["sim_s"] > med["wall_s"] * 0.5 and med["rtf"] == pytest.approx(
         med["sim_s"] / med["wall_s"])
-    assert all(_positive(med[f]) for f in ("physics_s", "ik_s", "cognition_s", "build_s"))
+    assert all(_positive(med[f]) for f in ("physics_s", "ik_s", "cognition_s", "build_s", "cpu_s"))
     assert med["physics_s"] + med["ik_s"] + med["cognition_s"] < med["wall_s"]
     assert sum(mj["share_of_wall"].values()) == pytest.approx(1.0)
 
