@@ -3,11 +3,13 @@
     python experiments/bench_recording.py [--sims kinematic mujoco] [--repeat 3] [OVERRIDES]
 
 For each sim: the same config run ``--repeat`` times with ``recording=off`` and with
-``recording=default``, interleaved in this process, after one untimed warm-up pair. Episode
-wall time is ``summary.json`` ``wall_clock.episode_s`` (the cognitive cycles plus, when on,
-writing run.mcap); the ratio is the median of the per-pair on/off ratios (each pair ran back
-to back, so load the machine shares with others cancels out), times are medians (and the
-best); ``rrd_s`` (deriving run.rrd after the episode) and the file sizes are reported apart.
+``recording=default`` (run.rrd not derived), interleaved in this process, after one untimed
+warm-up pair. Episode wall time is ``summary.json`` ``wall_clock.episode_s`` (the cognitive
+cycles plus, when on, writing run.mcap); the ratio is the median of the per-pair on/off
+ratios (each pair ran back to back, so load the machine shares with others cancels out), and
+``cpu_ratio`` the same for the process's CPU time over the whole call (setup included, the
+waits for a core left out); times are medians (and the best). ``rrd_s`` (deriving run.rrd
+after the episode) and the file sizes come from one more run with run.rrd.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import argparse
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,8 +31,9 @@ from experiments import pipeline, schema, spec  # noqa: E402
 
 
 def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
-    """One untimed warm-up pair, then ``repeat`` interleaved off/on pairs; medians, best,
-    and the median per-pair ratio.
+    """One untimed warm-up pair, then ``repeat`` interleaved off/on pairs (run.rrd not
+    derived), then one run with run.rrd for its time and size. Medians, best, and the median
+    per-pair ratios of episode wall time and of CPU time (setup, episode, writing run.mcap).
 
     ``progress(text)``, if given, is called after each pair."""
     schema.register()
@@ -38,36 +42,42 @@ def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
         with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
             cfg = compose("config", overrides=[f"sim={sim}", f"recording={mode}", *overrides])
         specs[mode] = spec.make_spec(cfg)
-    for s in specs.values():  # warm-up pair, untimed: imports, plans, caches
+
+    def execute(mode: str, rrd: bool = False) -> tuple[dict, float, dict[str, int]]:
         with tempfile.TemporaryDirectory() as tmp:
-            pipeline.execute(s, tmp)
-    times: dict[str, list[float]] = {"off": [], "default": []}
-    rrd_s: list[float] = []
-    sizes: dict[str, list[int]] = {"run.mcap": [], "run.rrd": []}
+            c0 = time.process_time()
+            summary = pipeline.execute(specs[mode], tmp, rrd=rrd)
+            cpu = time.process_time() - c0
+            if not summary.get("success"):
+                raise RuntimeError(f"{sim} episode ({mode}) did not succeed: "
+                                   f"{summary.get('failure_reason')}")
+            sizes = {f.name: f.stat().st_size for f in Path(tmp).glob("run.*")}
+        return summary["wall_clock"], cpu, sizes
+
+    for mode in specs:  # warm-up pair, untimed: imports, plans, caches (run.rrd's too)
+        execute(mode, rrd=True)
+    wall: dict[str, list[float]] = {"off": [], "default": []}
+    cpu: dict[str, list[float]] = {"off": [], "default": []}
     for i in range(repeat):
-        for mode, s in specs.items():
-            with tempfile.TemporaryDirectory() as tmp:
-                summary = pipeline.execute(s, tmp)
-                if not summary.get("success"):
-                    raise RuntimeError(f"{sim} episode ({mode}) did not succeed: "
-                                       f"{summary.get('failure_reason')}")
-                wc = summary["wall_clock"]
-                times[mode].append(wc["episode_s"])
-                if mode == "default":
-                    rrd_s.append(wc["rrd_s"])
-                    for name in sizes:
-                        f = Path(tmp) / name
-                        sizes[name].append(f.stat().st_size if f.exists() else 0)
+        for mode in specs:
+            wc, c, _ = execute(mode)
+            wall[mode].append(wc["episode_s"])
+            cpu[mode].append(c)
         if progress is not None:
-            progress(f"{sim} pair {i + 1}/{repeat}: off {times['off'][-1]:.3f} s, "
-                     f"on {times['default'][-1]:.3f} s")
-    off, on = times["off"], times["default"]
+            progress(f"{sim} pair {i + 1}/{repeat}: off {wall['off'][-1]:.3f} s, "
+                     f"on {wall['default'][-1]:.3f} s (wall)")
+    wc, _, sizes = execute("default", rrd=True)
+    off, on = wall["off"], wall["default"]
+
+    def ratio(d: dict[str, list[float]]) -> float:
+        return statistics.median(b / a for a, b in zip(d["off"], d["default"], strict=True))
+
     return {"sim": sim, "repeat": repeat, "off_s": statistics.median(off),
             "on_s": statistics.median(on), "off_best_s": min(off), "on_best_s": min(on),
-            "ratio": statistics.median(b / a for a, b in zip(off, on, strict=True)),
-            "rrd_s": statistics.median(rrd_s),
-            "mcap_bytes": int(statistics.median(sizes["run.mcap"])),
-            "rrd_bytes": int(statistics.median(sizes["run.rrd"]))}
+            "ratio": ratio(wall), "cpu_off_s": statistics.median(cpu["off"]),
+            "cpu_on_s": statistics.median(cpu["default"]), "cpu_ratio": ratio(cpu),
+            "rrd_s": wc["rrd_s"], "mcap_bytes": sizes.get("run.mcap", 0),
+            "rrd_bytes": sizes.get("run.rrd", 0)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -83,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{sim}: skipped ({type(exc).__name__}: {exc})")
             continue
         print(f"{r['sim']}: episode off {r['off_s']:.3f} s, on {r['on_s']:.3f} s "
-              f"(medians of {r['repeat']}; ratio {r['ratio']:.2f}, median per pair); "
+              f"(medians of {r['repeat']}; ratio {r['ratio']:.2f}, median per pair; CPU time "
+              f"ratio {r['cpu_ratio']:.2f}, setup included); "
               f"run.rrd derived in {r['rrd_s']:.3f} s; "
               f"run.mcap {r['mcap_bytes']} B, run.rrd {r['rrd_bytes']} B")
     return 0

@@ -287,7 +287,8 @@ def recording(quick: bool, repeats: int) -> dict:
                   lambda t: progress("recording", t)) for sim, pairs in RECORDING_SIMS[quick]]
     return {"layout": "partial_L", "rows": rows,
             "note": "ratio = median over interleaved off/on pairs of on/off episode wall "
-                    "time (writing run.mcap); run.rrd is derived after the episode (rrd_s)"}
+                    "time (writing run.mcap); cpu_ratio the same for CPU time, setup "
+                    "included; times are medians; run.rrd is derived after the episode (rrd_s)"}
 
 
 def moves(quick: bool, repeats: int) -> dict:
@@ -402,7 +403,9 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
     elif name == "recording":
         for r in d["rows"]:
             out.append((f"recording, {r['sim']} partial_L", f"on/off, {r['repeat']} pairs",
-                        f"x{r['ratio']:.2f} ({r['off_s']:.3f} s -> {r['on_s']:.3f} s)"))
+                        f"x{r['ratio']:.2f} episode wall ({r['off_s']:.3f} s -> "
+                        f"{r['on_s']:.3f} s), x{r['cpu_ratio']:.2f} CPU with setup "
+                        f"({r['cpu_off_s']:.3f} s -> {r['cpu_on_s']:.3f} s)"))
             out.append((f"recording, {r['sim']} partial_L", "bytes per run",
                         f"run.mcap {_mb(r['mcap_bytes'])}, run.rrd {_mb(r['rrd_bytes'])} "
                         f"(derived in {r['rrd_s']:.2f} s)"))

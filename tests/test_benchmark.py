@@ -87,6 +87,7 @@ def test_quick_suite_writes_json_table_and_plots(tmp_path):
     (rec,) = secs["recording"]["rows"]
     assert rec["sim"] == "kinematic"
     assert _positive(rec["ratio"]) and _positive(rec["off_s"]) and _positive(rec["on_s"])
+    assert _positive(rec["cpu_ratio"]) and _positive(rec["cpu_on_s"])
     assert rec["mcap_bytes"] > 10_000 and rec["rrd_bytes"] > 0
 
     moves = {row["layout"]: row for row in secs["moves"]["letter_t"]}
