@@ -53,6 +53,8 @@ class FaultConfig:
         if self.move < 1 or self.at_cycle < 0 or self.times < 1:
             raise ValueError("move and times must be >= 1 and at_cycle >= 0, got "
                              f"move={self.move} times={self.times} at_cycle={self.at_cycle}")
+        if self.at_cycle == 1:
+            raise ValueError("at_cycle must be 0 (off) or >= 2: a push happens between cycles")
         if not 0 <= self.offset_min <= self.offset_max:
             raise ValueError(f"need 0 <= offset_min <= offset_max, got {self.offset_min}, "
                              f"{self.offset_max}")

@@ -222,6 +222,8 @@ def test_bad_fault_config_is_one_error_line(tmp_path):
     assert "error: faults: move and times must be >= 1" in r.stdout + r.stderr
     with pytest.raises(ValueError, match="unknown fault kind 'wobble'"):
         FaultConfig("wobble")
+    with pytest.raises(ValueError, match="at_cycle must be 0 .off. or >= 2"):
+        FaultConfig("push", at_cycle=1)
 
 
 # -- MuJoCo ------------------------------------------------------------------------------------
