@@ -10,9 +10,9 @@ that a fault happened, it only perceives the consequences.
   ``at_cycle`` when that is > 0, one block that touches another (a part of what is built;
   ``block`` names it, else a seeded choice) is moved ``offset_min``..``offset_max`` metres in
   a seeded direction, to a spot on the table, in reach and clear of the other blocks.
-- ``slip``: the ``*release`` of move ``move`` (and of the ``times - 1`` moves after it, up to
-  ``times`` slips) starts with the held block slipping out of the gripper: it drops to the
-  table near where it was picked up and the release fails with the reason "slipped".
+- ``slip``: the ``*release`` of move ``move`` (and the next ``times - 1`` carries, retries
+  included) starts with the held block slipping out of the gripper: it drops to the table
+  near where it was picked up and the release fails with the reason "slipped".
 - ``noise``: Gaussian noise of ``noise_std`` metres on every perceived block x and y (and z if
   ``noise_z``), drawn afresh each cycle; the world itself is not changed.
 
