@@ -361,11 +361,12 @@ def plot_moves(table: pd.DataFrame, out: Path) -> Path | None:
     err = [[lo[c].fillna(0).values, hi[c].fillna(0).values] for c in cols]
     fig, ax = plt.subplots(figsize=(8, 4.5))
     wide.plot.bar(ax=ax, rot=0, yerr=err, capsize=3)
-    for bars in ax.containers:
-        if hasattr(bars, "datavalues"):
-            ax.bar_label(bars, fmt="%.3g", fontsize=7)
+    bar_sets = [b for b in ax.containers if hasattr(b, "datavalues")]
+    for c, bars in zip(cols, bar_sets, strict=False):
+        labels = ["fail" if pd.isna(v) else f"{v:.3g}" for v in wide[c].values]
+        ax.bar_label(bars, labels=labels, fontsize=7, rotation=90 if len(wide) > 6 else 0)
     ax.set_ylabel("moves (successful runs; bar = mean, whiskers = min..max)")
-    ax.set_title("Moves per solver per layout (missing bar: no successful run)")
+    ax.set_title('Moves per solver per layout ("fail": no successful run)')
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
