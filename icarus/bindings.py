@@ -4,8 +4,10 @@
 goal (distinct objects, constants kept) and with the state (the satisfied subgoals form one
 connected part of the goal; when the goal has a spatial shape, the placement they imply
 fits on the table, within reach, on cells no other block covers). This is the paper's
-"leave out 0, 1, 2, ... subgoals until a binding set exists", searched branch-and-bound over
-subgoals so n!/(n-k)! bindings are never enumerated. The remaining variables are then
+"leave out 0, 1, 2, ... subgoals until a binding set exists": the connected sets of subgoals
+that hold under one binding are grown outward through shared variables (each look-up after
+the first constrained by a bound object), then tried largest first, so neither the n!/(n-k)!
+bindings nor the 2^n subsets of subgoals are enumerated. The remaining variables are then
 instantiated against the free objects. The objects bound by satisfied subgoals are the
 *anchors*: the solver does not move them while it works on the goal.
 """
@@ -75,7 +77,6 @@ def select_extended(
     scene = Scene(pi, tol) if cells is not None else None
     n = len(subgoals)
     found: list[BindingSet] = []
-    best = [-1]
 
     def accept(b: dict, sat: tuple[int, ...]) -> list[BindingSet]:
         if not _connected(subgoals, sat):
@@ -113,48 +114,104 @@ def select_extended(
                     break
         return out
 
-    def search(k: int, b: dict, sat: tuple[int, ...], used: set) -> None:
-        if len(sat) + (n - k) < best[0] or len(found) >= MAX_RIVALS:
-            return
-        if k == n:
-            sets = [x for x in accept(b, sat) if x.bindings not in exclude]
-            if not sets:
-                return
-            if len(sat) > best[0]:
-                best[0] = len(sat)
-                found.clear()
-            found.extend(sets)
-            return
-        lit = subgoals[k]
-        mask = tuple(i for i, a in enumerate(lit.args) if not isinstance(a, Var) or a in b)
-        key = tuple(b.get(lit.args[i], lit.args[i]) for i in mask)
-        for fact in bi.lookup(lit.pred, mask, key):
-            added: list[Var] = []
-            ok = True
-            for a, v in zip(lit.args, fact, strict=True):
-                if isinstance(a, Var):
-                    if a in b:
-                        ok = b[a] == v
-                    elif v in used or (a in types and (types[a], v) not in pi.by_name):
-                        ok = False
-                    else:
-                        b[a] = v
-                        used.add(v)
-                        added.append(a)
-                elif a != v:
-                    ok = False
-                if not ok:
-                    break
-            if ok:
-                search(k + 1, b, sat + (k,), used)
-            for a in added:
-                used.discard(b.pop(a))
-        search(k + 1, b, sat, used)  # leave this subgoal out
-
-    search(0, dict(initial), (), set(initial.values()))
+    leaves = _connected_matches(subgoals, initial, bi, pi, types)
+    for size in sorted({len(sat) for sat, _, _ in leaves}, reverse=True):
+        for sat, b, _ in sorted((x for x in leaves if len(x[0]) == size), key=lambda x: x[2]):
+            found.extend(x for x in accept(b, sat) if x.bindings not in exclude)
+            if len(found) >= MAX_RIVALS:
+                break
+        if found:
+            break
+    if not found:  # nothing holds (or nothing that holds fits): place the shape afresh
+        found.extend(x for x in accept(dict(initial), ()) if x.bindings not in exclude)
     if not found:
         return Selection(None, (), "no binding set is consistent with the goal and the state")
     return Selection(found[0], tuple(found[1:]))
+
+
+def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptIndex, types: dict):
+    """Every connected set of subgoals (sharing variables) that holds together under one
+    binding of its variables (distinct objects of the right type, ``initial`` kept), as
+    ``(satisfied indices, bindings, order key)``. Grown outward from each set's lowest
+    subgoal through subgoals that share a variable with it, so every look-up after the
+    first is constrained by a bound variable and disconnected combinations are never
+    built (searching all subsets and filtering is exponential in the letter's size). The
+    key orders matches as a depth-first search over subgoals in clause order, facts before
+    leaving a subgoal out, would meet them."""
+    n = len(subgoals)
+    var_sets = [set(g.vars()) for g in subgoals]
+    adj = [{j for j in range(n) if j != i and var_sets[i] & var_sets[j]} for i in range(n)]
+
+    def facts_for(k: int, b: dict):
+        lit = subgoals[k]
+        mask = tuple(i for i, a in enumerate(lit.args) if not isinstance(a, Var) or a in b)
+        return bi.lookup(lit.pred, mask, tuple(b.get(lit.args[i], lit.args[i]) for i in mask))
+
+    def bind(k: int, fact: tuple, b: dict, used: set) -> list[Var] | None:
+        added: list[Var] = []
+        for a, v in zip(subgoals[k].args, fact, strict=True):
+            if isinstance(a, Var):
+                if a in b:
+                    ok = b[a] == v
+                else:
+                    ok = v not in used and (a not in types or (types[a], v) in pi.by_name)
+                    if ok:
+                        b[a] = v
+                        used.add(v)
+                        added.append(a)
+            else:
+                ok = a == v
+            if not ok:
+                for x in added:
+                    used.discard(b.pop(x))
+                return None
+        return added
+
+    def order_key(chosen: dict[int, tuple]) -> tuple:
+        b, key = dict(initial), []
+        for k in range(n):
+            if k in chosen:
+                key.append((0, list(facts_for(k, b)).index(chosen[k])))
+                for a, v in zip(subgoals[k].args, chosen[k], strict=True):
+                    if isinstance(a, Var):
+                        b[a] = v
+            else:
+                key.append((1, 0))
+        return tuple(key)
+
+    out: list[tuple[tuple[int, ...], dict, tuple]] = []
+
+    def grow(sat: list[int], excluded: set, b: dict, used: set, chosen: dict) -> None:
+        frontier = sorted({j for i in sat for j in adj[i]} - set(sat) - excluded)
+        if not frontier:
+            out.append((tuple(sorted(sat)), dict(b), order_key(chosen)))
+            return
+        v = frontier[0]
+        for fact in facts_for(v, b):
+            added = bind(v, fact, b, used)
+            if added is None:
+                continue
+            sat.append(v)
+            chosen[v] = fact
+            grow(sat, excluded, b, used, chosen)
+            sat.pop()
+            del chosen[v]
+            for x in added:
+                used.discard(b.pop(x))
+        excluded.add(v)
+        grow(sat, excluded, b, used, chosen)
+        excluded.discard(v)
+
+    b0, used0 = dict(initial), set(initial.values())
+    for s in range(n):
+        for fact in facts_for(s, b0):
+            added = bind(s, fact, b0, used0)
+            if added is None:
+                continue
+            grow([s], set(range(s)), b0, used0, {s: fact})
+            for x in added:
+                used0.discard(b0.pop(x))
+    return out
 
 
 def bind_placement(
