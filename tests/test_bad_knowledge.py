@@ -129,20 +129,17 @@ def test_run_entry_error_line_for_every_file(tmp_path, capsys):
     assert not rec.exists() or not any(rec.rglob("*")), list(rec.rglob("*"))
 
 
-CLI_SAMPLE = ("binary_png.lisp", "binary_nul.lisp", "empty.lisp", "deep_nesting.lisp",
-              "python_eval_string.lisp", "python_import_quoted.lisp", "unknown_concept.lisp",
-              "unbound_action_var.lisp")
+CLI_SAMPLE = ("binary_png.lisp", "empty.lisp", "python_eval_string.lisp",
+              "python_import_quoted.lisp", "unknown_concept.lisp")
 
 
 def test_run_py_cli_error_line_exit_1_nothing_recorded(tmp_path):
-    """``experiments/run.py`` as a command, for one file of each stage (bytes, reader,
-    parser, whole-knowledge check): one ``error:`` line, exit 1, no traceback, nothing
-    recorded, no sentinel file."""
+    """``experiments/run.py`` as a command, for a file of each stage (bytes, empty file,
+    reader, parser, whole-knowledge check): one ``error:`` line, exit 1, no traceback,
+    nothing recorded, no sentinel file."""
     rec = tmp_path / "rec"
-    results = []
-    for i in range(0, len(CLI_SAMPLE), 4):  # 4 processes at a time
-        results += run_clis([["experiments/run.py", "sim=kinematic", f"output_root={rec}",
-                              _knowledge_override(n)] for n in CLI_SAMPLE[i:i + 4]])
+    results = run_clis([["experiments/run.py", "sim=kinematic", f"output_root={rec}",
+                         _knowledge_override(n)] for n in CLI_SAMPLE])
     for name, r in zip(CLI_SAMPLE, results, strict=True):
         assert r.returncode == 1, (name, r.stdout, r.stderr)
         assert "Traceback" not in r.stdout, name
