@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from . import learning
 from .bindings import clause_objects
 from .env import Action, Environment, Status
-from .execute import Executor, Path, holds
+from .execute import Executor, Path, ban_key, holds
 from .infer import Inference
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
@@ -133,7 +133,7 @@ class Agent:
                 self._path = ()
                 events.append({"kind": "action-failed", "action": self._last_action.to_sexpr(),
                                "reason": status.reason})
-                self._action_failed(percepts, status.reason, events)
+                self._action_failed(percepts, status.reason, events, pi, bi)
             elif status.status is Status.ONGOING:
                 waiting = True
         if not self._started:
@@ -194,11 +194,12 @@ class Agent:
             failure_reason=self.failure_reason,
         )
 
-    def _action_failed(self, percepts, reason: str, events: list[dict]) -> None:
+    def _action_failed(self, percepts, reason: str, events: list[dict], pi, bi) -> None:
         """A failed action is not retried in the state it failed in (banned until the world
-        changes); the same action failing MAX_ACTION_ATTEMPTS times ends the run."""
+        changes); failing a second time, the solver gives up the binding set it serves for
+        another; the same action failing MAX_ACTION_ATTEMPTS times ends the run."""
         inst = self._last_inst
-        key = (inst.index, tuple((v, x) for v, x in inst.bindings if isinstance(x, str)))
+        key = ban_key(inst)
         n = self._failures.get(key, 0) + 1
         self._failures[key] = n
         if n >= MAX_ACTION_ATTEMPTS:
@@ -207,18 +208,23 @@ class Agent:
             self._finish(False, f"{RETRY_LIMIT} ({MAX_ACTION_ATTEMPTS} attempts): "
                          f"{self._last_action.to_sexpr()}: {reason}")
             return
-        ban = (inst.index, inst.bindings)
+        if n == MAX_ACTION_ATTEMPTS - 1:
+            self.solver.action_failed(pi, bi, reason, events)
+        ban = key  # the objects, not the noisy coordinates
         if ban not in self.solver.banned:
             self.solver.banned.add(ban)
-            self._failed_in[ban] = _coarse(percepts)
+            self._failed_in[ban] = _attrs(percepts)
 
     def _lift_bans(self, percepts) -> None:
-        """Re-perceive: an action that failed may be tried again once the world has changed."""
+        """Re-perceive: an action that failed may be tried again once the world has changed
+        by more than the tolerance (an object moved, appeared or changed status). Noise
+        within the tolerance does not lift a ban: the same spot would fail again."""
         if not self._failed_in:
             return
-        now = _coarse(percepts)
+        now = _attrs(percepts)
+        tol = self.config.tolerance
         for ban, state in list(self._failed_in.items()):
-            if state != now:
+            if _changed(state, now, tol):
                 del self._failed_in[ban]
                 self.solver.banned.discard(ban)
 
@@ -350,6 +356,26 @@ def _subst_pattern(p, b):
 
     name = b.get(p.name, p.name) if isinstance(p.name, Var) else p.name
     return PerceptPattern(p.type, name)
+
+
+def _attrs(percepts) -> dict:
+    return {(p.type, p.name): dict(p.attrs) for p in percepts}
+
+
+def _changed(then: dict, now: dict, tol: float) -> bool:
+    """Whether percepts differ by more than ``tol`` in a number, or in anything else."""
+    if then.keys() != now.keys():
+        return True
+    for key, a in then.items():
+        b = now[key]
+        if a.keys() != b.keys():
+            return True
+        for k, v in a.items():
+            w = b[k]
+            num = isinstance(v, (int, float)) and isinstance(w, (int, float))
+            if (abs(v - w) > tol) if num else v != w:
+                return True
+    return False
 
 
 def _coarse(percepts) -> tuple:

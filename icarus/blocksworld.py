@@ -17,7 +17,10 @@ from .layout import Layout, validate
 
 CARRY_HEIGHT = 0.20  # [m] above the table top, where a held block is
 CYCLE_TIME = 0.1  # [s] of simulated time per cognitive cycle
-OCCUPIED_SLACK = 0.001  # [m] a put-down overlapping a neighbour by less ends up touching it
+# [m] a put-down overlapping a neighbour by less ends up touching it: a target computed from
+# percepts within the default 5 mm tolerance (noisy perception) is corrected as the block is
+# lowered against its neighbour, as in the MuJoCo world (robot/actions.py _beside)
+OCCUPIED_SLACK = 0.005
 
 
 class KinematicWorld:
@@ -147,6 +150,10 @@ class KinematicWorld:
                         x += math.copysign(over_x, x - ox)
                     else:
                         y += math.copysign(over_y, y - oy)
+        for other, (ox, oy, oz) in self.blocks.items():  # the corrected spot must be clear
+            if other != block and abs(oz - self.z0) < 1e-6:
+                if w - abs(ox - x) > 1e-6 and w - abs(oy - y) > 1e-6:
+                    return f"({x:.3f}, {y:.3f}) is occupied by block {other}"
         self.grippers[holder] = None
         self.blocks[block] = (x, y, self.z0)
         return ""

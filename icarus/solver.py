@@ -125,6 +125,24 @@ class ProblemSolver:
                        "without an executable skill; continuing next cycle"})
         return Outcome()
 
+    def action_failed(self, pi, bi, reason: str, events) -> None:
+        """The same action failed again: give up the binding set of the nearest concept
+        frame for another one chosen afresh (as a failed subgoal would), so the solver stops
+        returning to a spot or block that does not work. Without another binding set (a
+        ground goal) nothing changes: the action is retried up to the agent's limit."""
+        for i in range(len(self.stack) - 1, -1, -1):
+            f = self.stack[i]
+            if f.kind == "concept" and f.binding is not None:
+                nxt = self._next_binding(f, pi, bi)
+                if nxt is None:
+                    return
+                while len(self.stack) > i + 1:
+                    g = self.stack.pop()
+                    events.append({"kind": "popped", "goal": literal_text(g.goal),
+                                   "why": "an action under it failed again"})
+                self._backtrack(f, nxt, f"an action failed again: {reason}", bi, events)
+                return
+
     def _pop_satisfied(self, pi, bi, events) -> None:
         for i, f in enumerate(self.stack):
             if holds(f.goal, bi):
@@ -361,16 +379,19 @@ class ProblemSolver:
         self.stack.append(Frame(lit, parent.depth + 1))
         events.append({"kind": "push", "goal": literal_text(lit), "depth": parent.depth + 1})
 
+    def _backtrack(self, f: Frame, nxt: BindingSet, reason: str, bi, events) -> None:
+        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
+                       "next": nxt.to_json()})
+        self._instantiate(f, nxt, bi, events)
+        f.achieved = []
+        f.pushes = {}
+
     def _fail(self, f: Frame, reason: str, pi, bi, events) -> str:
         assert self.stack and self.stack[-1] is f
         if f.kind == "concept" and f.binding is not None:
             nxt = self._next_binding(f, pi, bi)
             if nxt is not None:
-                events.append({"kind": "backtrack", "goal": literal_text(f.goal),
-                               "reason": reason, "next": nxt.to_json()})
-                self._instantiate(f, nxt, bi, events)
-                f.achieved = []
-                f.pushes = {}
+                self._backtrack(f, nxt, reason, bi, events)
                 return ""
         self.stack.pop()
         self.memo.add(f.goal)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -104,14 +105,18 @@ def test_slip_is_retried(tmp_path, solver):
 
 
 def test_slip_every_time_ends_at_the_retry_limit(tmp_path):
-    """A grasp that slips on every carry: three failures of the same action end the run,
-    a failure that names the retry limit, the action and the last reason."""
+    """A grasp that slips on every carry: after the second failure the solver gives up its
+    binding set for another (b5's spot -> another block), and three failures of one action end
+    the run, naming the retry limit, the action and the last reason."""
     s = kin(tmp_path, "faults=slip", "faults.times=100")
     assert not s["success"] and s["end"] == "failure" and s["end_cause"] == "action-retry-limit"
-    assert s["failure_reason"].startswith(
-        "action failed past its retry limit (3 attempts): (*release b5 0.05 0.1 0.775")
-    assert s["failure_reason"].endswith("b5 slipped from the gripper during the carry")
-    assert len(s["faults_injected"]) == 3 and s["moves"] == 0
+    m = re.fullmatch(r"action failed past its retry limit \(3 attempts\): \(\*release (b\d+) "
+                     r"[-\d. ]+ placetype-table\): \*release: (b\d+) slipped from the gripper "
+                     r"during the carry", s["failure_reason"])
+    assert m and m.group(1) == m.group(2)
+    blocks = {f["block"] for f in s["faults_injected"]}
+    assert "b5" in blocks and len(blocks) >= 2  # backtracked to another block
+    assert len(s["faults_injected"]) >= 4 and s["moves"] == 0
 
 
 # -- noise -------------------------------------------------------------------------------------
@@ -254,3 +259,37 @@ def test_mujoco_slip_is_retried(tmp_path):
     assert s["success"] and s["moves"] == 3 and s["end_cause"] == "goal-achieved"
     _, again = mujoco(tmp_path / "again", "faults=slip", "faults.move=1")
     assert sha(out / "run.mcap") == sha(again / "run.mcap")  # seeded, deterministic physics
+
+
+# -- faults on other layouts and letters --------------------------------------------------
+def _letter_run(letter, seed, fault: FaultConfig, variant):
+    from icarus.agent import Agent, AgentConfig, SolverConfig
+    from icarus.knowledge import parse_goal
+    from icarus.layout import from_mapping
+    from icarus.runner import run_episode
+    from tests.core_helpers import LETTERS, knowledge, letter_goal
+
+    lay = from_mapping({"name": "r", "generator": {
+        "kind": "random", "count": LETTERS[letter] + seed % 4, "seed": seed}}, "r")
+    agent = Agent(knowledge(), parse_goal(letter_goal(letter)),
+                  AgentConfig(SolverConfig(variant, "none", seed)))
+    list(run_episode(agent, FaultyWorld(KinematicWorld(lay), fault), 600))
+    return agent
+
+
+@pytest.mark.parametrize("variant", ["extended", "optimal"])
+@pytest.mark.parametrize("letter,seed", [("t", 3), ("i", 3), ("e", 4), ("h", 4), ("u", 3),
+                                         ("u", 4)])
+def test_noise_on_random_layouts_and_letters(letter, seed, variant):
+    """1 mm noise where a put-down spot next to the letter is a few mm narrower than a block:
+    the release fails, the failed action stays banned while only noise changes, and after a
+    second failure the solver backtracks to another binding set; the letter is completed."""
+    agent = _letter_run(letter, seed, FaultConfig("noise", seed=seed, noise_std=0.001), variant)
+    assert agent.success, agent.failure_reason
+
+
+@pytest.mark.parametrize("variant", ["extended", "optimal"])
+@pytest.mark.parametrize("letter,seed,move", [("t", 1, 2), ("u", 2, 3), ("e", 0, 1), ("f", 5, 3)])
+def test_push_on_random_layouts_and_letters(letter, seed, move, variant):
+    agent = _letter_run(letter, seed, FaultConfig("push", seed=seed, move=move), variant)
+    assert agent.success, agent.failure_reason
