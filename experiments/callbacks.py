@@ -60,16 +60,51 @@ def _jobs(sweep_dir: Path) -> list[str]:
         return sorted(p.parent.name for p in sweep_dir.glob("*/summary.json"))
 
 
+# summary.json path -> (mtime_ns, complete): progress after each job reads only the summaries
+# written since it last looked (re-reading all of them made a 500-job sweep quadratic)
+_COMPLETE: dict[Path, tuple[int, bool]] = {}
+
+
+def _complete(job_dir: Path) -> bool | None:
+    """Whether the job's summary says complete; None without a readable summary."""
+    p = job_dir / "summary.json"
+    try:
+        m = p.stat().st_mtime_ns
+    except OSError:
+        return None
+    hit = _COMPLETE.get(p)
+    if hit is not None and hit[0] == m:
+        return hit[1]
+    s = _summary(job_dir)
+    if s is None:
+        return None
+    _COMPLETE[p] = (m, bool(s.get("complete")))
+    return _COMPLETE[p][1]
+
+
+def _rss_mb() -> float:
+    """Resident memory of this process [MB] (VmRSS; the peak where /proc is missing)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def progress(sweep_dir: Path) -> tuple[int, int, int]:
     """(jobs with a summary, jobs in total, jobs whose summary is incomplete = failed)."""
     jobs = _jobs(sweep_dir)
     done = failed = 0
     for j in jobs:
-        s = _summary(sweep_dir / j)
-        if s is None:
+        c = _complete(sweep_dir / j)
+        if c is None:
             continue
         done += 1
-        failed += 0 if s.get("complete") else 1
+        failed += 0 if c else 1
     return done, len(jobs), failed
 
 
@@ -146,11 +181,18 @@ class SweepSummary(Callback):
     def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
         if str(config.hydra.mode) != "RunMode.MULTIRUN":
             return
+        # The launcher keeps every job's JobReturn until the sweep ends; its copies of the
+        # job's config and Hydra config are what made a long sweep's memory grow (~0.17 MB
+        # per job). The job's resolved config is in its summary.json and run.mcap.
+        for attr in ("cfg", "hydra_cfg"):
+            if hasattr(job_return, attr):
+                setattr(job_return, attr, None)
         sweep_dir = Path(str(config.hydra.sweep.dir))
         if not (sweep_dir / JOBS).is_file():
             return
         done, total, failed = progress(sweep_dir)
-        print(f"progress: {done}/{total} done, {failed} failed", flush=True)
+        print(f"progress: {done}/{total} done, {failed} failed, this process {_rss_mb():.0f} MB "
+              "resident", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(str(config.hydra.sweep.dir))

@@ -99,7 +99,9 @@ def hydra_job(cfg: Any) -> dict | None:
             print(f"job failed: {out}: {exc}", file=sys.stderr)
             return {"complete": False, "failure_reason": str(exc)}
         print_summary(summary, out)
-        return summary
+        # Hydra keeps every job's return value until the sweep ends: the results only (the
+        # resolved config is in the job's summary.json), so a long sweep's memory stays flat
+        return {k: v for k, v in summary.items() if k not in ("config", "files")}
     try:
         summary = pipeline.run(cfg, search_dirs=search, layout_file=layout_file)
     except IcarusError as exc:

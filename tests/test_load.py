@@ -28,3 +28,21 @@ def test_hundred_blocks_inference_solvers_and_episode():
     assert all(e["success"] for e in by.values()), res["episodes"]
     assert by["extended"]["moves"] == 3 and by["optimal"]["moves"] == 3
     assert all(3 <= e["moves"] <= 12 for e in by.values())
+
+
+def test_hydra_multirun_keeps_memory_flat(tmp_path):
+    """A Hydra multirun of 60 kinematic jobs in one process: the sweep callback's progress
+    line reports the process's resident memory, which stays flat from job 15 to job 60 (the
+    launcher's per-job config copies are dropped; they grew ~0.17 MB per job)."""
+    import re
+
+    from tests.exp_helpers import run_cli
+
+    r = run_cli("experiments/run.py", "-m", "sim=kinematic", "layout=random", "recording=off",
+                f"output_root={tmp_path}", "seed=range(0,60)", timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    rss = {int(m.group(1)): float(m.group(2)) for m in re.finditer(
+        r"progress: (\d+)/60 done, 0 failed, this process (\d+) MB resident", r.stdout)}
+    assert sorted(rss) == list(range(1, 61))
+    assert rss[60] - rss[15] < 3.0, rss
+    assert "sweep finished: 60/60 jobs with a summary, 0 failed, 60 run, 0 skipped" in r.stdout
