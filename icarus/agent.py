@@ -210,7 +210,7 @@ class Agent:
             return
         if n == MAX_ACTION_ATTEMPTS - 1:
             self.solver.action_failed(pi, bi, reason, events)
-        ban = key  # the objects, not the noisy coordinates
+        ban = (inst.index, inst.bindings)
         if ban not in self.solver.banned:
             self.solver.banned.add(ban)
             self._failed_in[ban] = _attrs(percepts)

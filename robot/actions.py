@@ -49,7 +49,10 @@ CLEAR = 0.055  # [m] a block lifted this far has its bottom above its neighbours
 LIFT_SPEED = 0.05  # [m/s] of a grasped block while it is still beside its neighbours
 SLOW_ACCEL = 0.25  # [m/s^2] of moves beside neighbours (a jerk swings the block into them)
 RELEASE_GAP = 0.0015  # [m] the block is let go this far above its resting height
-OCCUPIED_SLACK = 0.001  # [m] overlap below this is touching faces, not an occupied target
+# [m] a target overlapping a neighbour by less is moved against it (a target computed from
+# percepts within the default 5 mm tolerance, e.g. noisy ones); more is an occupied target
+OCCUPIED_SLACK = 0.005
+CLEAR_SLACK = 0.001  # [m] overlap below this is touching faces
 STILL = 0.005  # [rad/s] the arm is at rest when it lets go (a moving hand throws the block)
 TOUCH_GAP = 1e-4  # [m] between a neighbour and a target moved out of it
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
@@ -195,13 +198,13 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     if z < layout.block_z() - 1e-3:
         return f"*release: z {z:.3f} m is below the table top"
     w = layout.block_width
-    for other in robot.blocks:
-        ox, oy, oz = robot.block(other)
-        if other != block and abs(oz - z) < w - OCCUPIED_SLACK and abs(ox - x) < w - OCCUPIED_SLACK \
-                and abs(oy - y) < w - OCCUPIED_SLACK:
-            return f"*release: ({x:.3f}, {y:.3f}) is occupied by block {other}"
+    other = _occupant(robot, block, x, y, z, w, OCCUPIED_SLACK)
+    if other is None:
+        x, y = _beside(robot, block, x, y, z, w)
+        other = _occupant(robot, block, x, y, z, w, CLEAR_SLACK)  # the corrected target
+    if other is not None:
+        return f"*release: ({x:.3f}, {y:.3f}) is occupied by block {other}"
     tx, ty = x, y  # the target the placement is checked against
-    x, y = _beside(robot, block, x, y, z, w)
     stand = stand_pose(layout, x, y)
     yaw = jaw_yaw(robot, x, y, stand[2], block)
     top = _carry_height(robot, layout, z, block)
@@ -220,10 +223,21 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     ])
 
 
+def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,
+              slack: float) -> str | None:
+    """A block other than ``block`` overlapping the cell at (x, y, z) by more than ``slack``."""
+    for other in robot.blocks:
+        ox, oy, oz = robot.block(other)
+        if other != block and abs(oz - z) < w - slack and abs(ox - x) < w - slack \
+                and abs(oy - y) < w - slack:
+            return other
+    return None
+
+
 def _beside(robot: Robot, block: str, x: float, y: float, z: float,
             w: float) -> tuple[float, float]:
-    """(x, y) [m] moved out of any neighbour it overlaps by less than OCCUPIED_SLACK (a
-    target computed from rounded percepts), along the axis of least overlap, to TOUCH_GAP
+    """(x, y) [m] moved out of any neighbour it overlaps (by less than OCCUPIED_SLACK: a
+    target computed from rounded or noisy percepts), along the axis of least overlap, to TOUCH_GAP
     from it: a block lowered into a neighbour would shove it aside."""
     for other in robot.blocks:
         ox, oy, oz = (float(v) for v in robot.block(other))
