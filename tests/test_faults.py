@@ -261,6 +261,14 @@ def test_mujoco_slip_is_retried(tmp_path):
     assert sha(out / "run.mcap") == sha(again / "run.mcap")  # seeded, deterministic physics
 
 
+def test_mujoco_noise_1mm_completes_in_three_moves(tmp_path):
+    """MuJoCo with 1 mm noise on perceived block positions: a put-down target computed a
+    millimetre into a neighbour comes to rest against it; the T in 3 moves, no failed action."""
+    s, out = mujoco(tmp_path, "faults=noise", "faults.noise_std=0.001")
+    assert s["success"] and s["moves"] == 3 and s["end_cause"] == "goal-achieved"
+    assert not events(out, "action-failed")
+
+
 # -- faults on other layouts and letters --------------------------------------------------
 def _letter_run(letter, seed, fault: FaultConfig, variant):
     from icarus.agent import Agent, AgentConfig, SolverConfig
