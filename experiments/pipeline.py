@@ -169,8 +169,12 @@ def mujoco_config(spec: RunSpec):
 
 
 def build_world(spec: RunSpec, layout: Layout):
-    world = build_plain_world(spec, layout)
     faults = fault_config(spec)
+    names = [b.name for b in layout.blocks]
+    if faults.kind == "push" and faults.block and faults.block not in names:
+        raise RunError(f"faults.block: no block named {faults.block!r} in layout "
+                       f"{spec.layout_label!r}; expected one of {', '.join(names)}")
+    world = build_plain_world(spec, layout)
     if faults.kind == "none":
         return world
     from icarus.faults import FaultyWorld
@@ -185,6 +189,8 @@ def fault_config(spec: RunSpec):
     f = dict(spec.config.get("faults") or {"kind": "none"})
     if f.get("seed") is None:
         f["seed"] = int(spec.config["seed"])
+    if f.get("block"):
+        f["block"] = str(f["block"]).lower()  # block names fold case, as in layouts
     try:
         return FaultConfig(**{k: v for k, v in f.items() if v is not None})
     except (TypeError, ValueError) as exc:

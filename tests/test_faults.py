@@ -229,6 +229,11 @@ def test_bad_fault_config_is_one_error_line(tmp_path):
         FaultConfig("wobble")
     with pytest.raises(ValueError, match="at_cycle must be 0 .off. or >= 2"):
         FaultConfig("push", at_cycle=1)
+    r = run_cli("experiments/run.py", "sim=kinematic", "faults=push", "faults.block=b99",
+                f"output_root={tmp_path}")
+    assert r.returncode == 1 and "Traceback" not in r.stdout + r.stderr
+    assert "error: faults.block: no block named 'b99' in layout 'partial_L'" in r.stderr
+    assert not any(tmp_path.iterdir())  # nothing recorded
 
 
 # -- MuJoCo ------------------------------------------------------------------------------------
