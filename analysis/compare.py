@@ -42,7 +42,7 @@ REQUIRED = ("layout", "solver", "goal", "seed", "success", "moves", "cycles",
 COLUMNS = ["run", "status", "problem", "source", "layout", "blocks", "solver", "goal", "letter",
            "sim", "seed", "success", "end", "moves", "cycles", "problem_solving_cycles",
            "learned_skill_count", "extra_knowledge", "sim_time", "wall_time", "failure_reason",
-           "layout_key"]
+           "faults", "layout_key"]
 OPTIMAL = "optimal"
 RANDOM = "random"
 SOLVER_ORDER = ["extended", "optimal", "original-name", "original-random", "original"]
@@ -142,8 +142,11 @@ def _row(run: str, s: dict, status: str, problem: str, source: str) -> dict:
     layout = c.get("layout") or {}
     goal = s.get("goal") or c.get("goal")
     key = None
+    faults = _faults(c.get("faults"))
     if c:
         basis = [layout, goal, (c.get("sim") or {}).get("kind"), c.get("tolerance")]
+        if faults != "none":  # a faulted run is compared only with the same faults
+            basis.append(c.get("faults"))
         key = hashlib.sha256(json.dumps(basis, sort_keys=True).encode()).hexdigest()[:12]
     head = str(goal).strip("( ").split(" ")[0] if goal else ""
     wall = s.get("wall_clock") or {}
@@ -157,8 +160,30 @@ def _row(run: str, s: dict, status: str, problem: str, source: str) -> dict:
         "learned_skill_count": s.get("learned_skill_count"),
         "extra_knowledge": _extra_knowledge(c), "sim_time": s.get("sim_time"),
         "wall_time": wall.get("total_s"), "failure_reason": s.get("failure_reason"),
-        "layout_key": key,
+        "faults": faults, "layout_key": key,
     }
+
+
+def _faults(f) -> str:
+    """The run's injected-fault condition in short (``none`` without faults)."""
+    if not isinstance(f, dict) or f.get("kind", "none") == "none":
+        return "none"
+    kind = f["kind"]
+    if kind == "noise":
+        return f"noise {float(f.get('noise_std') or 0) * 1000:g} mm"
+    if kind == "push":
+        at = f.get("at_cycle") or 0
+        where = f"cycle {at}" if at else f"move {f.get('move', 1)}"
+        return f"push {f.get('block') or ''} after {where}".replace("  ", " ")
+    if kind == "slip":
+        return f"slip move {f.get('move', 1)} x{f.get('times', 1)}"
+    return str(kind)
+
+
+def _keys(df: pd.DataFrame) -> list[str]:
+    """Group by layout and solver, and by fault condition when some run has faults."""
+    has = "faults" in df.columns and (df["faults"].fillna("none") != "none").any()
+    return ["layout", "faults", "solver"] if has else ["layout", "solver"]
 
 
 def load_run(run_dir: Path, name: str | None = None, mcap: Path | None = None) -> dict:
@@ -249,7 +274,9 @@ def moves_table(df: pd.DataFrame) -> pd.DataFrame:
     if df.empty:
         return pd.DataFrame()
     d = df.assign(layout=df["layout"].fillna("?"), solver=df["solver"].fillna("?"))
-    keys = ["layout", "solver"]
+    if "faults" in d.columns:
+        d = d.assign(faults=d["faults"].fillna("none"))
+    keys = _keys(d)
     t = d.groupby(keys).agg(runs=("run", "size"),
                             broken=("status", lambda s: int((s != "ok").sum())))
     ok = _good(d)
@@ -269,8 +296,8 @@ def gaps(df: pd.DataFrame) -> pd.DataFrame:
     ok = _good(df)
     opt = ok[(ok["solver"] == OPTIMAL) & ok["success"]].groupby("layout_key")["moves"].min()
     other = ok[(ok["solver"] != OPTIMAL) & ok["layout_key"].isin(opt.index)].copy()
-    cols = ["run", "layout", "blocks", "solver", "seed", "success", "moves", "optimal_moves",
-            "gap"]
+    cols = ["run", "layout", "blocks", "faults", "solver", "seed", "success", "moves",
+            "optimal_moves", "gap"]
     if other.empty:
         return pd.DataFrame(columns=cols)
     other["optimal_moves"] = other["layout_key"].map(opt.to_dict()).astype("Int64")
@@ -283,10 +310,11 @@ def gap_table(pairs: pd.DataFrame) -> pd.DataFrame:
     how many runs matched optimal."""
     if pairs.empty:
         return pd.DataFrame()
-    g = pairs.groupby(["layout", "solver"])
+    keys = _keys(pairs)
+    g = pairs.groupby(keys)
     t = g.agg(compared=("run", "size"), failed=("success", lambda s: int((~s).sum())))
     won = pairs[pairs["success"]]
-    t = t.join(won.groupby(["layout", "solver"])["gap"].agg(
+    t = t.join(won.groupby(keys)["gap"].agg(
         mean_gap="mean", min_gap="min", max_gap="max",
         at_optimal=lambda s: int((s == 0).sum())))
     return _order(t.reset_index())

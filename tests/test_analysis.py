@@ -219,3 +219,23 @@ def test_analysis_only_reads(sweep):
     )
     r = run_cli("-c", code)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_faulted_runs_are_a_condition_of_their_own(tmp_path):
+    """A pushed-block run next to fault-free ones: the tables gain a ``faults`` column, the
+    faulted extended run (4 moves) is not averaged with the fault-free one (3 moves), and it
+    has no optimal partner (none ran with the same fault)."""
+    jobs = [[T, "layout=partial_L", "solver=extended"],
+            [T, "layout=partial_L", "solver=optimal"],
+            [T, "layout=partial_L", "solver=extended", "faults=push", "faults.block=b5"]]
+    results = report.run_jobs(jobs, BASE + [f"output_root={tmp_path / 'runs'}"], n_workers=1)
+    assert not [r for r in results if "error" in r]
+    df = compare.load(tmp_path / "runs")
+    assert set(df["faults"]) == {"none", "push b5 after move 1"}
+    t = compare.moves_table(df)
+    assert list(t.columns[:3]) == ["layout", "faults", "solver"]
+    by = {(r.faults, r.solver): r.mean_moves for r in t.itertuples()}
+    assert by == {("none", "extended"): 3, ("none", "optimal"): 3,
+                  ("push b5 after move 1", "extended"): 4}
+    pairs = compare.gaps(df)
+    assert list(pairs["faults"]) == ["none"] and list(pairs["gap"]) == [0]
