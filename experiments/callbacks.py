@@ -82,7 +82,7 @@ def _complete(job_dir: Path) -> bool | None:
     return _COMPLETE[p][1]
 
 
-def _rss_mb() -> float:
+def rss_mb() -> float:
     """Resident memory of this process [MB] (VmRSS; the peak where /proc is missing)."""
     try:
         for line in Path("/proc/self/status").read_text().splitlines():
@@ -191,7 +191,7 @@ class SweepSummary(Callback):
         if not (sweep_dir / JOBS).is_file():
             return
         done, total, failed = progress(sweep_dir)
-        print(f"progress: {done}/{total} done, {failed} failed, this process {_rss_mb():.0f} MB "
+        print(f"progress: {done}/{total} done, {failed} failed, this process {rss_mb():.0f} MB "
               "resident", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:

@@ -60,7 +60,7 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     keys = ("run_id", "layout", "solver", "sim", "goal", "seed", "success", "moves", "cycles",
             "problem_solving_cycles", "learned_skill_count", "sim_time", "complete", "end",
             "end_cause", "failure_reason", "faults_injected")
-    short = {k: summary.get(k) for k in keys if k in summary or k != "faults_injected"}
+    short = {k: summary.get(k) for k in keys}
     tag = "skipped (already complete)" if summary.get("skipped") else "recorded"
     print(f"{tag}: {out}")
     print(json.dumps(short, indent=2))

@@ -32,17 +32,11 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from experiments.callbacks import rss_mb  # noqa: E402
+
 K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
 T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
 SOLVERS = (("extended", "none"), ("optimal", "none"), ("original", "name"), ("original", "random"))
-
-
-def rss_mb() -> float:
-    """This process's resident set now [MB] (/proc/self/status VmRSS)."""
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    raise RuntimeError("no VmRSS in /proc/self/status")
 
 
 def peak_mb(who: int = resource.RUSAGE_SELF) -> float:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from . import learning
 from .bindings import clause_objects
 from .env import Action, Environment, Status
-from .execute import Executor, Path, ban_key, holds
+from .execute import Executor, Path, holds
 from .infer import Inference
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
@@ -199,7 +199,8 @@ class Agent:
         changes); failing a second time, the solver gives up the binding set it serves for
         another; the same action failing MAX_ACTION_ATTEMPTS times ends the run."""
         inst = self._last_inst
-        key = ban_key(inst)
+        # the skill on the same objects, whatever coordinates (noise) its bindings hold
+        key = (inst.index, tuple((v, x) for v, x in inst.bindings if isinstance(x, str)))
         n = self._failures.get(key, 0) + 1
         self._failures[key] = n
         if n >= MAX_ACTION_ATTEMPTS:

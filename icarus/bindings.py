@@ -116,7 +116,9 @@ def select_extended(
 
     leaves = _connected_matches(subgoals, initial, bi, pi, types)
     for size in sorted({len(sat) for sat, _, _ in leaves}, reverse=True):
-        for sat, b, _ in sorted((x for x in leaves if len(x[0]) == size), key=lambda x: x[2]):
+        group = [x for x in leaves if len(x[0]) == size]
+        group.sort(key=lambda x: _dfs_key(subgoals, initial, bi, x[2]))
+        for sat, b, _ in group:
             found.extend(x for x in accept(b, sat) if x.bindings not in exclude)
             if len(found) >= MAX_RIVALS:
                 break
@@ -132,20 +134,13 @@ def select_extended(
 def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptIndex, types: dict):
     """Every connected set of subgoals (sharing variables) that holds together under one
     binding of its variables (distinct objects of the right type, ``initial`` kept), as
-    ``(satisfied indices, bindings, order key)``. Grown outward from each set's lowest
+    ``(satisfied indices, bindings, subgoal -> fact)``. Grown outward from each set's lowest
     subgoal through subgoals that share a variable with it, so every look-up after the
     first is constrained by a bound variable and disconnected combinations are never
-    built (searching all subsets and filtering is exponential in the letter's size). The
-    key orders matches as a depth-first search over subgoals in clause order, facts before
-    leaving a subgoal out, would meet them."""
+    built (searching all subsets and filtering is exponential in the letter's size)."""
     n = len(subgoals)
     var_sets = [set(g.vars()) for g in subgoals]
     adj = [{j for j in range(n) if j != i and var_sets[i] & var_sets[j]} for i in range(n)]
-
-    def facts_for(k: int, b: dict):
-        lit = subgoals[k]
-        mask = tuple(i for i, a in enumerate(lit.args) if not isinstance(a, Var) or a in b)
-        return bi.lookup(lit.pred, mask, tuple(b.get(lit.args[i], lit.args[i]) for i in mask))
 
     def bind(k: int, fact: tuple, b: dict, used: set) -> list[Var] | None:
         added: list[Var] = []
@@ -167,27 +162,15 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
                 return None
         return added
 
-    def order_key(chosen: dict[int, tuple]) -> tuple:
-        b, key = dict(initial), []
-        for k in range(n):
-            if k in chosen:
-                key.append((0, list(facts_for(k, b)).index(chosen[k])))
-                for a, v in zip(subgoals[k].args, chosen[k], strict=True):
-                    if isinstance(a, Var):
-                        b[a] = v
-            else:
-                key.append((1, 0))
-        return tuple(key)
-
-    out: list[tuple[tuple[int, ...], dict, tuple]] = []
+    out: list[tuple[tuple[int, ...], dict, dict]] = []
 
     def grow(sat: list[int], excluded: set, b: dict, used: set, chosen: dict) -> None:
         frontier = sorted({j for i in sat for j in adj[i]} - set(sat) - excluded)
         if not frontier:
-            out.append((tuple(sorted(sat)), dict(b), order_key(chosen)))
+            out.append((tuple(sorted(sat)), dict(b), dict(chosen)))
             return
         v = frontier[0]
-        for fact in facts_for(v, b):
+        for fact in _facts(subgoals[v], b, bi):
             added = bind(v, fact, b, used)
             if added is None:
                 continue
@@ -204,7 +187,7 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
 
     b0, used0 = dict(initial), set(initial.values())
     for s in range(n):
-        for fact in facts_for(s, b0):
+        for fact in _facts(subgoals[s], b0, bi):
             added = bind(s, fact, b0, used0)
             if added is None:
                 continue
@@ -212,6 +195,27 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
             for x in added:
                 used0.discard(b0.pop(x))
     return out
+
+
+def _facts(lit: Literal, b: dict, bi: BeliefIndex):
+    """The beliefs matching ``lit`` on its constants and bound variables."""
+    mask = tuple(i for i, a in enumerate(lit.args) if not isinstance(a, Var) or a in b)
+    return bi.lookup(lit.pred, mask, tuple(b.get(lit.args[i], lit.args[i]) for i in mask))
+
+
+def _dfs_key(subgoals, initial: dict, bi: BeliefIndex, chosen: dict[int, tuple]) -> tuple:
+    """Orders matches as a depth-first search over the subgoals in clause order (facts in
+    look-up order before leaving a subgoal out) would meet them."""
+    b, key = dict(initial), []
+    for k, lit in enumerate(subgoals):
+        if k in chosen:
+            key.append((0, list(_facts(lit, b, bi)).index(chosen[k])))
+            for a, v in zip(lit.args, chosen[k], strict=True):
+                if isinstance(a, Var):
+                    b[a] = v
+        else:
+            key.append((1, 0))
+    return tuple(key)
 
 
 def bind_placement(

@@ -91,7 +91,7 @@ class Executor:
     ) -> Path | None:
         """An executable path for ``goal``, or None (an impasse); () if it already holds.
 
-        ``banned``: skill instances (index, bindings) not to use, exact or as :func:`ban_key`.
+        ``banned``: skill instances (index, bindings) not to use (their action failed).
         ``protected``: objects no primitive action may act on (its first argument)."""
         if holds(goal, bi):
             return ()
@@ -106,7 +106,7 @@ class Executor:
             for b in self._candidates(i, goal, pi, bi, previous, prev):
                 inst = _instance(i, s, b)
                 key = (inst.index, inst.bindings)
-                if key in on_path or (banned and (key in banned or ban_key(inst) in banned)):
+                if key in banned or key in on_path:
                     continue
                 if s.primitive:
                     if protected and any(
@@ -149,12 +149,6 @@ class Executor:
             Action(a.fn, tuple(located(compile_expr(x, self.tol), a, "action")(b) for x in a.args))
             for a in s.actions
         )
-
-
-def ban_key(inst) -> tuple:
-    """A skill instance without its numeric bindings (coordinates read from percepts): the
-    same skill on the same objects, wherever noise puts them."""
-    return (inst.index, tuple((v, x) for v, x in inst.bindings if isinstance(x, str)))
 
 
 def unify_head(head: Literal, goal: Literal) -> dict[Var, object] | None:
