@@ -197,6 +197,24 @@ def fault_config(spec: RunSpec):
         raise RunError(f"faults: {exc}") from None
 
 
+def check_world_actions(spec: RunSpec, knowledge) -> None:
+    """Every action the knowledge can issue is one the world registers (before it is built;
+    a world that cannot be imported or an unknown kind is left to build_plain_world)."""
+    from icarus.execute import check_actions
+
+    kind = spec.config["sim"]["kind"]
+    try:
+        if kind == "kinematic":
+            from icarus.blocksworld import KinematicWorld as world
+        elif kind == "mujoco":
+            from robot.world import MujocoWorld as world
+        else:
+            return
+    except ImportError:
+        return
+    check_actions(knowledge, world.action_names(), f"sim={kind}")
+
+
 def build_plain_world(spec: RunSpec, layout: Layout):
     kind = spec.config["sim"]["kind"]
     if kind == "kinematic":
@@ -301,6 +319,7 @@ def execute(
                       str(spec.config["goal"]))
     rec_cfg = spec.config["recording"]
     want_mcap = bool(rec_cfg["mcap"]) if record is None else record
+    check_world_actions(spec, agent.knowledge)
     world = build_world(spec, layout)
     t_setup = time.perf_counter() - t0
 

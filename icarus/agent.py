@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from . import learning
 from .bindings import clause_objects
+from .budget import DEFAULT_BUDGET, Budget
 from .env import Action, Environment, Status
 from .execute import Executor, Path, holds
 from .infer import Inference
@@ -77,6 +78,12 @@ class AgentConfig:
     solver: SolverConfig = field(default_factory=SolverConfig)
     tolerance: float = DEFAULT_TOLERANCE  # [m] numeric comparisons in :tests
     learning: bool = True
+    # join rows one cycle's matching (inference and skill matching) may explore; more is an
+    # icarus.budget.InferenceBudgetError naming the concept (see icarus.budget)
+    inference_budget: int = DEFAULT_BUDGET
+
+    def __post_init__(self):
+        Budget(self.inference_budget)  # a positive whole number, or ValueError
 
 
 class Agent:
@@ -84,7 +91,7 @@ class Agent:
         self.knowledge = knowledge
         self.config = config
         self.goal = goal
-        self.inference = Inference(knowledge.concepts, config.tolerance)
+        self.inference = Inference(knowledge.concepts, config.tolerance, config.inference_budget)
         self.executor = Executor(knowledge, config.tolerance)
         self.solver = ProblemSolver(
             self.executor, knowledge.concepts, config.solver.variant,
@@ -114,7 +121,9 @@ class Agent:
         percepts = env.percepts()
         status = env.status()
         pi = PerceptIndex(percepts)
-        bi = self.inference.infer(pi)
+        budget = Budget(self.config.inference_budget)
+        self.executor.budget = budget
+        bi = self.inference.infer(pi, budget)
         self.solver.state = percepts
         events: list[dict] = []
         learned_before = len(self.learned_skills)

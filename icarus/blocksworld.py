@@ -39,9 +39,16 @@ class KinematicWorld:
         self.cycle_time = cycle_time
         self.on_tick: Callable | None = None
         self.actions: dict[str, Callable[[tuple], str]] = {
-            "*grasp": self._grasp,
-            "*release": self._release,
+            name: getattr(self, method) for name, method in self.ACTIONS.items()
         }
+
+    ACTIONS = {"*grasp": "_grasp", "*release": "_release"}  # action name -> method
+
+    @classmethod
+    def action_names(cls) -> tuple[str, ...]:
+        """The actions this world accepts, known without building one (checked against the
+        knowledge before a run: icarus.execute.check_actions)."""
+        return tuple(cls.ACTIONS)
 
     # -- Environment ----------------------------------------------------------------------
 

@@ -88,7 +88,12 @@ class ActionStatus:
 
 @runtime_checkable
 class Environment(Protocol):
-    """What the agent needs of a world. Time advances only in :meth:`advance`."""
+    """What the agent needs of a world. Time advances only in :meth:`advance`.
+
+    Optionally, a world class declares the actions it accepts without being built: a
+    classmethod ``action_names() -> tuple[str, ...]`` (both shipped worlds have one), so
+    :func:`icarus.execute.check_actions` refuses knowledge that issues any other before a run.
+    """
 
     def percepts(self) -> tuple[Percept, ...]:
         """The current percepts, in a stable order."""

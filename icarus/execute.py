@@ -10,10 +10,13 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from .budget import Budget, OverBudget, budget_error
 from .env import Action
+from .errors import KnowledgeError, Pos
 from .interp import compile_expr
 from .match import BeliefIndex, PerceptIndex, located, plan, solve, substitute
 from .terms import Knowledge, Literal, Skill, Var
+from .unparse import literal_text
 
 MAX_BINDINGS = 64  # binding sets tried per skill per goal before giving up on that skill
 
@@ -38,6 +41,7 @@ class Executor:
 
     def __init__(self, knowledge: Knowledge, tol: float):
         self.tol = tol
+        self.budget: Budget | None = None  # the cycle's join budget (set by the agent)
         self.skills: list[Skill] = []
         self.by_pred: dict[str, list[int]] = {}
         self._plans: dict[tuple, tuple] = {}
@@ -70,8 +74,14 @@ class Executor:
         b0 = unify_head(self.skills[i].head, goal)
         if b0 is None:
             return ()
-        steps = self._plan(i, which, frozenset(b0))
-        return solve(steps, pi, bi, b0, self.tol)
+        return self._solve(i, self._plan(i, which, frozenset(b0)), pi, bi, b0)
+
+    def _solve(self, i: int, steps, pi: PerceptIndex, bi: BeliefIndex, b0: dict):
+        try:
+            return solve(steps, pi, bi, b0, self.tol, budget=self.budget)
+        except OverBudget:
+            s = self.skills[i]
+            raise budget_error(f"skill {literal_text(s.head)}", s.pos, self.budget) from None
 
     def percept_matches(self, i: int, goal: Literal, pi: PerceptIndex, bi: BeliefIndex):
         """Bindings under which skill ``i``'s head and percepts match (start ignored)."""
@@ -131,7 +141,7 @@ class Executor:
             if p.index == i and _matches_goal(p.goal, goal):
                 b0 = p.binding_dict()
                 steps = self._plan(i, "requires", frozenset(b0))
-                if next(solve(steps, pi, bi, b0, self.tol), None) is not None:
+                if next(self._solve(i, steps, pi, bi, b0), None) is not None:
                     yield b0
         n = 0
         for b in self.instances(i, goal, pi, bi):
@@ -149,6 +159,24 @@ class Executor:
             Action(a.fn, tuple(located(compile_expr(x, self.tol), a, "action")(b) for x in a.args))
             for a in s.actions
         )
+
+
+def action_uses(knowledge: Knowledge) -> tuple[tuple[str, Pos | None, Skill], ...]:
+    """Every action the knowledge can issue: (name, where the skill uses it, the skill), in
+    file order. Learned skills only reuse these (icarus.learning), so this is all of them."""
+    return tuple((a.fn, a.pos or s.pos, s) for s in knowledge.skills for a in s.actions)
+
+
+def check_actions(knowledge: Knowledge, registered, world: str = "the world") -> None:
+    """Raise :class:`KnowledgeError` at the first action ``registered`` (the world's action
+    names, e.g. ``KinematicWorld.action_names()``) lacks: its name, file:line:col, the
+    registered names. Call before the world is built."""
+    known = {str(n).lower() for n in registered}
+    for name, pos, s in action_uses(knowledge):
+        if name.lower() not in known:
+            raise KnowledgeError(
+                f"unknown action {name!r} in skill {literal_text(s.head)}: {world} registers "
+                f"only {', '.join(sorted(known)) or 'no actions'}", pos)
 
 
 def unify_head(head: Literal, goal: Literal) -> dict[Var, object] | None:

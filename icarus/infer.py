@@ -3,32 +3,44 @@
 Concepts are stratified by their dependencies (Tarjan's SCCs); a loop through negation is
 a :class:`KnowledgeError` at load time. Recursive concepts (positive loops) iterate to a
 fixpoint, which terminates because heads only carry values found in the percepts.
+
+Work is bounded: every cycle has a :class:`~icarus.budget.Budget` of join rows (the
+``inference_budget``); running out is an :class:`InferenceBudgetError` naming the concept.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
+from .budget import DEFAULT_BUDGET, Budget, OverBudget, budget_error
 from .env import Percept
 from .errors import KnowledgeError
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, plan, run
 from .terms import Concept, Var
+from .unparse import literal_text
 
 
 class Inference:
-    """Compiled inference for one set of concepts (plans built once, reused every cycle)."""
+    """Compiled inference for one set of concepts (plans built once, reused every cycle).
+    ``budget``: join rows one :meth:`infer` may explore (see :class:`~icarus.budget.Budget`)."""
 
-    def __init__(self, concepts: Sequence[Concept], tol: float = DEFAULT_TOLERANCE):
+    def __init__(self, concepts: Sequence[Concept], tol: float = DEFAULT_TOLERANCE,
+                 budget: int = DEFAULT_BUDGET):
         self.concepts = tuple(concepts)
         self.tol = tol
+        self.budget = Budget(budget).limit  # checked here, at construction
         self.strata = _stratify(self.concepts)
         self._plans = {
             id(c): plan(c.percepts, c.relations, c.tests, frozenset(), tol) for c in self.concepts
         }
 
-    def infer(self, percepts: Sequence[Percept] | PerceptIndex) -> BeliefIndex:
+    def infer(self, percepts: Sequence[Percept] | PerceptIndex,
+              budget: Budget | None = None) -> BeliefIndex:
+        """Every belief that holds. ``budget``: the cycle's (shared with skill matching);
+        by default a fresh one of ``self.budget`` rows."""
         pi = percepts if isinstance(percepts, PerceptIndex) else PerceptIndex(percepts)
+        budget = Budget(self.budget) if budget is None else budget
         bi = BeliefIndex()
         for stratum, recursive in self.strata:
             while True:
@@ -42,7 +54,13 @@ class Inference:
                         return tuple(env[s] if v else s for v, s in spec)
 
                     pred = c.head.pred
-                    for args in run(pl, pi, bi, None, emit):
+                    try:
+                        found = run(pl, pi, bi, None, emit, None, budget)
+                    except OverBudget:
+                        n = sum(len(f) for f in bi.facts.values())
+                        raise budget_error(f"concept {literal_text(c.head)}", c.pos, budget,
+                                           n) from None
+                    for args in found:
                         new |= bi.add(pred, args)
                 if not (recursive and new):
                     break

@@ -12,6 +12,7 @@ from __future__ import annotations
 from bisect import bisect_left, bisect_right
 from collections.abc import Iterator, Mapping, Sequence
 
+from .budget import SOLUTION_COST, Budget, OverBudget
 from .env import Percept
 from .errors import EvalError
 from .interp import DEFAULT_TOLERANCE, UNBOUND, compile_expr
@@ -19,8 +20,6 @@ from .terms import Call, Expr, Literal, PerceptPattern, Var
 
 Bindings = dict[Var, object]
 INF = float("inf")
-
-
 class PerceptIndex:
     """The perceptual buffer of one cycle, indexed by type, name and sorted attributes."""
 
@@ -314,6 +313,10 @@ class _Stop(Exception):
     pass
 
 
+class _Over(Exception):
+    pass
+
+
 def run(
     pl: Plan,
     pi: PerceptIndex,
@@ -321,9 +324,11 @@ def run(
     bindings: Mapping[Var, object] | None = None,
     emit=None,
     limit: int | None = None,
+    budget: Budget | None = None,
 ) -> list:
     """Every solution of the plan, in a stable order: ``emit(env)`` of each (default: a
-    dict Var -> value of the bound variables), at most ``limit`` of them."""
+    dict Var -> value of the bound variables), at most ``limit`` of them. Rows tried and
+    solutions are charged to ``budget``: :class:`OverBudget` when it runs out."""
     env = [UNB] * len(pl.slots)
     for v, x in (bindings or {}).items():
         if v in pl.slots:
@@ -337,9 +342,15 @@ def run(
             return {names[i]: x for i, x in enumerate(e) if x is not UNB}
     used: set[int] = set()
     percepts, attrs_of, by_name, by_type = pi.percepts, pi.attrs, pi.by_name, pi.by_type
+    cap = INF if budget is None else budget.limit - budget.spent
+    spent = 0
 
     def step(k: int) -> None:
+        nonlocal spent
         if k == n:
+            spent += SOLUTION_COST
+            if spent > cap:
+                raise _Over
             out.append(emit(env))
             if limit is not None and len(out) >= limit:
                 raise _Stop
@@ -364,7 +375,11 @@ def run(
         if kind == "lit":
             _, pred, mask, keyspec, specs, arity = st
             key = tuple(env[s] if isvar else s for isvar, s in keyspec)
-            for fact in bi.lookup(pred, mask, key):
+            facts = bi.lookup(pred, mask, key)
+            spent += len(facts)
+            if spent > cap:
+                raise _Over
+            for fact in facts:
                 if len(fact) != arity:
                     continue
                 bound = []
@@ -388,11 +403,12 @@ def run(
         if nmode == _CONST or nmode == _BOUND:
             name = ns if nmode == _CONST else env[ns]
             i = by_name.get((ptype, name))
-            cands = () if i is None else (i,)
-        elif ranges:
-            cands = _range_candidates(pi, ptype, ranges, env)
+            cands = () if i is None else (i,)  # at most one row per row before: not charged
         else:
-            cands = by_type.get(ptype, ())
+            cands = _range_candidates(pi, ptype, ranges, env) if ranges else by_type.get(ptype, ())
+            spent += len(cands)
+            if spent > cap:
+                raise _Over
         for i in cands:
             if i in used:
                 continue
@@ -428,6 +444,11 @@ def run(
         step(0)
     except _Stop:
         pass
+    except _Over:
+        raise OverBudget(f"join budget of {budget.limit} rows per cycle exhausted") from None
+    finally:
+        if budget is not None:
+            budget.spent += spent
     return out
 
 
@@ -473,9 +494,10 @@ def solve(
     bindings: Mapping[Var, object] | None = None,
     tol: float = DEFAULT_TOLERANCE,
     limit: int | None = None,
+    budget: Budget | None = None,
 ) -> Iterator[Bindings]:
     """Every binding set satisfying the planned conditions, in a stable order."""
-    return iter(run(pl, percepts, beliefs, bindings, None, limit))
+    return iter(run(pl, percepts, beliefs, bindings, None, limit, budget))
 
 
 def substitute(lit: Literal, b: Mapping[Var, object]) -> Literal:

@@ -71,6 +71,12 @@ class MujocoWorld:
         self.data.time = 0.0
         self._state_size = mujoco.mj_stateSize(self.model, STATE)
 
+    @classmethod
+    def action_names(cls) -> tuple[str, ...]:
+        """The actions this world accepts (robot.actions.REGISTRY), known without building
+        one (checked against the knowledge before a run: icarus.execute.check_actions)."""
+        return tuple(actions.REGISTRY)
+
     # -- Environment -----------------------------------------------------------------------
     @property
     def sim_time(self) -> float:

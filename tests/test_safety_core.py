@@ -1,0 +1,168 @@
+"""Safety of the cognitive core (issue 11): bounded inference, actions checked before a world
+is built, one definition of "on the table", MuJoCo kept inside the output folder."""
+
+from __future__ import annotations
+
+import signal
+from contextlib import contextmanager
+
+import pytest
+
+from icarus.agent import Agent, AgentConfig
+from icarus.blocksworld import KinematicWorld
+from icarus.budget import DEFAULT_BUDGET, Budget, InferenceBudgetError
+from icarus.env import Percept
+from icarus.errors import KnowledgeError
+from icarus.execute import action_uses, check_actions
+from icarus.infer import Inference
+from icarus.knowledge import load_knowledge, load_text, parse_goal
+from icarus.match import PerceptIndex
+from icarus.parser import parse_knowledge
+from tests.core_helpers import DEFAULT, T_GOAL, blocks, knowledge
+
+
+@contextmanager
+def deadline(seconds: int):
+    """Fail (instead of hanging) if the block takes longer than ``seconds``."""
+    def fire(signum, frame):
+        raise AssertionError(f"still running after {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, fire)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def grid(n: int, gap: float = 0.05) -> list[Percept]:
+    """``n`` blocks on a square grid (touching at gap 0.05), gripper, a large table, reach."""
+    side = int(n ** 0.5) + 1
+    out = [Percept("block", f"b{i + 1}", (("x", round((i % side) * gap, 4)),
+                                          ("y", round((i // side) * gap, 4)), ("z", 0.775),
+                                          ("width", 0.05), ("shape", "cube")))
+           for i in range(n)]
+    big = (("xmin", -10.0), ("xmax", 10.0), ("ymin", -10.0), ("ymax", 10.0))
+    return out + [Percept("gripper", "g-right", (("status", "empty"),)),
+                  Percept("table", "t1", big + (("height", 0.75),)),
+                  Percept("robot", "mahru", tuple((f"reach-{k}", v) for k, v in big))]
+
+
+SIX = """(create-concepts
+  ((six ?a ?b ?c ?d ?e ?f)
+   :percepts ((block ?a) (block ?b) (block ?c) (block ?d) (block ?e) (block ?f))))"""
+
+
+# -- 1. bounded inference ----------------------------------------------------------------------
+def test_six_free_patterns_on_100_blocks_end_with_a_budget_error():
+    """Six unconstrained block patterns on 100 blocks (1e12 rows): the default budget ends
+    cycle 1 within seconds, with an error naming the concept, where it is, the budget and
+    how to raise it."""
+    inf = Inference(load_text(SIX, "six.lisp").concepts)
+    with deadline(60), pytest.raises(InferenceBudgetError) as e:
+        inf.infer(grid(100))
+    msg = str(e.value)
+    assert msg.startswith("six.lisp:2:3: ") and "concept (six ?a ?b ?c ?d ?e ?f)" in msg, msg
+    assert f"more than {DEFAULT_BUDGET} join rows" in msg and "inference_budget" in msg, msg
+
+
+@pytest.mark.parametrize("limit", [1000, 54321])
+def test_budget_is_counted_not_timed(limit):
+    """Running out is deterministic: the same budget stops at the same point, every time."""
+    inf = Inference(load_text(SIX, "six.lisp").concepts, budget=limit)
+    spent, msgs = set(), set()
+    for _ in range(3):
+        b = Budget(limit)
+        with pytest.raises(InferenceBudgetError) as e:
+            inf.infer(PerceptIndex(grid(20)), b)
+        spent.add(b.spent)
+        msgs.add(str(e.value))
+    assert len(spent) == 1 and len(msgs) == 1 and f"more than {limit} join rows" in msgs.pop()
+    assert limit < spent.pop() <= limit + 20 * 10  # stops at the first step past the limit
+
+
+def test_agent_run_ends_with_the_budget_error():
+    """Through the agent (AgentConfig.inference_budget): step 1 raises, naming the concept."""
+    k = knowledge().merge(load_text(SIX, "six.lisp"))
+    world = KinematicWorld(blocks(*[(-0.5 + 0.1 * (i % 10), -0.2 + 0.1 * (i // 10))
+                                    for i in range(30)]))
+    agent = Agent(k, parse_goal(T_GOAL), AgentConfig(inference_budget=100_000))
+    with pytest.raises(InferenceBudgetError, match=r"concept \(six .*more than 100000"):
+        agent.step(world)
+    with pytest.raises(ValueError, match="inference_budget must be a positive whole number"):
+        AgentConfig(inference_budget=0)
+
+
+def test_skill_matching_shares_the_budget():
+    """A skill whose percepts join freely runs out too, and the error names the skill."""
+    k = knowledge().merge(load_text("""(create-concepts
+      ((done ?g) :percepts ((gripper ?g status done))))
+    (create-skills
+      ((done ?g) :percepts ((gripper ?g) (block ?a) (block ?b) (block ?c) (block ?d))
+       :actions ((*grasp ?a ?g cube))))""", "skill.lisp"))
+    world = KinematicWorld(blocks(*[(-0.5 + 0.1 * (i % 10), -0.2 + 0.1 * (i // 10))
+                                    for i in range(30)]))
+    agent = Agent(k, parse_goal("(done g-right)"), AgentConfig(inference_budget=200_000))
+    with pytest.raises(InferenceBudgetError, match=r"skill.lisp:4:7: .*skill \(done \?g\)"):
+        agent.step(world)
+
+
+@pytest.mark.parametrize("n", [100, 1000])
+def test_shipped_knowledge_stays_far_below_the_default(n):
+    """The shipped knowledge on n touching blocks (the most relations) spends under 1/20 of
+    the default budget in a cycle."""
+    inf = Inference(knowledge().concepts)
+    b = Budget()
+    inf.infer(PerceptIndex(grid(n)), b)
+    assert 0 < b.spent * 20 < DEFAULT_BUDGET, b.spent
+
+
+# -- 2. actions checked before the world is built ----------------------------------------------
+FLY = """(create-skills
+  ((holding ?g ?b) :percepts ((gripper ?g) (block ?b))
+   :actions ((*grasp ?b ?g cube))))
+(create-skills
+  ((hand-empty ?g) :percepts ((gripper ?g) (block ?b))
+   :actions ((*fly ?b))))"""
+
+
+def test_action_uses_lists_names_and_places():
+    k = parse_knowledge(FLY, "fly.lisp")
+    assert [(n, str(p)) for n, p, _ in action_uses(k)] == [("*grasp", "fly.lisp:3:14"),
+                                                          ("*fly", "fly.lisp:6:14")]
+
+
+@pytest.mark.parametrize("world", ["kinematic", "mujoco"])
+def test_unknown_action_names_the_action_the_place_and_the_registry(world):
+    if world == "kinematic":
+        names = KinematicWorld.action_names()
+    else:
+        names = pytest.importorskip("robot.world").MujocoWorld.action_names()
+    assert set(names) == {"*grasp", "*release"}
+    check_actions(knowledge(), names)  # the shipped knowledge: all known
+    with pytest.raises(KnowledgeError) as e:
+        check_actions(parse_knowledge(FLY, "fly.lisp"), names, f"sim={world}")
+    assert str(e.value) == ("fly.lisp:6:14: unknown action '*fly' in skill (hand-empty ?g): "
+                            f"sim={world} registers only *grasp, *release")
+
+
+def test_unknown_action_refused_before_the_world_is_built(tmp_path, monkeypatch):
+    """In a run: the error comes before any world is built and nothing is written."""
+    from experiments import pipeline
+    from tests.exp_helpers import compose_cfg
+
+    extra = tmp_path / "fly.lisp"
+    extra.write_text(FLY)
+    files = [str(p) for p in DEFAULT] + [str(extra)]
+    built = []
+    monkeypatch.setattr(pipeline, "build_world", lambda *a: built.append(a))
+    for sim in ("kinematic", "mujoco"):
+        out = tmp_path / f"rec-{sim}"
+        cfg = compose_cfg([f"sim={sim}", f"output_root={out}",
+                           f"knowledge.files=[{','.join(files)}]"])
+        with pytest.raises(KnowledgeError, match=rf"{extra}:6:14: unknown action '\*fly'"):
+            pipeline.run(cfg)
+        assert not out.exists() or not any(out.rglob("*"))
+    assert built == []
+    load_knowledge(files)  # the knowledge itself loads: only the world lacks the action
