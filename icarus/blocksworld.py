@@ -3,7 +3,8 @@
 Implements :class:`icarus.env.Environment` with the percept vocabulary of the MuJoCo
 world (see :mod:`icarus.env`). ``*grasp`` lifts a block off the table into the gripper;
 ``*release`` puts the held block down with its centre at (x, y) on the table top. A put-down
-off the table, out of reach, or onto another block fails with a reason.
+off the table, out of reach (as :func:`icarus.layout.off_table` and ``out_of_reach`` define
+them), or onto another block fails with a reason.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from collections.abc import Callable
 
 from .env import Action, ActionStatus, Percept, Status
 from .errors import ActionError
-from .layout import Layout, validate
+from .layout import REST_SLACK, TABLE_SLACK, Layout, off_table, out_of_reach, validate
 
 CARRY_HEIGHT = 0.20  # [m] above the table top, where a held block is
 CYCLE_TIME = 0.1  # [s] of simulated time per cognitive cycle
@@ -122,8 +123,9 @@ class KinematicWorld:
         x, y, z = self.blocks[block]
         if abs(z - self.z0) > 1e-6:
             return f"block {block} is not on the table"
-        if not self._reachable(x, y):
-            return f"block {block} at ({x:.3f}, {y:.3f}) is out of reach"
+        why = self._unplaceable(x, y, TABLE_SLACK + REST_SLACK)  # a block at rest: see REST_SLACK
+        if why:
+            return f"block {block} at {why}"
         self.grippers[gripper] = block
         self.blocks[block] = (x, y, self.z0 + CARRY_HEIGHT)
         return ""
@@ -137,13 +139,10 @@ class KinematicWorld:
             return f"block {block!r} is not held"
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (x, y)):
             return f"*release position must be numbers, got ({x!r}, {y!r})"
-        t, w = self.layout.table, self.w
-        if not (t.xmin + w / 2 - 1e-9 <= x <= t.xmax - w / 2 + 1e-9) or not (
-            t.ymin + w / 2 - 1e-9 <= y <= t.ymax - w / 2 + 1e-9
-        ):
-            return f"({x:.3f}, {y:.3f}) is off the table"
-        if not self._reachable(x, y):
-            return f"({x:.3f}, {y:.3f}) is out of reach"
+        w = self.w
+        why = self._unplaceable(x, y)
+        if why:
+            return why
         x, y = float(x), float(y)
         for other, (ox, oy, oz) in self.blocks.items():
             if other != block and abs(oz - self.z0) < 1e-6:
@@ -161,10 +160,15 @@ class KinematicWorld:
             if other != block and abs(oz - self.z0) < 1e-6:
                 if w - abs(ox - x) > 1e-6 and w - abs(oy - y) > 1e-6:
                     return f"({x:.3f}, {y:.3f}) is occupied by block {other}"
+        why = self._unplaceable(x, y)  # ... and still on the table, in reach
+        if why:
+            return why
         self.grippers[holder] = None
         self.blocks[block] = (x, y, self.z0)
         return ""
 
-    def _reachable(self, x: float, y: float) -> bool:
-        r = self.layout.reach
-        return r.xmin - 1e-9 <= x <= r.xmax + 1e-9 and r.ymin - 1e-9 <= y <= r.ymax + 1e-9
+    def _unplaceable(self, x: float, y: float, slack: float = TABLE_SLACK) -> str:
+        """Why a block centre at (x, y) is not on the table in reach (icarus.layout), or ''."""
+        why = off_table(self.layout.table, self.w, x, y, slack) or out_of_reach(
+            self.layout.reach, x, y, slack)
+        return f"({x:.3f}, {y:.3f}) is {why}" if why else ""

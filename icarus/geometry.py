@@ -3,8 +3,9 @@
 A letter concept is built from spatial relations; each fixes the offset between two of its
 variables (``next-on-x-axis ?a ?b``: ``a`` one width to +x of ``b``). A *placement* puts
 every variable's cell at a point of the table. It is feasible when every cell is on the
-table and within the robot's reach and no block covers part of a cell without sitting in
-it (a block sitting in a cell, within the tolerance, is *in place*).
+table and within the robot's reach (as the worlds' put-downs define them) and no block
+covers part of a cell without sitting in it (a block sitting in a cell, within the
+tolerance, is *in place*).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from .layout import Reach, Table, off_table, out_of_reach
 from .match import PerceptIndex
 from .terms import Concept, Var
 
@@ -70,8 +72,11 @@ class Scene:
             self.pos[pi.percepts[i].name] = (float(a["x"]), float(a["y"]))
             w = float(a.get("width", w))
         self.w = w
-        self.table = _first(pi, "table")
-        self.robot = _first(pi, "robot")
+        t, r = _first(pi, "table"), _first(pi, "robot")
+        keys = ("xmin", "xmax", "ymin", "ymax")
+        self.table = Table(*(float(t[k]) for k in keys)) if t is not None else None
+        self.reach = (Reach(*(float(r[f"reach-{k}"]) for k in keys))
+                      if r is not None and "reach-xmin" in r else None)
         self.grid: dict[tuple[int, int], list[str]] = {}
         for n, (x, y) in sorted(self.pos.items()):
             self.grid.setdefault((round(x / w), round(y / w)), []).append(n)
@@ -83,18 +88,11 @@ class Scene:
                 yield from self.grid.get((gx + i, gy + j), ())
 
     def inside(self, x: float, y: float) -> bool:
-        w, tol, t, r = self.w, self.tol, self.table, self.robot
-        if t is not None:
-            if not (t["xmin"] + w / 2 - tol <= x <= t["xmax"] - w / 2 + tol):
-                return False
-            if not (t["ymin"] + w / 2 - tol <= y <= t["ymax"] - w / 2 + tol):
-                return False
-        if r is not None and "reach-xmin" in r:
-            if not (r["reach-xmin"] - tol <= x <= r["reach-xmax"] + tol):
-                return False
-            if not (r["reach-ymin"] - tol <= y <= r["reach-ymax"] + tol):
-                return False
-        return True
+        """A block can be put down at (x, y): on the table, in reach, as both worlds'
+        put-downs decide (icarus.layout.off_table, out_of_reach)."""
+        if self.table is not None and off_table(self.table, self.w, x, y):
+            return False
+        return self.reach is None or not out_of_reach(self.reach, x, y)
 
     def evaluate(
         self, cells: Mapping[Var, tuple[int, int]], ox: float, oy: float,

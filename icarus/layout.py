@@ -55,6 +55,37 @@ class Layout:
 
 _NAME = re.compile(r"[a-z][a-z0-9_-]*")
 
+# -- where a block may be: the one definition every part uses --------------------------------
+# [m] a block centre may lie this far beyond the table top inset by half a block (the block
+# overhangs the edge by at most this; its centre stays over the top). The layout validator,
+# both worlds' put-downs and the solvers' placements use it, so what a solver plans can be put
+# down; it equals the default test tolerance, so the knowledge's spot tests agree with it.
+TABLE_SLACK = 0.005
+# [m] further, for a block already resting on the table to count as on it (a grasp): a
+# put-down may leave a block up to 3 mm from its target (robot.actions.PLACE_TOL) and contact
+# may nudge it, so a block that was accepted or put down can always be picked up again
+REST_SLACK = 0.005
+EPS = 1e-9  # [m] rounding
+
+
+def off_table(table, width: float, x: float, y: float, slack: float = TABLE_SLACK) -> str:
+    """``""`` if a block of ``width`` with its centre at (x, y) is on ``table`` (anything with
+    ``xmin xmax ymin ymax``), else why not: the ranges its centre must lie in."""
+    h, e = width / 2, slack + EPS
+    if table.xmin + h - e <= x <= table.xmax - h + e and table.ymin + h - e <= y <= table.ymax - h + e:
+        return ""
+    return (f"off the table (centres must lie in x [{table.xmin + h - slack:.6g}, "
+            f"{table.xmax - h + slack:.6g}], y [{table.ymin + h - slack:.6g}, "
+            f"{table.ymax - h + slack:.6g}])")
+
+
+def out_of_reach(reach, x: float, y: float, slack: float = TABLE_SLACK) -> str:
+    """``""`` if (x, y) is within ``reach`` (anything with ``xmin xmax ymin ymax``), else why."""
+    e = slack + EPS
+    if reach.xmin - e <= x <= reach.xmax + e and reach.ymin - e <= y <= reach.ymax + e:
+        return ""
+    return f"out of reach (x [{reach.xmin}, {reach.xmax}], y [{reach.ymin}, {reach.ymax}])"
+
 
 def validate(layout: Layout, source: str = "layout") -> Layout:
     """Raise :class:`LayoutError` naming the block if one is off the table or overlaps."""
@@ -76,14 +107,9 @@ def validate(layout: Layout, source: str = "layout") -> Layout:
         for v, what in ((b.x, "x"), (b.y, "y")):
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
                 raise LayoutError(f"{source}: block {b.name}: {what} must be a number, got {v!r}")
-        if not (t.xmin + w / 2 - 1e-9 <= b.x <= t.xmax - w / 2 + 1e-9) or not (
-            t.ymin + w / 2 - 1e-9 <= b.y <= t.ymax - w / 2 + 1e-9
-        ):
-            raise LayoutError(
-                f"{source}: block {b.name} at ({b.x}, {b.y}) is off the table "
-                f"(centres must lie in x [{t.xmin + w / 2:.6g}, {t.xmax - w / 2:.6g}], "
-                f"y [{t.ymin + w / 2:.6g}, {t.ymax - w / 2:.6g}])"
-            )
+        why = off_table(t, w, b.x, b.y)
+        if why:
+            raise LayoutError(f"{source}: block {b.name} at ({b.x}, {b.y}) is {why}")
         for o in seen.values():
             if abs(o.x - b.x) < w - 1e-6 and abs(o.y - b.y) < w - 1e-6:
                 raise LayoutError(

@@ -18,7 +18,7 @@ from collections.abc import Callable
 
 from icarus.env import Status, Value
 from icarus.errors import ActionError
-from icarus.layout import Layout
+from icarus.layout import REST_SLACK, TABLE_SLACK, Layout, off_table, out_of_reach
 
 from .control import Robot
 from .primitives import (
@@ -115,15 +115,11 @@ def _number(v: Value) -> float | None:
     return float(v)
 
 
-def _reachable(layout: Layout, x: float, y: float) -> str:
-    r, t, h = layout.reach, layout.table, layout.block_width / 2
-    e = 1e-6
-    if not (r.xmin - e <= x <= r.xmax + e and r.ymin - e <= y <= r.ymax + e):
-        return (f"({x:.3f}, {y:.3f}) is out of reach "
-                f"(x [{r.xmin}, {r.xmax}], y [{r.ymin}, {r.ymax}])")
-    if not (t.xmin + h - e <= x <= t.xmax - h + e and t.ymin + h - e <= y <= t.ymax - h + e):
-        return f"({x:.3f}, {y:.3f}) is off the table"
-    return ""
+def _reachable(layout: Layout, x: float, y: float, slack: float = TABLE_SLACK) -> str:
+    """Why a block centre at (x, y) is not in reach on the table (icarus.layout), or ''."""
+    why = out_of_reach(layout.reach, x, y, slack) or off_table(
+        layout.table, layout.block_width, x, y, slack)
+    return f"({x:.3f}, {y:.3f}) is {why}" if why else ""
 
 
 def _lift_first(robot: Robot, height: float) -> Callable[[], Primitive]:
@@ -159,7 +155,7 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
     x, y, z = (float(v) for v in robot.block(block))
     if abs(z - layout.block_z()) > 0.005:
         return f"*grasp: {block} is not on the table (z {z:.3f} m)"
-    why = _reachable(layout, x, y)
+    why = _reachable(layout, x, y, TABLE_SLACK + REST_SLACK)  # a block at rest: see REST_SLACK
     if why:
         return f"*grasp: {block} at {why}"
     stand = stand_pose(layout, x, y)
@@ -204,6 +200,9 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         other = _occupant(robot, block, x, y, z, w, CLEAR_SLACK)  # the corrected target
     if other is not None:
         return f"*release: ({x:.3f}, {y:.3f}) is occupied by block {other}"
+    why = _reachable(layout, x, y)  # the corrected target too
+    if why:
+        return f"*release: target {why}"
     tx, ty = x, y  # the target the placement is checked against
     stand = stand_pose(layout, x, y)
     yaw = jaw_yaw(robot, x, y, stand[2], block)

@@ -166,3 +166,97 @@ def test_unknown_action_refused_before_the_world_is_built(tmp_path, monkeypatch)
         assert not out.exists() or not any(out.rglob("*"))
     assert built == []
     load_knowledge(files)  # the knowledge itself loads: only the world lacks the action
+
+
+# -- 3. one definition of "on the table" -------------------------------------------------------
+def _edge_points():
+    """Block centres around the +x edge, the (+x, +y) and (-x, -y) corners: offsets [m] from
+    the table top inset by half a block, inside, on and beyond both slacks."""
+    from icarus.layout import REST_SLACK, TABLE_SLACK
+
+    ds = [-0.001, 0.0, TABLE_SLACK / 2, TABLE_SLACK, TABLE_SLACK + 1e-4,
+          TABLE_SLACK + REST_SLACK / 2, TABLE_SLACK + REST_SLACK, TABLE_SLACK + REST_SLACK + 1e-4]
+    for d in ds:
+        yield 0.575 + d, 0.0
+        yield 0.575 + d, 0.275 + d
+        yield -0.575 - d, -0.275 - d
+
+
+def _kin_try(x, y):
+    """(grasp at (x, y) ok, put-down at (x, y) ok) in the kinematic world."""
+    from icarus.env import Action
+    from icarus.layout import BlockSpec, Layout
+
+    world = KinematicWorld(Layout("edge", (BlockSpec("b1", 0.0, 0.0),)))
+    world.displace_block("b1", x, y)
+    world.start(Action("*grasp", ("b1", "g-right", "cube")))
+    grasp_ok = world.status().status.value == "succeeded"
+    world.displace_block("b1", 0.0, 0.0)
+    world.start(Action("*grasp", ("b1", "g-right", "cube")))
+    world.start(Action("*release", ("b1", x, y, 0.775, "table")))
+    return grasp_ok, world.status().status.value == "succeeded"
+
+
+def test_validator_put_down_solver_and_grasp_agree_kinematic():
+    """Kinematic world: what the validator accepts, the solver's placement test accepts and
+    the put-down accepts are the same points; each can be grasped, and so can a block that
+    came to rest up to REST_SLACK beyond; the agent's tolerance does not widen the solver's."""
+    from icarus.errors import LayoutError
+    from icarus.geometry import Scene
+    from icarus.layout import REST_SLACK, TABLE_SLACK, BlockSpec, Layout, validate
+
+    pi = PerceptIndex(KinematicWorld(Layout("e", (BlockSpec("b1", 0.0, 0.0),))).percepts())
+    for x, y in _edge_points():
+        try:
+            validate(Layout("one", (BlockSpec("b1", x, y),)))
+            accepted = True
+        except LayoutError as exc:
+            accepted = False
+            assert "off the table" in str(exc)
+        grasp_ok, put_ok = _kin_try(x, y)
+        for tol in (0.001, 0.005, 0.02):
+            assert Scene(pi, tol).inside(x, y) == accepted, (x, y, tol)
+        assert put_ok == accepted, (x, y)
+        beyond = abs(abs(x) - 0.575) - 1e-9
+        assert grasp_ok == (beyond <= TABLE_SLACK + REST_SLACK), (x, y)
+        assert accepted == (beyond <= TABLE_SLACK), (x, y)
+
+
+@pytest.mark.slow
+def test_mujoco_checks_agree_and_edge_blocks_are_grasped():
+    """MuJoCo: its grasp and put-down checks accept exactly what the kinematic world does (a
+    block nudged 0.2 mm past the edge by contact used to be "off the table" at grasp); and,
+    physically, a corner block is grasped, put down at the far corner 5 mm past the inset
+    edge (which the validator accepts) and grasped again."""
+    mj = pytest.importorskip("robot.world")
+    from icarus.env import Action, Status
+    from icarus.layout import BlockSpec, Layout
+    from robot import actions
+
+    world = mj.MujocoWorld(Layout("edge", (BlockSpec("b1", -0.575, 0.275),
+                                           BlockSpec("b2", 0.0, 0.0))))
+    robot, lay = world.robot, world.layout
+    for x, y in _edge_points():
+        grasp_ok, put_ok = _kin_try(x, y)
+        world.displace_block("b2", x, y)
+        made = actions.grasp(robot, lay, ("b2", "g-right", "cube"))
+        assert (not isinstance(made, str)) == grasp_ok, (x, y, made)
+        robot.held = lambda: "b2"  # a put-down's checks, as if b2 were held
+        made = actions.release(robot, lay, ("b2", x, y, lay.block_z(), "table"))
+        del robot.held
+        assert (not isinstance(made, str)) == put_ok, (x, y, made)
+    world.displace_block("b2", 0.0, 0.0)
+
+    def run(action):
+        world.start(action)
+        for _ in range(400):
+            if world.status().status is not Status.ONGOING:
+                break
+            world.advance()
+        return world.status()
+
+    assert run(Action("*grasp", ("b1", "g-right", "cube"))).status is Status.SUCCEEDED
+    st = run(Action("*release", ("b1", 0.58, -0.28, lay.block_z(), "table")))
+    assert st.status is Status.SUCCEEDED, st.reason
+    st = run(Action("*grasp", ("b1", "g-right", "cube")))
+    assert st.status is Status.SUCCEEDED, st.reason
