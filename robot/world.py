@@ -8,7 +8,9 @@ the same ``mj_getState(mjSTATE_INTEGRATION)`` at every tick, in any process.
 
 from __future__ import annotations
 
+import math
 import time
+from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -17,6 +19,7 @@ import numpy as np
 from pink.exceptions import PinkError
 
 from icarus.env import Action, ActionStatus, Percept, Status
+from icarus.errors import IcarusError
 from icarus.layout import Layout
 
 from . import actions
@@ -26,6 +29,28 @@ from .primitives import Primitive
 from .scene import SceneConfig, compile_scene, home_qpos
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+# warnings after which MuJoCo resets the simulation: the physics has diverged
+UNSTABLE = tuple(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}") for w in ("QPOS", "QVEL", "QACC"))
+SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
+WARNINGS: deque[str] = deque(maxlen=8)  # MuJoCo's latest warning texts (see _quiet_mujoco)
+
+
+class SimulationError(IcarusError):
+    """The physics diverged (a timestep too large, a bad model): the run cannot go on."""
+
+
+def _quiet_mujoco() -> None:
+    """MuJoCo prints warnings and appends them to MUJOCO_LOG.TXT in the working directory:
+    collect them in WARNINGS instead (a world raises SimulationError on the ones that mean
+    divergence), so nothing is written outside the output folder. Process-wide, as MuJoCo's
+    log settings are."""
+    cfg = mujoco.MjLogConfig.get()
+    cfg.logto_file = False
+    cfg.set()
+    mujoco.set_mju_user_warning(WARNINGS.append)
+
+
+_quiet_mujoco()
 
 
 @dataclass(frozen=True)
@@ -68,6 +93,7 @@ class MujocoWorld:
         self.ticks = 0
         for _ in range(round(config.settle_time / config.control_dt)):
             self._tick()
+        self._check_settled()
         self.data.time = 0.0
         self._state_size = mujoco.mj_stateSize(self.model, STATE)
 
@@ -142,9 +168,32 @@ class MujocoWorld:
         for _ in range(self.config.control_decimation):
             mujoco.mj_step(self.model, self.data)
         self.physics_time += time.perf_counter() - start
+        self._check_stable()
         self.ticks += 1
         if self.on_tick is not None:
             self.on_tick(self.sim_time, self.state(), self.data.ctrl.copy())
+
+    def _check_stable(self) -> None:
+        """Raise SimulationError if MuJoCo found the state diverged (it then resets it)."""
+        if not any(self.data.warning[w].number for w in UNSTABLE):
+            return
+        text = WARNINGS[-1] if WARNINGS else "bad position, velocity or acceleration"
+        raise SimulationError(
+            f"MuJoCo simulation unstable: {text.strip()} (sim.timestep = "
+            f"{self.config.timestep} s; the shipped 0.002 s is stable)")
+
+    def _check_settled(self) -> None:
+        """After settling every block rests where the layout put it (a diverged simulation
+        drops blocks through the table without a warning)."""
+        z = self.layout.block_z()
+        for b in self.layout.blocks:
+            p = [float(v) for v in self.robot.block(b.name)]
+            if not all(map(math.isfinite, p)) or math.dist(p, (b.x, b.y, z)) > SETTLE_DRIFT:
+                raise SimulationError(
+                    f"MuJoCo simulation unstable while settling: block {b.name} ended at "
+                    f"({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, not on the table at "
+                    f"({b.x}, {b.y}) (sim.timestep = {self.config.timestep} s; the shipped "
+                    "0.002 s is stable)")
 
     def state(self) -> np.ndarray:
         """``mj_getState(mjSTATE_INTEGRATION)``: time, qpos, qvel, act, ctrl, eq_active, ..."""

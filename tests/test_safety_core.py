@@ -260,3 +260,25 @@ def test_mujoco_checks_agree_and_edge_blocks_are_grasped():
     assert st.status is Status.SUCCEEDED, st.reason
     st = run(Action("*grasp", ("b1", "g-right", "cube")))
     assert st.status is Status.SUCCEEDED, st.reason
+
+
+# -- 4. MuJoCo writes nothing outside the output folder; divergence is an error ------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("timestep,settle", [(1.0, 0.3), (0.5, 5.0)])
+def test_unstable_mujoco_is_an_error_and_writes_no_log(tmp_path, monkeypatch, timestep, settle):
+    """A timestep far too large: a SimulationError (not an action failure, not a planning
+    failure), whether MuJoCo warns (QACC) or a block silently falls through the table while
+    settling; and no MUJOCO_LOG.TXT in the working directory."""
+    mj = pytest.importorskip("robot.world")
+    from icarus.env import Action
+    from icarus.layout import BlockSpec, Layout
+
+    monkeypatch.chdir(tmp_path)
+    lay = Layout("one", (BlockSpec("b1", 0.0, 0.0),))
+    with pytest.raises(mj.SimulationError, match=r"unstable.*sim.timestep = "
+                                                    rf"{timestep} s"):
+        world = mj.MujocoWorld(lay, mj.MujocoConfig(timestep=timestep, settle_time=settle))
+        world.start(Action("*grasp", ("b1", "g-right", "cube")))
+        for _ in range(30):
+            world.advance()
+    assert list(tmp_path.iterdir()) == []
