@@ -1,25 +1,23 @@
-"""Render a scene to PNG offscreen (OSMesa unless ``MUJOCO_GL`` says otherwise).
+"""Render a scene to PNG offscreen (EGL or OSMesa, whichever loads; ``MUJOCO_GL`` to choose).
 
     python -m robot.render_demo OUT.png [LAYOUT.yaml] [--episode] [--letter=t] [--camera=overview]
 
 Without ``--episode``: the layout as built (default ``conf/layout/partial_L.yaml``). With
 ``--episode``: the ICARUS agent (extended solver) first builds the letter (default the T) in
-MuJoCo, then the final scene is rendered; exit 1 if the letter was not built.
+MuJoCo, then the final scene is rendered; exit 1 if the letter was not built. Exit 1 with one
+``error:`` line saying what to install if no OpenGL backend can be loaded.
 """
 
 from __future__ import annotations
 
-import os
+import argparse
 import sys
 
-os.environ.setdefault("MUJOCO_GL", "osmesa")
+from .render import RenderUnavailable, backend
 
 
 def main(argv: list[str]) -> int:
-    import argparse
-
-    from .benchmark import DEFAULT_LAYOUT, load_layout
-    from .letters import run, table
+    from .benchmark import DEFAULT_LAYOUT
 
     ap = argparse.ArgumentParser(prog="python -m robot.render_demo", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -30,6 +28,18 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--letter", default="t", help="letter concept suffix (t, i, l, ...)")
     ap.add_argument("--camera", default="overview", help="overview or top")
     a = ap.parse_args(argv)
+    try:
+        backend()  # before a long episode: can this machine render at all?
+        return _render(a)
+    except RenderUnavailable as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+
+
+def _render(a: argparse.Namespace) -> int:
+    from .benchmark import load_layout
+    from .letters import run, table
+
     layout = load_layout(a.layout)
     out, camera = a.out, a.camera
     worlds = []

@@ -31,7 +31,7 @@ def execute(out: Path, overrides: list[str], **kw) -> dict:
 
 
 def cli_env() -> dict[str, str]:
-    return dict(os.environ, PYTHONPATH=str(ROOT), MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")
+    return dict(os.environ, PYTHONPATH=str(ROOT))
 
 
 def run_cli(*args: str, cwd: Path | None = None, timeout: int = 240) -> subprocess.CompletedProcess:

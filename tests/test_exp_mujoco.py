@@ -85,7 +85,7 @@ def test_verify_doctored_recording(mujoco_runs, tmp_path, capsys):
     assert f"replayed {json.dumps(original['v'])}" in line
 
 
-def test_restore_cycle_state_and_render(mujoco_runs, mujoco_rec, tmp_path):
+def test_restore_cycle_state_and_render(mujoco_runs, mujoco_rec, tmp_path, request):
     """The recorded state of cycle K restores the exact block positions that cycle perceived;
     --render K OUT.png draws it offscreen."""
     spec = replay.recorded_spec(mujoco_rec)
@@ -102,7 +102,7 @@ def test_restore_cycle_state_and_render(mujoco_runs, mujoco_rec, tmp_path):
                 [seen[name]["x"], seen[name]["y"], seen[name]["z"]], abs=1e-9), (k, name)
     png = tmp_path / "k.png"
     k = cycles[len(cycles) // 2]
-    # a fresh process: MUJOCO_GL must be set before mujoco is first imported
+    request.getfixturevalue("gl_backend")  # skips here, saying what to install, without GL
     r = run_cli("experiments/replay.py", str(mujoco_runs[0] / "run.mcap"), "--render", str(k),
                 str(png), "--size", "160", "120")
     assert r.returncode == 0, r.stderr
