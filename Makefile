@@ -4,18 +4,24 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-export MUJOCO_GL ?= osmesa
+# No MUJOCO_GL here: nothing but a render needs OpenGL, and a render picks EGL or OSMesa itself.
 export OMP_NUM_THREADS ?= 1
 
 .PHONY: venv run test lint bench report clean
 
+# One line per step; pip itself quiet (-qq: only errors).
 $(STAMP): requirements.lock pyproject.toml
 	@command -v $(PY) >/dev/null 2>&1 || { echo "need $(PY) on PATH"; exit 1; }
-	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -qq --upgrade pip==26.3
-	$(BIN)/python -m pip install -qq -r requirements.lock
-	$(BIN)/python -m pip install -qq --no-deps -e .
-	touch $(STAMP)
+	@if test -x $(BIN)/python; then echo "[1/4] using the virtual environment $(VENV)"; \
+	else echo "[1/4] creating the virtual environment $(VENV) ($$($(PY) --version))"; \
+	$(PY) -m venv $(VENV); fi
+	@echo "[2/4] upgrading pip to 26.3"
+	@$(BIN)/python -m pip install -qq --disable-pip-version-check --upgrade pip==26.3
+	@echo "[3/4] installing $$(grep -cE '^[A-Za-z0-9].*==' requirements.lock) pinned packages from requirements.lock (1-2 minutes the first time)"
+	@$(BIN)/python -m pip install -qq --disable-pip-version-check -r requirements.lock
+	@echo "[4/4] installing the project (editable)"
+	@$(BIN)/python -m pip install -qq --disable-pip-version-check --no-deps -e .
+	@touch $(STAMP)
 
 venv: $(STAMP)
 
