@@ -60,9 +60,13 @@ def test_no_gl_library_can_be_loaded():
     assert json.loads(done.stdout) == [[], [], True]  # nothing GL, other libraries still fine
 
 
+@pytest.mark.parametrize("layers", ["all", "ctypes only"])
 @pytest.mark.parametrize("gl", GL_CASES)
-def test_every_module_imports_without_gl(gl):
-    """Every module of the project imports, and mujoco simulates, with no GL library."""
+def test_every_module_imports_without_gl(gl, layers, monkeypatch):
+    """Every module of the project imports, and mujoco simulates, with no GL library (also
+    with the ctypes layer alone, the harness's fallback where no mount namespace can be made)."""
+    if layers == "ctypes only":
+        monkeypatch.setattr(nogl, "can_mask", lambda: False)
     probe = (
         "import importlib, pkgutil, sys\n"
         f"pkgs = {PACKAGES!r}\n"
