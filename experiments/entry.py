@@ -17,7 +17,7 @@ from hydra.types import RunMode
 
 from icarus.errors import IcarusError
 
-from . import pipeline
+from . import pipeline, userfiles
 from .spec import to_plain
 
 
@@ -29,7 +29,7 @@ def _hydra_context() -> tuple[bool, str | None, tuple[str, ...], str]:
         return False, None, (), ""
     search = tuple(
         str(s.path) if hasattr(s, "path") else str(s) for s in (hc.searchpath or ())
-    )
+    ) + userfiles.search_dirs()  # user folders: run.py keeps them from Hydra
     multirun = hc.mode == RunMode.MULTIRUN
     return multirun, (hc.runtime.output_dir if multirun else None), search, _layout_file(hc)
 
@@ -44,15 +44,14 @@ def _layout_file(hc: Any) -> str:
         return ""
     if not choice:
         return ""
-    import os
-
-    origins = json.loads(os.environ.get("ICARUS_LAYOUT_ORIGINS", "{}"))  # set by run.py
+    if userfiles.origin("layout", str(choice)):  # a user file, registered as data by run.py
+        return userfiles.origin("layout", str(choice))
     for src in sources:
         if str(src.get("schema")) != "file":
             continue
         p = Path(str(src.get("path"))) / "layout" / f"{choice}.yaml"
         if p.is_file():
-            return origins.get(str(p), str(p))
+            return str(p)
     return ""
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import importlib
+import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any, Optional  # noqa: UP035 - OmegaConf needs typing.Optional/List/Dict
@@ -133,7 +134,7 @@ def _omegaconf_type(tp: Any) -> Any:
     args = [a for a in typing.get_args(tp) if a is not type(None)]
     if tp in _OMEGACONF_SCALARS or (isinstance(tp, type) and issubclass(tp, enum.Enum)):
         return tp
-    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)) and len(args) == 1:
+    if origin in (typing.Union, types.UnionType) and len(args) == 1:
         return _omegaconf_type(args[0])
     if origin in (tuple, list) and args and all(a in _OMEGACONF_SCALARS for a in args[:1]):
         if origin is list or (len(args) == 2 and args[1] is Ellipsis) or len(set(args)) == 1:
@@ -201,3 +202,52 @@ class Config:
 def register() -> None:
     """Put the primary schema in Hydra's ConfigStore (idempotent)."""
     ConfigStore.instance().store(name=SCHEMA_NAME, node=Config)
+
+
+# -- values: ranges, forms, keys (checked before Hydra composes, and again on the result) ------
+class SchemaError(ValueError):
+    """A config value or key the schema refuses; the message names the key."""
+
+
+# dotted key -> (low, high, low excluded): "positive, finite, sane". Keys that do not exist in
+# the schema (a MujocoConfig field renamed) are simply never looked up.
+RANGES: dict[str, tuple[float | None, float, bool]] = {
+    "seed": (0, 2**63 - 1, False),
+    "max_cycles": (None, 1_000_000, False),  # lower bound and tolerance: pipeline.build_agent
+    "solver.depth_limit": (1, 1000, False),
+    "recording.chunk_size": (1024, 64 * 2**20, False),
+    "layout.block_width": (0, 0.2, True),
+    "layout.table.height": (0, 2.0, True),
+    "layout.generator.count": (0, 1000, False),
+    "layout.generator.spacing": (0.001, 2.0, False),
+    "layout.generator.resolution": (0.001, 0.1, False),
+    "layout.generator.seed": (0, 2**63 - 1, False),
+    "sim.timestep": (1e-5, 0.01, False),  # [s]
+    "sim.control_decimation": (1, 1000, False),
+    "sim.ticks_per_cycle": (1, 10_000, False),
+    "sim.max_action_time": (0, 3600.0, True),  # [s]
+    "sim.settle_time": (0, 60.0, False),  # [s]
+    "sim.scene.timestep": (1e-5, 0.01, False),
+    "sim.scene.kp_base": (0, 1e7, True),
+    "sim.scene.kp_arm": (0, 1e6, True),
+    "sim.scene.kp_gripper": (0, 1e5, True),
+    "sim.scene.dampratio": (0, 100.0, True),
+    "sim.scene.armature": (0, 100.0, False),
+    "sim.scene.start_x": (-3.0, 3.0, False),
+    "sim.scene.start_y": (-3.0, 3.0, False),
+    "sim.scene.start_yaw": (-7.0, 7.0, False),
+    "sim.ik.position_cost": (0, 1e6, False),
+    "sim.ik.orientation_cost": (0, 1e6, False),
+    "sim.ik.posture_cost": (0, 1e6, False),
+    "sim.ik.frame_gain": (0, 1.0, True),
+    "sim.ik.lm_damping": (0, 1e3, False),
+    "sim.ik.damping": (0, 1e3, False),
+    "sim.ik.velocity_limit": (0, 100.0, True),  # [rad/s]
+    "faults.move": (None, 10_000, False),  # lower bounds: icarus.faults.FaultConfig
+    "faults.at_cycle": (None, 1_000_000, False),
+    "faults.times": (None, 1000, False),
+    "faults.offset_min": (None, 1.0, False),
+    "faults.offset_max": (None, 1.0, False),
+    "faults.noise_std": (None, 0.1, False),
+}
+MAX_SETTLE_TICKS = 10_000  # sim.settle_time / control period: the world's build must end

@@ -1,0 +1,189 @@
+"""Checks of config keys and values against :mod:`experiments.schema`, on plain data: what
+argv sets, what a user's config file holds, what Hydra composed. Nothing here reads files.
+
+Every message starts with the dotted key and says what was expected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import enum
+import math
+import re
+import types
+import typing
+from typing import Any
+
+from .schema import MAX_SETTLE_TICKS, RANGES, Config, SchemaError, mujoco_config_class
+
+_FREE_NUMBERS = ("layout.blocks.",)  # block coordinates: the layout's own checks name the block
+_KEY = re.compile(r"[A-Za-z][A-Za-z0-9_]*|[0-9]+")
+
+
+def _unwrap(tp: Any) -> tuple[Any, bool]:
+    """``Optional[T]`` -> ``(T, True)``; anything else -> ``(tp, False)``."""
+    args = typing.get_args(tp)
+    if typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in args:
+        rest = [a for a in args if a is not type(None)]
+        return (rest[0] if len(rest) == 1 else Any), True
+    return tp, False
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    try:
+        return typing.get_type_hints(cls)
+    except (NameError, TypeError):
+        return {f.name: f.type for f in dataclasses.fields(cls)}
+
+
+def type_at(path: list[str], root: type = Config) -> Any:
+    """The schema type of a dotted key (``Any`` below a free mapping), or raise SchemaError
+    naming the first unknown part and the valid keys there."""
+    tp: Any = root
+    for i, part in enumerate(path):
+        tp, _ = _unwrap(tp)
+        where = ".".join(path[: i + 1])
+        if not _KEY.fullmatch(part):
+            why = ("keys such as _target_ make Hydra import and call code"
+                   if part.startswith("_") else "keys are letters, digits and _")
+            raise SchemaError(f"{where}: key {part!r} is not allowed ({why})")
+        if dataclasses.is_dataclass(tp):
+            hints = _hints(tp)
+            if part not in hints:
+                near = difflib.get_close_matches(part, hints, n=1)
+                hint = f" (did you mean {'.'.join([*path[:i], near[0]])}?)" if near else ""
+                raise SchemaError(f"{where}: unknown key{hint}; valid keys"
+                                  f"{' of ' + '.'.join(path[:i]) if i else ''}: "
+                                  f"{', '.join(sorted(hints))}")
+            tp = hints[part]
+        elif typing.get_origin(tp) is list:
+            if not part.isdigit():
+                raise SchemaError(f"{where}: expected a list index, got {part!r}")
+            tp = typing.get_args(tp)[0]
+        elif tp is Any or typing.get_origin(tp) is dict:
+            tp = Any
+        else:
+            raise SchemaError(f"{'.'.join(path[:i])}: is a single value, it has no key {part!r}")
+    return tp
+
+
+def value_errors(path: str, value: Any, tp: Any = None) -> list[str]:
+    """Problems of ``value`` at dotted key ``path`` (``tp``: its schema type, looked up if
+    not given): unknown keys at any depth, keys that are not plain names, ``${...}``
+    interpolation in any string, numbers of the wrong kind, not finite or out of range."""
+    if tp is None:
+        try:
+            tp = type_at(path.split(".") if path else [])
+        except SchemaError as exc:
+            return [str(exc)]
+    tp, optional = _unwrap(tp)
+    if value is None:
+        return [] if optional or tp is Any else [f"{path}: a value is required, got null"]
+    if dataclasses.is_dataclass(tp) or tp is Any or typing.get_origin(tp) is dict:
+        if isinstance(value, dict):
+            out = []
+            for k, v in value.items():
+                sub = f"{path}.{k}" if path else str(k)
+                try:
+                    sub_tp = type_at([str(k)], tp) if isinstance(k, str) else None
+                except SchemaError as exc:
+                    out.append(f"{path + '.' if path else ''}{exc}")
+                    continue
+                if sub_tp is None:
+                    out.append(f"{sub}: keys must be names, got {k!r}")
+                    continue
+                out += value_errors(sub, v, sub_tp)
+            return out
+        if dataclasses.is_dataclass(tp):
+            return [f"{path}: expected a mapping of {', '.join(sorted(_hints(tp)))}, "
+                    f"got {value!r:.80}"]
+    if isinstance(value, list):
+        if tp is not Any and typing.get_origin(tp) is not list:
+            return [f"{path}: expected a single value, got a list"]
+        item = typing.get_args(tp)[0] if typing.get_origin(tp) is list else Any
+        return [e for i, v in enumerate(value) for e in value_errors(f"{path}.{i}", v, item)]
+    if typing.get_origin(tp) is list:
+        return [f"{path}: expected a list, got {value!r:.80}"]
+    return _scalar_errors(path, value, tp)
+
+
+def _scalar_errors(path: str, value: Any, tp: Any) -> list[str]:
+    if isinstance(value, str):
+        if "${" in value:
+            return [f"{path}: interpolation ('${{...}}') is not allowed in values, got "
+                    f"{value!r:.80}"]
+        if isinstance(tp, type) and issubclass(tp, enum.Enum) and value not in tp.__members__:
+            return [f"{path}: expected one of {', '.join(tp.__members__)}, got {value!r:.80}"]
+        if tp in (int, float):
+            return [f"{path}: expected {'an integer' if tp is int else 'a number'}, "
+                    f"got {value!r:.80}"]
+        return goal_errors(value) if path == "goal" else []
+    if tp in (int, float) or (tp is Any and isinstance(value, (int, float))):
+        if isinstance(value, bool) or (tp is int and not isinstance(value, int)):
+            if tp is Any:
+                return []
+            return [f"{path}: expected {'an integer' if tp is int else 'a number'}, "
+                    f"got {value!r}"]
+        if path.startswith(_FREE_NUMBERS):
+            return []
+        if not math.isfinite(value):
+            return [f"{path}: expected a finite number, got {value}"]
+        return _range_errors(path, value)
+    return []
+
+
+def _range_errors(path: str, value: float) -> list[str]:
+    rng = RANGES.get(path)
+    if rng is None:
+        return []
+    lo, hi, lo_open = rng
+    if (lo is not None and (value < lo or (lo_open and value == lo))) or value > hi:
+        low = "" if lo is None else f"{'>' if lo_open else '>='} {lo:g} and "
+        return [f"{path}: expected a number {low}<= {hi:g}, got {value:g}"]
+    return []
+
+
+def goal_errors(text: str) -> list[str]:
+    """A goal is ``(concept arg ...)`` whose arguments are symbols or ``?variables``; a
+    goal that does not parse is left to the run's parser (its message has line:column)."""
+    from icarus.sexpr import Atom, SList, read
+
+    try:
+        forms = read(text, "<config goal>")
+    except Exception:  # noqa: BLE001 - the run's own goal parser reports it with its place
+        return []
+    if len(forms) != 1 or not isinstance(forms[0], SList):
+        return []
+    for i, a in enumerate(forms[0].items[1:], 1):
+        if not isinstance(a, Atom) or not a.is_symbol:
+            kind = "a list" if isinstance(a, SList) else "a number"
+            return [f"goal {text!r}: argument {i} must be a symbol or a ?variable, got "
+                    f"{kind} ({_form_text(a)})"]
+    return []
+
+
+def _form_text(a: Any) -> str:
+    from icarus.sexpr import SList
+
+    if isinstance(a, SList):
+        return "(" + " ".join(_form_text(x) for x in a.items) + ")"
+    return str(a.value)
+
+
+def config_errors(data: dict[str, Any]) -> list[str]:
+    """Every problem of a composed config (plain data, no ``hydra`` key): keys, values and
+    the cross-field limits that need effective values (the settle time in control ticks)."""
+    out = value_errors("", {k: v for k, v in data.items() if k != "hydra"})
+    sim = data.get("sim") or {}
+    cls = mujoco_config_class()
+    if not out and str(sim.get("kind")) == "mujoco" and cls is not None:
+        d = cls()
+        dt = (sim.get("timestep") or getattr(d, "timestep", 0.002)) * (
+            sim.get("control_decimation") or getattr(d, "control_decimation", 1))
+        settle = sim.get("settle_time")
+        settle = getattr(d, "settle_time", 0.0) if settle is None else settle
+        if dt > 0 and settle / dt > MAX_SETTLE_TICKS:
+            out.append(f"sim.settle_time: {settle:g} s is {settle / dt:.0f} control ticks of "
+                       f"{dt:g} s; at most {MAX_SETTLE_TICKS} (lower it or raise the timestep)")
+    return out
