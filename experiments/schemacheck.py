@@ -98,6 +98,8 @@ def value_errors(path: str, value: Any, tp: Any = None) -> list[str]:
         if dataclasses.is_dataclass(tp):
             return [f"{path}: expected a mapping of {', '.join(sorted(_hints(tp)))}, "
                     f"got {value!r:.80}"]
+    if isinstance(value, dict):
+        return [f"{path}: expected a single value, got a mapping {value!r:.80}"]
     if isinstance(value, list):
         if tp is not Any and typing.get_origin(tp) is not list:
             return [f"{path}: expected a single value, got a list"]
@@ -139,9 +141,13 @@ def _range_errors(path: str, value: float) -> list[str]:
         return []
     lo, hi, lo_open = rng
     if (lo is not None and (value < lo or (lo_open and value == lo))) or value > hi:
-        low = "" if lo is None else f"{'>' if lo_open else '>='} {lo:g} and "
-        return [f"{path}: expected a number {low}<= {hi:g}, got {value:g}"]
+        low = "" if lo is None else f"{'>' if lo_open else '>='} {_num(lo)} and "
+        return [f"{path}: expected a number {low}<= {_num(hi)}, got {_num(value)}"]
     return []
+
+
+def _num(x: float) -> str:
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def goal_errors(text: str) -> list[str]:

@@ -62,6 +62,12 @@ def read_user_file(path: str | Path, what: str, limit: int | None = None) -> byt
                   errno.ENOTDIR: "not found (a part of the path is not a directory)",
                   errno.ENAMETOOLONG: "file name too long",
                   errno.EISDIR: "is a directory"}.get(exc.errno, exc.strerror)
+        try:  # a socket (ENXIO), a device without a driver...: say what the path is
+            mode = os.stat(path).st_mode
+            if not stat.S_ISREG(mode):
+                reason = f"{_kind(mode)} (not a regular file)"
+        except OSError:
+            pass
         raise UserFileError(f"{label}: {reason}") from None
     try:
         st = os.fstat(fd)
