@@ -1,33 +1,58 @@
-"""``python -m icarus check FILE...``: parse knowledge files; one line per file.
+"""``python -m icarus check [--max-bytes N] FILE...``: parse knowledge files; one line each.
 
 Each file is read and checked on its own (syntax, clause meaning); then all files that
 parsed are checked together (every referenced concept defined, one arity per name, no
 loop through negation), since a letters file refers to concepts of the blocks file.
-Exit status 1 if any file has an error.
+Exit status 1 if any file has an error, 2 for a bad command line, 0 otherwise.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 
 from .errors import IcarusError, LocatedError
-from .knowledge import check_knowledge, parse_file
+from .knowledge import DEFAULT_MAX_BYTES, check_knowledge, parse_file
 from .terms import Knowledge
 
-USAGE = "usage: python -m icarus check FILE..."
+
+def build_parser() -> argparse.ArgumentParser:
+    """The command line: one subcommand per verb (``check`` today)."""
+    top = argparse.ArgumentParser(
+        prog="python -m icarus", description="The ICARUS cognitive architecture: tools."
+    )
+    verbs = top.add_subparsers(dest="verb", metavar="COMMAND", required=True)
+    check = verbs.add_parser(
+        "check", help="parse and check knowledge files (both dialects)",
+        description="Parse knowledge files (Stanford ICARUS or v3.1 dialect), check each on "
+        "its own and all together; print one line per file.",
+    )
+    check.add_argument("files", nargs="+", metavar="FILE", help="a knowledge file (.lisp)")
+    check.add_argument(
+        "--max-bytes", type=_byte_count, default=DEFAULT_MAX_BYTES, metavar="N",
+        help=f"refuse files larger than N bytes (default {DEFAULT_MAX_BYTES})",
+    )
+    check.set_defaults(run=_check)
+    return top
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    if len(args) < 2 or args[0] != "check":
-        print(USAGE, file=sys.stderr)
-        return 2
-    paths = args[1:]
+def _byte_count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number of bytes, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected a number of bytes >= 0, got {n}")
+    return n
+
+
+def _check(args: argparse.Namespace) -> int:
+    paths = args.files
     parsed: dict[str, Knowledge] = {}
     errors: dict[str, str] = {}
     for path in paths:
         try:
-            parsed[path] = parse_file(path)
+            parsed[path] = parse_file(path, args.max_bytes)
         except IcarusError as exc:
             errors[path] = str(exc)
     merged = Knowledge()
@@ -39,13 +64,20 @@ def main(argv: list[str] | None = None) -> int:
         where = exc.pos.file if isinstance(exc, LocatedError) and exc.pos else paths[0]
         errors.setdefault(where if where in parsed else paths[0], str(exc))
     for path in paths:
-        if path in errors:
-            print(errors[path])
-        else:
-            k = parsed[path]
-            print(f"{path}: ok ({len(k.concepts)} concepts, {len(k.skills)} skills"
-                  + (f", {len(k.goals)} goals" if k.goals else "") + ")")
+        print(errors[path] if path in errors else f"{path}: ok ({_counts(parsed[path])})")
     return 1 if errors else 0
+
+
+def _counts(k: Knowledge) -> str:
+    parts = [f"{len(k.concepts)} concepts", f"{len(k.skills)} skills"]
+    if k.goals:
+        parts.append(f"{len(k.goals)} goals")
+    return ", ".join(parts)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
+    return args.run(args)
 
 
 if __name__ == "__main__":

@@ -9,8 +9,11 @@ from .errors import KnowledgeError, Pos
 from .infer import _stratify
 from .parser import parse_goal, parse_knowledge
 from .terms import Knowledge, Literal
+from .textfile import DEFAULT_MAX_BYTES, read_text_file
 
-__all__ = ["load_knowledge", "parse_file", "parse_goal", "check_knowledge", "load_text"]
+__all__ = [
+    "DEFAULT_MAX_BYTES", "load_knowledge", "parse_file", "parse_goal", "check_knowledge", "load_text",
+]
 
 
 def load_text(text: str, file: str = "<string>") -> Knowledge:
@@ -19,34 +22,29 @@ def load_text(text: str, file: str = "<string>") -> Knowledge:
     return k
 
 
-def parse_file(path: str | Path) -> Knowledge:
-    """Read and parse one knowledge file (checked on its own). An empty file (nothing but
-    whitespace) is an error: a file meant to be empty says so in a comment."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise KnowledgeError(f"cannot read knowledge file: {exc.strerror}", Pos(str(path), 1, 1)) from None
-    except UnicodeDecodeError as exc:
-        raise KnowledgeError(
-            f"not UTF-8 text: {exc.reason} at byte {exc.start} (is this a binary file?)",
-            Pos(str(path), 1, 1),
-        ) from None
+def parse_file(path: str | Path, max_bytes: int = DEFAULT_MAX_BYTES) -> Knowledge:
+    """Read and parse one knowledge file (checked on its own). The path must name a
+    regular file of at most ``max_bytes`` bytes (see :func:`icarus.textfile.read_text_file`).
+    An empty file (nothing but whitespace) is an error: a file meant to be empty says so
+    in a comment."""
+    text = read_text_file(path, "knowledge file", max_bytes, KnowledgeError)
     if not text.strip():
         raise KnowledgeError(
             "empty knowledge file: expected at least one form (create-concepts ...), "
-            "(create-skills ...) or (create-goals ...); a file meant to be empty says so "
-            "in a comment",
+            "(create-skills ...), (create-goals ...) or (create-problems ...); a file meant "
+            "to be empty says so in a comment",
             Pos(str(path), 1, 1),
         )
     return parse_knowledge(text, str(path))
 
 
-def load_knowledge(paths: Sequence[str | Path]) -> Knowledge:
-    """Parse and merge knowledge files, then check the whole."""
+def load_knowledge(
+    paths: Sequence[str | Path], max_bytes: int = DEFAULT_MAX_BYTES
+) -> Knowledge:
+    """Parse and merge knowledge files (each at most ``max_bytes``), then check the whole."""
     k = Knowledge()
     for p in paths:
-        k = k.merge(parse_file(p))
+        k = k.merge(parse_file(p, max_bytes))
     check_knowledge(k)
     return k
 

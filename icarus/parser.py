@@ -10,7 +10,7 @@ from collections.abc import Iterable
 
 from .errors import KnowledgeError, Pos
 from .interp import FUNCTIONS, check_arity
-from .sexpr import Atom, SExpr, SList, read
+from .sexpr import Atom, SExpr, SList, no_gc, read
 from .terms import Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Term, Var
 
 CONCEPT_KEYS = (":percepts", ":relations", ":tests")
@@ -21,8 +21,13 @@ TOP_FORMS = ("create-concepts", "create-skills", "create-goals")
 def parse_knowledge(text: str, file: str = "<string>") -> Knowledge:
     """Parse a knowledge file of ``(create-concepts ...)``, ``(create-skills ...)`` and
     ``(create-goals ...)`` forms and check it on its own (see :func:`check_knowledge`)."""
+    with no_gc():
+        return _parse_forms(read(text, file))
+
+
+def _parse_forms(forms: list[SExpr]) -> Knowledge:
     k = Knowledge()
-    for form in read(text, file):
+    for form in forms:
         if not isinstance(form, SList) or not form.items or not _is_sym(form.items[0]):
             raise KnowledgeError(
                 f"expected a top-level form ({' | '.join(TOP_FORMS)} ...)", form.pos

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from .sexpr import atom_value
 from .terms import Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Var
 
 
@@ -22,9 +23,11 @@ def term_text(t) -> str:
 
 
 def _needs_quote(s: str) -> bool:
-    from .sexpr import _atom_value
-
-    return s in ("t", "nil") or s.startswith("?") or _atom_value(s) != s
+    try:
+        plain = atom_value(s) == s
+    except ValueError:  # reads as a number out of range
+        plain = False
+    return s in ("t", "nil") or s.startswith("?") or not plain
 
 
 def expr_text(e: Expr, quote: bool = True) -> str:
