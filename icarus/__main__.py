@@ -72,6 +72,8 @@ def _counts(k: Knowledge) -> str:
     parts = [f"{len(k.concepts)} concepts", f"{len(k.skills)} skills"]
     if k.goals:
         parts.append(f"{len(k.goals)} goals")
+    if k.problems:
+        parts.append(f"{len(k.problems)} problems")
     return ", ".join(parts)
 
 

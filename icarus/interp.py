@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 
 from .errors import EvalError
-from .terms import Call, Expr, Var
+from .terms import Call, Expr, Var, lisp_value
 
 Fn = Callable[[Mapping[Var, object]], object]
 
@@ -45,7 +45,8 @@ def _num(x, fn: str):
 
 
 def _truthy(x) -> bool:
-    return x is not None and x is not False
+    """Lisp truth: everything but nil (the symbol; Python None/False stand for it too)."""
+    return x is not None and x is not False and x != "nil"
 
 
 UNBOUND = object()  # an empty slot of a slot-indexed environment
@@ -130,9 +131,10 @@ def _fast2(fn: str, a0: Fn, a1: Fn, tol: float) -> Fn:
 
 
 def _eqv(tol, x, y) -> bool:
-    if isinstance(x, (int, float)) and isinstance(y, (int, float)) and not (
-        isinstance(x, bool) or isinstance(y, bool)
-    ):
+    """Numbers within ``tol``; anything else equal as a language value (a test's Python
+    True is the symbol t, None is nil); a number never equals a symbol."""
+    x, y = lisp_value(x), lisp_value(y)
+    if isinstance(x, (int, float)) and isinstance(y, (int, float)):
         return abs(x - y) <= tol
     return x == y
 
@@ -188,7 +190,7 @@ _OPS = {
     "eq": lambda tol, xs: True if _eqv(tol, xs[0], xs[1]) else None,
     "equal": lambda tol, xs: True if _eqv(tol, xs[0], xs[1]) else None,
     "neq": lambda tol, xs: None if _eqv(tol, xs[0], xs[1]) else True,
-    "null": lambda tol, xs: True if xs[0] is None else None,
+    "null": lambda tol, xs: None if _truthy(xs[0]) else True,
     "not": lambda tol, xs: None if _truthy(xs[0]) else True,
 }
 

@@ -7,12 +7,13 @@ from pathlib import Path
 
 from .errors import KnowledgeError, Pos
 from .infer import _stratify
-from .parser import parse_goal, parse_knowledge
-from .terms import Knowledge, Literal
+from .parser import parse_goal, parse_goals, parse_knowledge
+from .terms import V31, Knowledge, Literal, Skill
 from .textfile import DEFAULT_MAX_BYTES, read_text_file
 
 __all__ = [
-    "DEFAULT_MAX_BYTES", "load_knowledge", "parse_file", "parse_goal", "check_knowledge", "load_text",
+    "DEFAULT_MAX_BYTES", "load_knowledge", "parse_file", "parse_goal", "parse_goals",
+    "check_knowledge", "load_text",
 ]
 
 
@@ -50,13 +51,16 @@ def load_knowledge(
 
 
 def check_knowledge(k: Knowledge) -> None:
-    """Every referenced concept exists with one arity; no loop through negation."""
+    """Every referenced concept exists with one arity; no loop through negation. Stanford
+    skill heads are concepts; v3.1 skill names are their own namespace (one arity per
+    name), and every :subskills entry calls one of them."""
     arity: dict[str, tuple[int, Pos | None]] = {}
+    ops: dict[str, tuple[int, Pos | None]] = {}
 
-    def head(lit: Literal, what: str) -> None:
-        known = arity.get(lit.pred)
+    def head(table: dict, lit: Literal, what: str) -> None:
+        known = table.get(lit.pred)
         if known is None:
-            arity[lit.pred] = (lit.arity, lit.pos)
+            table[lit.pred] = (lit.arity, lit.pos)
         elif known[0] != lit.arity:
             raise KnowledgeError(
                 f"{what} ({lit.pred} ...) has {lit.arity} argument(s), but it has "
@@ -65,10 +69,13 @@ def check_knowledge(k: Knowledge) -> None:
             )
 
     for c in k.concepts:
-        head(c.head, "concept head")
+        head(arity, c.head, "concept head")
     defined = {c.head.pred for c in k.concepts}
     for s in k.skills:
-        head(s.head, "skill head")
+        if s.dialect == V31:
+            head(ops, s.head, "skill head")
+        else:
+            head(arity, s.head, "skill head")
 
     def use(lit: Literal, where: str) -> None:
         if lit.pred not in defined:
@@ -87,18 +94,36 @@ def check_knowledge(k: Knowledge) -> None:
         for r in c.relations:
             use(r, "a relation")
     for s in k.skills:
-        for x in s.start:
-            use(x, "a start condition")
-        for x in s.requires:
-            use(x, "a required condition")
-        for x in s.subgoals:
-            use(x, "a subgoal")
-        if s.head.pred not in defined:
-            raise KnowledgeError(
-                f"skill head ({s.head.pred} ...) achieves no known concept; skills are indexed "
-                "by the concepts they achieve",
-                s.head.pos,
-            )
+        _check_skill(s, use, ops, defined)
     for g in k.goals:
         use(g, "a goal")
+    for problem in k.problems:
+        for g in problem:
+            use(g, "a goal")
     _stratify(k.concepts)
+
+
+def _check_skill(s: Skill, use, ops: dict, defined: set[str]) -> None:
+    for x in s.start:
+        use(x, "a condition" if s.dialect == V31 else "a start condition")
+    for x in s.requires:
+        use(x, "a required condition")
+    for x in s.subgoals:
+        use(x, "a subgoal")
+    for x in s.effects:
+        use(x, "an effect")
+    for x in s.subskills:
+        known = ops.get(x.pred)
+        if known is None:
+            near = ", ".join(sorted(ops)) or "none"
+            raise KnowledgeError(
+                f"subskill ({x.pred} ...) names no v3.1 skill; defined skills: {near}", x.pos)
+        if known[0] != x.arity:
+            raise KnowledgeError(
+                f"skill ({x.pred} ...) takes {known[0]} argument(s), got {x.arity}", x.pos)
+    if s.dialect != V31 and s.head.pred not in defined:
+        raise KnowledgeError(
+            f"skill head ({s.head.pred} ...) achieves no known concept; skills are indexed "
+            "by the concepts they achieve (a v3.1 skill names its :effects)",
+            s.head.pos,
+        )

@@ -15,7 +15,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from .env import Percept
 from .errors import EvalError
 from .interp import DEFAULT_TOLERANCE, UNBOUND, compile_expr
-from .terms import Call, Expr, Literal, PerceptPattern, Var
+from .terms import Call, Expr, Literal, PerceptPattern, Var, lisp_value
 
 Bindings = dict[Var, object]
 INF = float("inf")
@@ -26,7 +26,8 @@ class PerceptIndex:
 
     def __init__(self, percepts: Sequence[Percept]):
         self.percepts = tuple(percepts)
-        self.attrs = [dict(p.attrs) for p in self.percepts]
+        # values as the language sees them: None/False -> nil, True -> t (never 1 or 0)
+        self.attrs = [{k: lisp_value(v) for k, v in p.attrs} for p in self.percepts]
         self.by_type: dict[str, list[int]] = {}
         self.by_name: dict[tuple[str, str], int] = {}
         for i, p in enumerate(self.percepts):
@@ -352,7 +353,7 @@ def run(
                     x = fn(env)
                 except EvalError as exc:
                     raise _located(exc, expr, "test") from None
-                if x is None or x is False:
+                if x is None or x is False or x == "nil":
                     return
             step(k + 1)
             return

@@ -11,16 +11,36 @@ from collections.abc import Iterable
 from .errors import KnowledgeError, Pos
 from .interp import FUNCTIONS, check_arity
 from .sexpr import Atom, SExpr, SList, no_gc, read
-from .terms import Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Term, Var
+from .terms import (
+    V31,
+    Call,
+    Concept,
+    Expr,
+    Knowledge,
+    Literal,
+    PerceptPattern,
+    Skill,
+    Term,
+    Var,
+)
 
 CONCEPT_KEYS = (":percepts", ":relations", ":tests")
-SKILL_KEYS = (":percepts", ":start", ":requires", ":subgoals", ":actions")
-TOP_FORMS = ("create-concepts", "create-skills", "create-goals")
+STANFORD_SKILL_KEYS = (":percepts", ":start", ":requires", ":subgoals", ":actions")
+V31_SKILL_KEYS = (":percepts", ":tests", ":conditions", ":effects", ":action", ":subskills")
+SKILL_KEYS = STANFORD_SKILL_KEYS + V31_SKILL_KEYS[1:]
+_V31_ONLY = frozenset(V31_SKILL_KEYS) - {":percepts"}
+_STANFORD_ONLY = frozenset(STANFORD_SKILL_KEYS) - {":percepts"}
+TOP_FORMS = ("create-concepts", "create-skills", "create-goals", "create-problems")
+_UNSUPPORTED = {
+    "create-constraints": " (goal and binding constraints of the iterative-sampling "
+    "planner are not part of the ICARUS language read here)",
+}
 
 
 def parse_knowledge(text: str, file: str = "<string>") -> Knowledge:
-    """Parse a knowledge file of ``(create-concepts ...)``, ``(create-skills ...)`` and
-    ``(create-goals ...)`` forms and check it on its own (see :func:`check_knowledge`)."""
+    """Parse a knowledge file of ``(create-concepts ...)``, ``(create-skills ...)``,
+    ``(create-goals LIT ...)`` and ``(create-problems (LIT ...) ...)`` forms, each clause
+    checked on its own (the whole: :func:`icarus.knowledge.check_knowledge`)."""
     with no_gc():
         return _parse_forms(read(text, file))
 
@@ -39,10 +59,14 @@ def _parse_forms(forms: list[SExpr]) -> Knowledge:
         elif kind == "create-skills":
             k = k.merge(Knowledge(skills=tuple(parse_skill(s) for s in body)))
         elif kind == "create-goals":
-            k = k.merge(Knowledge(goals=tuple(parse_literal(g, "a goal") for g in body)))
+            k = k.merge(Knowledge(goals=tuple(
+                parse_literal(g, "a goal", allow_not=True) for g in body)))
+        elif kind == "create-problems":
+            k = k.merge(Knowledge(problems=tuple(_problem(p) for p in body)))
         else:
+            extra = _UNSUPPORTED.get(kind, "")
             raise KnowledgeError(
-                f"unknown top-level form {kind!r}; expected one of: {', '.join(TOP_FORMS)}",
+                f"unknown top-level form {kind!r}{extra}; expected one of: {', '.join(TOP_FORMS)}",
                 form.items[0].pos,
             )
     return k
@@ -59,11 +83,36 @@ def parse_skills(text: str, file: str = "<string>") -> tuple[Skill, ...]:
 
 
 def parse_goal(text: str, source: str = "<goal>") -> Literal:
+    """One positive goal literal, ``(on a b)``."""
+    return parse_literal(_one_form(text, source, "goal literal"), "a goal")
+
+
+def parse_goals(text: str, source: str = "<goal>") -> tuple[Literal, ...]:
+    """A goal as ICARUS states it: one literal ``(on a b)`` or ``(not (on ?any a))``, or
+    a conjunction ``((on a b) (on b c))`` as in ``create-problems``; negated literals
+    (with variables: no instance may hold) allowed."""
+    form = _one_form(text, source, "goal")
+    if isinstance(form, SList) and form.items and isinstance(form.items[0], SList):
+        return _problem(form)
+    return (parse_literal(form, "a goal", allow_not=True),)
+
+
+def _one_form(text: str, source: str, what: str) -> SExpr:
     forms = read(text, source)
     if len(forms) != 1:
         pos = forms[1].pos if forms else Pos(source, 1, 1)
-        raise KnowledgeError(f"expected exactly one goal literal, got {len(forms)} forms", pos)
-    return parse_literal(forms[0], "a goal")
+        raise KnowledgeError(f"expected exactly one {what}, got {len(forms)} forms", pos)
+    return forms[0]
+
+
+def _problem(form: SExpr) -> tuple[Literal, ...]:
+    """One problem of ``create-problems``: a non-empty list of goal literals."""
+    if not isinstance(form, SList) or not form.items or not all(
+            isinstance(x, SList) for x in form.items):
+        raise KnowledgeError(
+            "expected a problem: a list of goal literals ((name arg ...) (not (name ...)) ...)",
+            form.pos)
+    return tuple(parse_literal(g, "a goal", allow_not=True) for g in form.items)
 
 
 # -- clauses ---------------------------------------------------------------------------
@@ -119,7 +168,16 @@ def parse_concept(form: SExpr) -> Concept:
 
 def parse_skill(form: SExpr) -> Skill:
     head, f = _fields(form, "skill", SKILL_KEYS)
+    v31 = [k for k in f if k in _V31_ONLY]
+    stanford = [k for k in f if k in _STANFORD_ONLY]
+    if v31 and stanford:
+        raise KnowledgeError(
+            f"a skill is written in one dialect: {stanford[0]} (Stanford: :start :requires "
+            f":subgoals :actions) and {v31[0]} (v3.1: :conditions :effects :tests :action "
+            ":subskills) do not mix", form.pos)
     percepts = tuple(parse_percept(p) for p in _items(f, ":percepts"))
+    if v31:
+        return _v31_skill(form, head, f, percepts)
     start = tuple(parse_literal(x, "a start condition", allow_not=True) for x in _items(f, ":start"))
     requires = tuple(
         parse_literal(x, "a required condition", allow_not=True) for x in _items(f, ":requires")
@@ -129,12 +187,36 @@ def parse_skill(form: SExpr) -> Skill:
     if subgoals and actions:
         raise KnowledgeError("a skill has either :subgoals or :actions, not both", form.pos)
     if not subgoals and not actions:
-        raise KnowledgeError("a skill needs :subgoals or :actions", form.pos)
+        raise KnowledgeError(
+            "a skill needs :subgoals or :actions (Stanford), or :action or :subskills (v3.1)",
+            form.pos)
     s = Skill(head, percepts, start, requires, subgoals, actions, form.pos)
     bound = set(head.vars()) | _bound(percepts, (x for x in start + requires if not x.negated))
     for a in actions:
         _check_bound(a, bound, "an action")
     return s
+
+
+def _v31_skill(form: SExpr, head: Literal, f: dict[str, SList], percepts) -> Skill:
+    """``(name arg ...) :percepts :tests :conditions :effects`` and ``:action (*call ...)``
+    or ``:subskills ((skill arg ...) ...)`` (empty: nothing left to do)."""
+    if (":action" in f) == (":subskills" in f):
+        raise KnowledgeError(
+            "a v3.1 skill has either :action (one call) or :subskills (a list of skills)"
+            + (", not both" if ":action" in f else ""), form.pos)
+    conditions = tuple(
+        parse_literal(x, "a condition", allow_not=True) for x in _items(f, ":conditions"))
+    effects = tuple(parse_literal(x, "an effect", allow_not=True) for x in _items(f, ":effects"))
+    tests = tuple(parse_expr(t) for t in _items(f, ":tests"))
+    subskills = tuple(parse_literal(x, "a subskill") for x in _items(f, ":subskills"))
+    actions = (_parse_action(f[":action"]),) if ":action" in f else ()
+    bound = set(head.vars()) | _bound(percepts, (x for x in conditions if not x.negated))
+    for t in tests:
+        _check_bound(t, bound, "a test")
+    for a in actions:
+        _check_bound(a, bound, "an action")
+    return Skill(head, percepts, conditions, (), (), actions, form.pos, effects=effects,
+                 subskills=subskills, tests=tests, dialect=V31)
 
 
 def _parse_action(form: SExpr) -> Call:
@@ -162,11 +244,7 @@ def _atom_term(a: Atom) -> Term:
             if len(v) == 1:
                 raise KnowledgeError("a variable needs a name after '?'", a.pos)
             return Var(v[1:])
-        if v == "t":
-            return True
-        if v == "nil":
-            return None
-    return v
+    return v  # t and nil are symbols like any other
 
 
 def parse_literal(form: SExpr, what: str, allow_not: bool = False) -> Literal:

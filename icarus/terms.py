@@ -6,7 +6,21 @@ from dataclasses import dataclass, field
 
 from .errors import Pos
 
-Const = str | int | float | bool | None  # symbol (lower case str), number, t (True), nil (None)
+Const = str | int | float  # a symbol (a lower-case str, t and nil among them) or a number
+
+STANFORD = "stanford"  # skills indexed by the concept they achieve: :start :subgoals :actions
+V31 = "v3.1"  # operator-named skills: :conditions :effects :action | :subskills
+
+
+def lisp_value(v):
+    """A world's value as the language sees it: Python ``None``/``False`` are the symbol
+    ``nil``, ``True`` is ``t``; anything else is itself. (So a world may report ``None``
+    for nil, and no Python bool ever equals a number: ``True == 1`` in Python.)"""
+    if v is None or v is False:
+        return "nil"
+    if v is True:
+        return "t"
+    return v
 
 
 @dataclass(frozen=True, slots=True, order=True)
@@ -85,6 +99,16 @@ class Concept:
 
 @dataclass(frozen=True, slots=True)
 class Skill:
+    """A skill clause of either dialect.
+
+    Stanford (``dialect == STANFORD``): the head is the concept the skill achieves;
+    ``start``/``requires`` are its conditions; ``subgoals`` (concept goals, in order) or
+    ``actions``. v3.1 (``dialect == V31``): the head names an operator, ``(move ?disk ?from
+    ?to)``; ``:conditions`` are kept in ``start``, ``:tests`` in ``tests``, ``:effects``
+    (positive and negated literals) in ``effects``, ``:action`` as the one call of
+    ``actions``, ``:subskills`` (calls of v3.1 skills, in order) in ``subskills``.
+    """
+
     head: Literal
     percepts: tuple[PerceptPattern, ...] = ()
     start: tuple[Literal, ...] = ()
@@ -92,19 +116,51 @@ class Skill:
     subgoals: tuple[Literal, ...] = ()
     actions: tuple[Call, ...] = ()
     pos: Pos | None = field(default=None, compare=False, hash=False)
+    effects: tuple[Literal, ...] = ()
+    subskills: tuple[Literal, ...] = ()
+    tests: tuple[Expr, ...] = ()
+    dialect: str = STANFORD
 
     @property
     def primitive(self) -> bool:
         return bool(self.actions)
+
+    @property
+    def adds(self) -> tuple[Literal, ...]:
+        """The positive effects: what the skill makes true."""
+        return tuple(e for e in self.effects if not e.negated)
+
+    @property
+    def deletes(self) -> tuple[Literal, ...]:
+        """The negated effects, as positive literals: what the skill makes false."""
+        return tuple(e.positive() for e in self.effects if e.negated)
+
+    @property
+    def achieves(self) -> tuple[Literal, ...]:
+        """The literals a goal is matched against to retrieve this skill: the head of a
+        Stanford skill, the positive effects of a v3.1 skill."""
+        return (self.head,) if self.dialect == STANFORD else self.adds
 
 
 @dataclass(frozen=True, slots=True)
 class Knowledge:
     concepts: tuple[Concept, ...] = ()
     skills: tuple[Skill, ...] = ()
-    goals: tuple[Literal, ...] = ()
+    goals: tuple[Literal, ...] = ()  # create-goals: each literal a top-level goal
+    problems: tuple[tuple[Literal, ...], ...] = ()  # create-problems: goal conjunctions
 
     def merge(self, other: Knowledge) -> Knowledge:
         return Knowledge(
-            self.concepts + other.concepts, self.skills + other.skills, self.goals + other.goals
+            self.concepts + other.concepts, self.skills + other.skills,
+            self.goals + other.goals, self.problems + other.problems,
         )
+
+    def skills_achieving(self, goal: Literal) -> tuple[Skill, ...]:
+        """Skills that may achieve ``goal``: those with a literal of its predicate and arity
+        among what they achieve, or for a negated goal among what they delete."""
+        out = []
+        for s in self.skills:
+            pool = s.deletes if goal.negated else s.achieves
+            if any(x.pred == goal.pred and x.arity == goal.arity for x in pool):
+                out.append(s)
+        return tuple(out)

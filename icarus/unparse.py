@@ -1,9 +1,12 @@
-"""Knowledge objects -> text in the same syntax; ``parse(unparse(k)) == k``."""
+"""Knowledge objects -> text in the same syntax; ``parse(unparse(k)) == k``.
+
+Each skill prints in its own dialect (Stanford or v3.1); ``t`` and ``nil`` are symbols
+(legacy Python ``True``/``None`` constants print as ``t``/``nil``)."""
 
 from __future__ import annotations
 
 from .sexpr import atom_value
-from .terms import Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Var
+from .terms import V31, Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Var
 
 
 def term_text(t) -> str:
@@ -27,7 +30,7 @@ def _needs_quote(s: str) -> bool:
         plain = atom_value(s) == s
     except ValueError:  # reads as a number out of range
         plain = False
-    return s in ("t", "nil") or s.startswith("?") or not plain
+    return s.startswith("?") or not plain
 
 
 def expr_text(e: Expr, quote: bool = True) -> str:
@@ -65,6 +68,8 @@ def concept_text(c: Concept) -> str:
 
 
 def skill_text(s: Skill) -> str:
+    if s.dialect == V31:
+        return _v31_skill_text(s)
     return (
         f"({literal_text(s.head)}"
         + _field(":percepts", [percept_text(p) for p in s.percepts])
@@ -76,6 +81,27 @@ def skill_text(s: Skill) -> str:
     )
 
 
+def _v31_skill_text(s: Skill) -> str:
+    if s.actions:
+        (call,) = s.actions
+        last = f"\n   :action {expr_text(call, quote=False)}"
+    else:  # :subskills, maybe empty (nothing left to do)
+        last = _field(":subskills", [literal_text(x) for x in s.subskills]) or "\n   :subskills ()"
+    return (
+        f"({literal_text(s.head)}"
+        + _field(":percepts", [percept_text(p) for p in s.percepts])
+        + _field(":tests", [expr_text(t) for t in s.tests])
+        + _field(":conditions", [literal_text(x) for x in s.start])
+        + _field(":effects", [literal_text(x) for x in s.effects])
+        + last
+        + ")"
+    )
+
+
+def problem_text(problem: tuple[Literal, ...]) -> str:
+    return "(" + " ".join(literal_text(g) for g in problem) + ")"
+
+
 def unparse(k: Knowledge) -> str:
     out = []
     if k.concepts:
@@ -84,4 +110,6 @@ def unparse(k: Knowledge) -> str:
         out.append("(create-skills\n " + "\n\n ".join(skill_text(s) for s in k.skills) + ")")
     if k.goals:
         out.append("(create-goals\n " + "\n ".join(literal_text(g) for g in k.goals) + ")")
+    if k.problems:
+        out.append("(create-problems\n " + "\n ".join(problem_text(p) for p in k.problems) + ")")
     return "\n\n".join(out) + "\n"

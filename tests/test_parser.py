@@ -24,10 +24,10 @@ def test_disjunction_and_recursion_allowed():
 
 
 def test_constants_t_nil_and_quoted():
-    """t and nil are constants; 'sym is a symbol constant."""
+    """t and nil are symbols (not Python True/None: issue 12); 'sym is a symbol constant."""
     k = load_text("(create-concepts ((c ?x) :percepts ((o ?x s ?s)) :tests ((eq ?s 'nil) (eq t t))))")
     t = k.concepts[0].tests
-    assert t[0].args[1] == "nil" and t[1].args == (True, True)
+    assert t[0].args[1] == "nil" and t[1].args == ("t", "t")
 
 
 def test_goal_with_variables_and_constants():

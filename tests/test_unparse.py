@@ -13,7 +13,7 @@ names = st.sampled_from(["a", "b", "block", "next-on-x-axis", "g-right", "t", "n
 var = st.builds(Var, st.sampled_from(["x", "y", "block1", "w"]))
 const = st.one_of(
     names, st.integers(-5, 5), st.floats(-2, 2, allow_nan=False).map(lambda f: round(f, 3)),
-    st.just(True), st.just(None),
+    st.just("t"), st.just("nil"),  # t and nil are symbols of the language
 )
 term = st.one_of(var, const)
 pred = st.sampled_from(["on", "next-on-x-axis", "free", "holding"])
