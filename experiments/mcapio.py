@@ -17,6 +17,9 @@ from mcap.stream_reader import StreamReader
 
 from icarus.errors import IcarusError
 
+from .mcapcheck import check
+from .mcapfields import CHUNK, MAGIC, Damage
+from .outfile import OutputError, input_file, replacing
 from .spec import SCHEMA_VERSION
 
 
@@ -52,9 +55,10 @@ class Recording:
 
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     messages: list[Msg] = field(default_factory=list)
-    truncated: bool = False  # cut short or damaged: ``error`` says where
+    truncated: bool = False  # cut short or damaged: ``error`` says what and where
     error: str = ""
     cut_offset: int | None = None  # [byte] where the readable part ends
+    cut: bool = False  # the file ends early (truncated) rather than being altered
 
     def last_cycle(self) -> int | None:
         """The last cognitive cycle recorded (readable), or ``None``."""
@@ -68,7 +72,7 @@ class Recording:
         return last
 
     def cut_note(self) -> str:
-        """``truncated at byte N ...; readable: M messages, cycles up to K`` or ``""``."""
+        """``truncated at byte N ...; readable: M messages, after cycle K`` or ``""``."""
         if not self.truncated:
             return ""
         k = self.last_cycle()
@@ -77,9 +81,15 @@ class Recording:
 
     def config(self) -> dict[str, Any]:
         try:
-            return json.loads(self.metadata["icarus.config"]["json"])
+            config = json.loads(self.metadata["icarus.config"]["json"])
         except KeyError:
             raise RecordingError("recording has no icarus.config metadata") from None
+        except ValueError as exc:
+            raise RecordingError(f"the icarus.config metadata is damaged (not JSON: {exc})") \
+                from None
+        if not isinstance(config, dict):
+            raise RecordingError("the icarus.config metadata is damaged (not a JSON object)")
+        return config
 
     def schema_version(self) -> int:
         try:
@@ -99,30 +109,34 @@ class Recording:
             )
 
 
-MAGIC = b"\x89MCAP0\r\n"
-_CHUNK = 0x06
+MAX_BYTES = 1 << 32  # [byte] a recording larger than this is refused before reading
 
 
 def _check_magic(path: Path, data: bytes) -> None:
     if not data:
         raise RecordingError(f"{path}: empty file (0 bytes), not an MCAP recording")
-    if not data.startswith(MAGIC):
+    if not data.startswith(MAGIC) and not MAGIC.startswith(data):
         raise RecordingError(
             f"{path}: not an MCAP file (starts with {data[:8]!r}; an MCAP file starts with "
             f"{MAGIC!r})"
         )
+    if len(data) < len(MAGIC):
+        raise RecordingError(f"{path}: not an MCAP file ({len(data)} bytes, cut inside the "
+                             "opening magic)")
 
 
-def _outer_record_at(data: bytes, offset: int) -> tuple[int, int, int] | None:
-    """(start, opcode, end) of the top-level record that holds byte ``offset``."""
-    p = len(MAGIC)
-    while p + 9 <= len(data):
-        op = data[p]
-        end = p + 9 + int.from_bytes(data[p + 1 : p + 9], "little")
-        if offset < end or end > len(data):
-            return p, op, end
-        p = end
-    return None
+def read_bytes(path: str | Path) -> bytes:
+    """The bytes of a recording: a regular file (a directory, FIFO or device is refused by
+    what it is, without opening it) of at most :data:`MAX_BYTES`."""
+    path = Path(path)
+    try:
+        size = input_file(path).st_size
+    except OutputError as exc:
+        raise RecordingError(str(exc)) from None
+    if size > MAX_BYTES:
+        raise RecordingError(f"{path}: {size} bytes, over the {MAX_BYTES}-byte limit for a "
+                             "recording")
+    return path.read_bytes()
 
 
 def _salvage_chunk(content: bytes) -> list[Any]:
@@ -159,55 +173,56 @@ def _salvage_chunk(content: bytes) -> list[Any]:
     return out
 
 
-def iter_records(path: str | Path) -> Iterator[Any]:
-    """Raw MCAP records in file order (CRCs checked). At a truncation or damage: the
-    complete records of a chunk cut short, then a :class:`_Cut` saying where and why, and
-    the stream ends. An empty or non-MCAP file raises :class:`RecordingError`."""
+def iter_records(path: str | Path, data: bytes | None = None) -> Iterator[Any]:
+    """Raw MCAP records in file order, up to the first damage :func:`mcapcheck.check` finds
+    (the whole file when it checks): then the complete records of a chunk cut short, a
+    :class:`_Cut` saying what is wrong and where, and the stream ends. An empty or non-MCAP
+    file raises :class:`RecordingError`."""
     import io
 
-    path = Path(path)
-    data = path.read_bytes()
-    _check_magic(path, data)
-    reader = StreamReader(io.BytesIO(data), record_size_limit=1 << 31, validate_crcs=True)
+    data = read_bytes(path) if data is None else data
+    _check_magic(Path(path), data)
+    damage = check(data)
+    end = len(data) if damage is None else damage.start
+    reader = StreamReader(io.BytesIO(data[:end]), record_size_limit=1 << 31, validate_crcs=True)
     try:
         yield from reader.records
+    except Exception as exc:  # noqa: BLE001 - the end of the readable part (or a check gap)
+        if damage is None:
+            at = reader._stream.count
+            damage = Damage(f"unreadable at byte {at} ({type(exc).__name__}: {exc})", at, at)
+    if damage is None:
         return
-    except Exception as exc:  # noqa: BLE001 - any decode error ends the stream
-        why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
-        at = reader._stream.count  # bytes consumed when it failed
-    rec = _outer_record_at(data, max(at - 1, len(MAGIC)))
-    if rec is None or rec[2] > len(data):
-        salvaged = []
-        if rec is not None and rec[1] == _CHUNK:
-            salvaged = _salvage_chunk(data[rec[0] + 9 :])
-        yield from salvaged
-        where = f" inside a record starting at byte {rec[0]}" if rec else ""
-        extra = f" ({len(salvaged)} records of the cut chunk salvaged)" if salvaged else ""
-        yield _Cut(f"truncated at byte {len(data)}{where}{extra}", len(data))
-        return
-    yield _Cut(f"corrupted record (opcode 0x{rec[1]:02x}) at bytes {rec[0]}..{rec[2]}: {why}",
-               rec[0])
+    salvaged = []
+    if damage.cut and damage.opcode == CHUNK:
+        salvaged = _salvage_chunk(data[damage.start + 9:])
+    yield from salvaged
+    extra = f" ({len(salvaged)} records of the cut chunk salvaged)" if salvaged else ""
+    yield _Cut(f"{damage}{extra}", len(data) if damage.cut else damage.start, damage.cut)
 
 
 @dataclass(frozen=True, slots=True)
 class _Cut:
     reason: str
     offset: int = 0  # [byte] where the readable part ends
+    cut: bool = False  # the file ends early (rather than being altered)
 
 
 def read(path: str | Path) -> Recording:
     """Metadata and messages of a recording (complete, truncated or damaged: everything
-    before the cut). An empty or non-MCAP file raises :class:`RecordingError`."""
-    path = Path(path)
-    if not path.is_file():
-        raise RecordingError(f"{path}: no such file")
+    before the damage). An empty or non-MCAP file raises :class:`RecordingError`."""
+    return read_records(iter_records(path))
+
+
+def read_records(records: Any) -> Recording:
+    """A :class:`Recording` of raw records (from :func:`iter_records`)."""
     rec = Recording()
     channels: dict[int, Channel] = {}
     schemas: dict[int, str] = {}
-    footer = False
-    for r in iter_records(path):
+    for r in records:
         if isinstance(r, _Cut):
             rec.truncated, rec.error, rec.cut_offset = True, r.reason, r.offset
+            rec.cut = r.cut
             break
         if isinstance(r, Schema):
             schemas[r.id] = r.name
@@ -222,60 +237,65 @@ def read(path: str | Path) -> Recording:
                                         schemas.get(ch.schema_id, "")))
         elif isinstance(r, Metadata):
             rec.metadata[r.name] = dict(r.metadata)
-        elif isinstance(r, Footer):
-            footer = True
-    if not footer and not rec.truncated:
-        rec.truncated, rec.error = True, "no footer"
-        rec.cut_offset = path.stat().st_size
     return rec
 
 
-def recover(src: str | Path, dst: str | Path) -> tuple[int, str]:
-    """Rewrite what is readable of ``src`` as a valid MCAP at ``dst``.
+@dataclass(frozen=True, slots=True)
+class Recovered:
+    messages: int  # messages kept
+    last_cycle: int | None  # the last readable cycle record
+    cut: str  # why the source ended early, or ""
 
-    Returns (messages kept, why the source ended early or ``""``)."""
+    def note(self) -> str:
+        """``recovered, N messages, ends after cycle K`` (+ why the source ended)."""
+        end = f"after cycle {self.last_cycle}" if self.last_cycle is not None else \
+            "before the first cycle"
+        why = f"; source damaged: {self.cut}" if self.cut else "; the source was complete"
+        return f"recovered, {self.messages} messages, ends {end}{why}"
+
+
+def recover(src: str | Path, dst: str | Path) -> Recovered:
+    """Rewrite what is readable of ``src`` as a valid MCAP at ``dst`` (never over ``src``:
+    same inode refused; written to a temporary file, renamed into place when complete). The
+    copy carries an ``icarus.recovered`` metadata record (messages, last cycle, cut)."""
+    data = read_bytes(src)
+    records = list(iter_records(src, data))
+    cut = next((r.reason for r in records if isinstance(r, _Cut)), "")
+    if not records or type(records[0]).__name__ != "Header":
+        raise RecordingError(f"{src}: not an MCAP file (no header)")
+    rec = read_records(records)
+    result = Recovered(len(rec.messages), rec.last_cycle(), cut)
+    with replacing(dst, src) as out:
+        _rewrite(records, out, result)
+    return result
+
+
+def _rewrite(records: list[Any], out: Any, result: Recovered) -> None:
+    from mcap.records import DataEnd, Header
     from mcap.writer import Writer
 
     from .recorder import LIBRARY
 
+    w = Writer(out, chunk_size=1 << 20)
     schemas: dict[int, int] = {}
     channels: dict[int, int] = {}
-    count = 0
-    cut = ""
-    with open(dst, "wb") as out:
-        w = Writer(out, chunk_size=1 << 20)
-        header_done = False
-        for r in iter_records(src):
-            if isinstance(r, _Cut):
-                cut = r.reason
-                break
-            name = type(r).__name__
-            if name == "Header":
-                w.start(profile=r.profile, library=r.library or LIBRARY)
-                header_done = True
-                continue
-            if not header_done:
-                w.start(profile="", library=LIBRARY)
-                header_done = True
-            if isinstance(r, Schema):
-                schemas[r.id] = w.register_schema(r.name, r.encoding, r.data)
-            elif isinstance(r, Channel):
-                channels[r.id] = w.register_channel(
-                    r.topic, r.message_encoding, schemas.get(r.schema_id, 0), dict(r.metadata)
-                )
-            elif isinstance(r, Message) and r.channel_id in channels:
-                ch = channels[r.channel_id]
-                w.add_message(ch, r.log_time, r.data, r.publish_time, r.sequence)
-                count += 1
-            elif isinstance(r, Metadata):
-                w.add_metadata(r.name, dict(r.metadata))
-            elif isinstance(r, Attachment):
-                w.add_attachment(r.create_time, r.log_time, r.name, r.media_type, r.data)
-            elif isinstance(r, Footer):
-                break
-        if not header_done:
-            raise RecordingError(f"{src}: not an MCAP file (no header)")
-        if cut:
-            w.add_metadata("icarus.recovered", {"cut": cut, "messages": str(count)})
-        w.finish()
-    return count, cut
+    for r in records:
+        if isinstance(r, Header):
+            w.start(profile=r.profile, library=r.library or LIBRARY)
+        elif isinstance(r, Schema):
+            schemas[r.id] = w.register_schema(r.name, r.encoding, r.data)
+        elif isinstance(r, Channel):
+            channels[r.id] = w.register_channel(
+                r.topic, r.message_encoding, schemas.get(r.schema_id, 0), dict(r.metadata))
+        elif isinstance(r, Message) and r.channel_id in channels:
+            w.add_message(channels[r.channel_id], r.log_time, r.data, r.publish_time, r.sequence)
+        elif isinstance(r, Metadata) and r.name != "icarus.recovered":
+            w.add_metadata(r.name, dict(r.metadata))
+        elif isinstance(r, Attachment):
+            w.add_attachment(r.create_time, r.log_time, r.name, r.media_type, r.data)
+        elif isinstance(r, (DataEnd, Footer, _Cut)):
+            break  # the summary section repeats schemas and channels: not copied twice
+    last = "" if result.last_cycle is None else str(result.last_cycle)
+    w.add_metadata("icarus.recovered", {"cut": result.cut, "messages": str(result.messages),
+                                        "last_cycle": last})
+    w.finish()

@@ -1,7 +1,10 @@
-"""Rewrite a truncated ``run.mcap`` (crash, kill) into a valid one.
+"""Rewrite a truncated or damaged ``run.mcap`` (crash, kill, bad bytes) into a valid one.
 
-``python experiments/recover.py BROKEN.mcap FIXED.mcap``: keeps every record before the cut
-(schemas, channels, messages, metadata) and adds an ``icarus.recovered`` metadata record.
+``python experiments/recover.py BROKEN.mcap FIXED.mcap``: keeps every record before the damage
+(schemas, channels, messages, metadata) and adds an ``icarus.recovered`` metadata record;
+prints ``FIXED: recovered, N messages, ends after cycle K; ...``. FIXED must not be BROKEN
+(compared by device and inode: a hard link or symlink to it is refused too); it is written
+to a temporary file beside it and renamed into place only when complete.
 """
 
 from __future__ import annotations
@@ -23,16 +26,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("broken", type=Path)
     ap.add_argument("fixed", type=Path)
     args = ap.parse_args(argv)
-    if args.broken.resolve() == args.fixed.resolve():
-        print("error: write the recovered file to a new path", file=sys.stderr)
-        return 1
     try:
-        count, cut = recover(args.broken, args.fixed)
-    except (OSError, IcarusError) as exc:
+        result = recover(args.broken, args.fixed)
+    except IcarusError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    note = f" (source cut: {cut})" if cut else " (source was complete)"
-    print(f"{args.fixed}: {count} messages{note}")
+    except (OSError, ValueError) as exc:
+        print(f"error: {args.broken}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    print(f"{args.fixed}: {result.note()}")
     return 0
 
 

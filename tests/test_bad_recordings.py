@@ -43,7 +43,9 @@ def test_truncated_keeps_the_cycles_before_the_cut(runs, tmp_path):
     cut = _cut(runs["zstd"], tmp_path / "cut.mcap", 0.6)
     part = mcapio.read(cut)
     assert part.truncated and part.cut_offset == cut.stat().st_size
-    assert part.error.startswith(f"truncated at byte {cut.stat().st_size} inside a record")
+    n = cut.stat().st_size
+    assert part.error.startswith(f"truncated at byte {n} (file is {n} bytes; the footer is "
+                                 "missing): cut inside a record starting at byte")
     _is_prefix(part, full)
     assert 1 <= part.last_cycle() < 7
     assert part.cut_note().endswith(f"after cycle {part.last_cycle()}")
