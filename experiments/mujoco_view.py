@@ -66,7 +66,7 @@ class RobotPoser:
     def from_recording(cls, rec: Any) -> RobotPoser | None:
         try:
             from . import pipeline
-            from .replay import recorded_spec
+            from .replay_verify import recorded_spec
 
             spec = recorded_spec(rec)
             world = pipeline.build_world(spec, pipeline.build_layout(spec))

@@ -1,23 +1,23 @@
 """Work with a recorded run: verify it, inspect a cycle, render a cycle, rebuild the .rrd.
 
-    python experiments/replay.py RUN.mcap --verify         # re-execute and compare: exit 0/1
+    python experiments/replay.py RUN.mcap --verify         # check, re-execute, compare: exit 0/1
     python experiments/replay.py RUN.mcap --cycle K        # percepts, beliefs, goals, skill path
     python experiments/replay.py RUN.mcap --render K OUT.png   # MuJoCo state of cycle K, offscreen
     python experiments/replay.py RUN.mcap --rrd OUT.rrd    # the Rerun view, from the MCAP alone
     python experiments/replay.py RUN.mcap                  # what it holds; exit 1 if cut short
 
-A truncated or damaged recording: one ``error:`` line saying where it ends (byte, cycle),
-what is readable is shown or compared, and ``--verify`` exits 1.
+A truncated or damaged recording: one ``error:`` line saying what is wrong and where (byte,
+record, cycle); what is readable is shown or compared, and ``--verify`` exits 1. Outputs
+(``--rrd``, ``--render``) are never the recording itself (same inode) and are replaced in one
+step (a temporary file renamed), so a failure leaves no half file.
 """
 
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import os
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -28,127 +28,17 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from experiments import mcapio, pipeline  # noqa: E402
-from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: E402
-from experiments.spec import KnowledgeFile, RunSpec, make_spec, resolve_knowledge  # noqa: E402
+from experiments import mcapio, outfile, pipeline  # noqa: E402
+from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: E402, F401 - compared channels
+from experiments.replay_verify import diff, recorded_spec, verify  # noqa: E402, F401
 from icarus.errors import IcarusError  # noqa: E402
 
-
-# -- rebuilding the spec ---------------------------------------------------------------------
-def recorded_spec(rec: mcapio.Recording) -> RunSpec:
-    """The run's spec from the recording: config and knowledge texts as recorded."""
-    rec.check_version()
-    config = rec.config()
-    meta = rec.metadata.get("icarus.knowledge", {})
-    names = json.loads(meta.get("files", "[]"))
-    files = []
-    for name in names:
-        text = meta.get(f"file:{name}", "")
-        digest = hashlib.sha256(text.encode()).hexdigest()
-        try:
-            path = resolve_knowledge([name])[0].path
-        except IcarusError:
-            path = ""
-        files.append(KnowledgeFile(name, path, digest, text))
-    data = dict(config, run_id=rec.metadata.get("icarus.run", {}).get("run_id"))
-    spec = make_spec(data, knowledge=tuple(files))
-    recorded_hash = rec.metadata.get("icarus.run", {}).get("config_hash")
-    if recorded_hash and recorded_hash != spec.config_hash:
-        raise mcapio.RecordingError(
-            f"config hash of the recording ({recorded_hash[:12]}) differs from the one "
-            f"recomputed here ({spec.config_hash[:12]}): hashing changed since it was made"
-        )
-    return spec
-
-
-# -- verify ----------------------------------------------------------------------------------
-def diff(a: Any, b: Any, path: str = "") -> tuple[str, Any, Any] | None:
-    """The first differing field path, with both values (``None`` when equal)."""
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in sorted(set(a) | set(b)):
-            if k not in a or k not in b:
-                return (f"{path}.{k}".lstrip("."), a.get(k, "<missing>"), b.get(k, "<missing>"))
-            d = diff(a[k], b[k], f"{path}.{k}")
-            if d:
-                return d
-        return None
-    if isinstance(a, list) and isinstance(b, list):
-        for i, (x, y) in enumerate(zip(a, b, strict=False)):
-            d = diff(x, y, f"{path}[{i}]")
-            if d:
-                return d
-        if len(a) != len(b):
-            return (f"{path}.length".lstrip("."), len(a), len(b))
-        return None
-    if a != b or type(a) is not type(b):
-        return (path.lstrip(".") or "<message>", a, b)
-    return None
-
-
-def verify(path: Path) -> tuple[int, str | None]:
-    """(messages compared, first divergence as a line or ``None``). A truncated or damaged
-    recording is compared as far as it is readable and never passes."""
-    original = mcapio.read(path)
-    spec = recorded_spec(original)
-    if original.truncated:
-        return _verify_prefix(original, spec, path)
-    with tempfile.TemporaryDirectory(prefix="icarus-replay-") as tmp:
-        pipeline.execute(spec, tmp, rrd=False)
-        again = mcapio.read(Path(tmp) / pipeline.MCAP)
-    a = [m for m in original.messages if m.topic in DETERMINISTIC_TOPICS]
-    b = [m for m in again.messages if m.topic in DETERMINISTIC_TOPICS]
-    cycle = 0
-    for i, (x, y) in enumerate(zip(a, b, strict=False)):
-        xj = x.decoded()  # JSON channels parsed, Foxglove Protobuf ones decoded to dicts
-        if isinstance(xj, dict) and isinstance(xj.get("cycle"), int):
-            cycle = xj["cycle"]
-        if x.topic != y.topic:
-            return i, f"message {i} (cycle {cycle}): channel {x.topic} recorded, {y.topic} replayed"
-        d = diff(xj, y.decoded())
-        if d is None and x.encoding == "protobuf" and x.data != y.data:  # e.g. -0.0 vs 0.0
-            d = ("<protobuf bytes>", x.data.hex(), y.data.hex())
-        if d is None and x.log_time != y.log_time:
-            d = ("log_time", x.log_time, y.log_time)
-        if d is not None:
-            field, va, vb = d
-            return i, (
-                f"divergence at message {i}: cycle {cycle}, channel {x.topic}, field {field}: "
-                f"recorded {json.dumps(va)}, replayed {json.dumps(vb)}"
-            )
-    if len(a) != len(b):
-        return min(len(a), len(b)), (
-            f"message count differs: recorded {len(a)}, replayed {len(b)} "
-            f"(after cycle {cycle})"
-        )
-    ra, rb = original.metadata.get("icarus.result"), again.metadata.get("icarus.result")
-    if ra != rb:
-        d = diff(ra, rb) or ("icarus.result", ra, rb)
-        return len(a), f"result metadata differs: field {d[0]}: recorded {d[1]}, replayed {d[2]}"
-    return len(a), None
-
-
-def _verify_prefix(original: mcapio.Recording, spec: RunSpec, path: Path) -> tuple[int, str]:
-    """Re-execute and compare the readable messages of a truncated recording: an
-    ``error:`` line saying where it ends and how the readable part compares."""
-    with tempfile.TemporaryDirectory(prefix="icarus-replay-") as tmp:
-        pipeline.execute(spec, tmp, rrd=False)
-        again = mcapio.read(Path(tmp) / pipeline.MCAP)
-    a = [m for m in original.messages if m.topic in DETERMINISTIC_TOPICS]
-    b = [m for m in again.messages if m.topic in DETERMINISTIC_TOPICS]
-    for i, (x, y) in enumerate(zip(a, b, strict=False)):
-        if x.topic != y.topic or x.data != y.data or x.log_time != y.log_time:
-            return i, (f"error: {path}: {original.cut_note()}; the readable part diverges from the "
-                       f"re-execution at message {i} (channel {x.topic})")
-    if len(a) > len(b):
-        return len(b), (f"error: {path}: {original.cut_note()}; the re-execution has only {len(b)} of its "
-                        f"{len(a)} messages")
-    return len(a), (f"error: {path}: {original.cut_note()}; the {len(a)} readable messages match the "
-                    f"re-execution (which has {len(b)})")
+MAX_SIZE = 4096  # [px] largest --size side (MuJoCo's offscreen buffer is sized to fit)
 
 
 def overview(rec: mcapio.Recording, path: Path) -> str:
     """What a recording holds (or, cut short, what of it is readable)."""
-    cycles = [m.json().get("cycle") for m in rec.topic("/icarus/cycle")]
+    cycles = _cycles(rec)
     run = rec.metadata.get("icarus.run", {})
     lines = [f"{path}: run {run.get('run_id', '?')}, schema {run.get('schema_version', '?')}",
              f"  messages: {len(rec.messages)} on "
@@ -156,25 +46,57 @@ def overview(rec: mcapio.Recording, path: Path) -> str:
              f"  cycles: {cycles[0]}..{cycles[-1]}" if cycles else "  cycles: none"]
     try:
         c = rec.config()
-        lines.append(f"  goal {c.get('goal')}, layout {c.get('layout', {}).get('name')}, "
-                     f"solver {c.get('solver', {}).get('variant')}, "
-                     f"sim {c.get('sim', {}).get('kind')}")
-    except mcapio.RecordingError as exc:
+        g = {k: c.get(k) if isinstance(c.get(k), dict) else {} for k in ("layout", "solver", "sim")}
+        lines.append(f"  goal {c.get('goal')}, layout {g['layout'].get('name')}, "
+                     f"solver {g['solver'].get('variant')}, sim {g['sim'].get('kind')}")
+    except (mcapio.RecordingError, ValueError, AttributeError) as exc:
         lines.append(f"  config: {exc}")
     result = rec.metadata.get("icarus.result")
     if result:
         lines.append("  result: " + json.dumps(result, sort_keys=True))
-    lines.append(f"  incomplete: {rec.cut_note()}" if rec.truncated else "  complete")
+    lines.append("  " + status(rec))
     return "\n".join(lines)
 
 
+def status(rec: mcapio.Recording) -> str:
+    """``complete``, or why not: damaged (where), recovered (N messages, ends after cycle
+    K), or without the result record a finished run writes."""
+    if rec.truncated:
+        return f"incomplete: {rec.cut_note()}"
+    recovered = rec.metadata.get("icarus.recovered")
+    if recovered is not None:
+        k = rec.last_cycle()
+        end = f"after cycle {k}" if k is not None else "before the first cycle"
+        cut = recovered.get("cut") or "the source was complete"
+        return f"recovered, {len(rec.messages)} messages, ends {end} (source: {cut})"
+    if "icarus.result" not in rec.metadata:
+        return "incomplete: no icarus.result metadata (the run did not finish)"
+    return "complete"
+
+
 # -- inspect and render ----------------------------------------------------------------------
-def cycle_record(rec: mcapio.Recording, k: int) -> tuple[dict, int]:
+def _cycle_messages(rec: mcapio.Recording) -> list[tuple[dict, int]]:
+    """The readable cycle records (a payload that is not a JSON object is skipped)."""
+    out = []
     for m in rec.topic("/icarus/cycle"):
-        c = m.json()
+        try:
+            c = m.json()
+        except ValueError:
+            continue
+        if isinstance(c, dict):
+            out.append((c, m.log_time))
+    return out
+
+
+def _cycles(rec: mcapio.Recording) -> list[Any]:
+    return [c.get("cycle") for c, _ in _cycle_messages(rec)]
+
+
+def cycle_record(rec: mcapio.Recording, k: int) -> tuple[dict, int]:
+    for c, t in _cycle_messages(rec):
         if c.get("cycle") == k:
-            return c, m.log_time
-    ks = [m.json().get("cycle") for m in rec.topic("/icarus/cycle")]
+            return c, t
+    ks = _cycles(rec)
     span = f"cycles {ks[0]}..{ks[-1]}" if ks else "no cycles"
     raise mcapio.RecordingError(f"no cycle {k} in this recording ({span})")
 
@@ -213,7 +135,12 @@ def state_at_cycle(rec: mcapio.Recording, k: int) -> list[float]:
     return best.json()["state"]
 
 
-def render(rec: mcapio.Recording, k: int, out: Path, width: int, height: int) -> None:
+def render(rec: mcapio.Recording, k: int, out: Path, width: int, height: int,
+           rec_path: Path | None = None) -> None:
+    """Cycle ``k``'s MuJoCo state rendered to the PNG ``out`` (replaced in one step; never
+    the recording ``rec_path`` itself)."""
+    if not (1 <= width <= MAX_SIZE and 1 <= height <= MAX_SIZE):
+        raise mcapio.RecordingError(f"--size {width} {height}: each side must be 1..{MAX_SIZE} px")
     import numpy as np
 
     spec = recorded_spec(rec)
@@ -221,55 +148,72 @@ def render(rec: mcapio.Recording, k: int, out: Path, width: int, height: int) ->
         raise mcapio.RecordingError("--render needs a MuJoCo run (sim=mujoco)")
     world = pipeline.build_world(spec, pipeline.build_layout(spec))
     world.restore_state(np.asarray(state_at_cycle(rec, k), dtype=float))
-    world.render(str(out), width, height)
+    # MuJoCo's offscreen buffer must hold the image (robot/ leaves it at the model's size)
+    vis = world.model.vis.global_
+    vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
+    with outfile.replacing_path(out, rec_path) as tmp:
+        world.render(str(tmp), width, height)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Verify, inspect or convert a recorded run.")
     ap.add_argument("mcap", type=Path)
     g = ap.add_mutually_exclusive_group()  # none: what the recording holds
-    g.add_argument("--verify", action="store_true", help="re-execute and compare messages")
+    g.add_argument("--verify", action="store_true", help="check the file, re-execute, compare")
     g.add_argument("--cycle", type=int, metavar="K", help="print cycle K")
     g.add_argument("--render", nargs=2, metavar=("K", "OUT.png"), help="render cycle K")
     g.add_argument("--rrd", type=Path, metavar="OUT.rrd", help="write the Rerun recording")
     ap.add_argument("--size", nargs=2, type=int, default=(640, 480), metavar=("W", "H"))
     args = ap.parse_args(argv)
+    if args.render:
+        try:
+            args.render = (int(args.render[0]), Path(args.render[1]))
+        except ValueError:
+            ap.error(f"--render K OUT.png: K must be a cycle number, got {args.render[0]!r}")
     try:
-        if not (args.verify or args.cycle is not None or args.render or args.rrd):
-            rec = mcapio.read(args.mcap)
-            print(overview(rec, args.mcap))
-            if rec.truncated:
-                print(f"error: {args.mcap}: {rec.cut_note()}", file=sys.stderr)
-                return 1
-            return 0
-        if args.verify:
-            n, divergence = verify(args.mcap)
-            if divergence:
-                print(divergence, file=sys.stderr if divergence.startswith("error:") else sys.stdout)
-                return 1
-            print(f"identical: {n} messages compared")
-            return 0
-        if args.rrd:
-            from experiments.rrd import mcap_to_rrd
-
-            print(mcap_to_rrd(args.mcap, args.rrd))
-            return 0
-        rec = mcapio.read(args.mcap)
-        if rec.truncated:
-            print(f"warning: {args.mcap}: {rec.cut_note()}", file=sys.stderr)
-        if args.cycle is not None:
-            print(show_cycle(rec, args.cycle))
-            return 0
-        k, out = int(args.render[0]), Path(args.render[1])
-        render(rec, k, out, *args.size)
-        print(out)
-        return 0
+        return _run(args)
     except IcarusError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
     except (OSError, ValueError) as exc:  # unreadable file, a payload that is not JSON
         print(f"error: {args.mcap}: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
+    except Exception as exc:  # noqa: BLE001 - hostile recordings: one line, never a traceback
+        print(f"error: {args.mcap}: cannot be used ({type(exc).__name__}: {exc})",
+              file=sys.stderr)
+    return 1
+
+
+def _run(args: argparse.Namespace) -> int:
+    if args.verify:
+        n, divergence = verify(args.mcap)
+        if divergence:
+            print(divergence, file=sys.stderr if divergence.startswith("error:") else sys.stdout)
+            return 1
+        print(f"identical: {n} messages compared, the file byte for byte")
+        return 0
+    if args.rrd:
+        from experiments.rrd import mcap_to_rrd
+
+        outfile.refuse_input(args.rrd, args.mcap)
+        print(mcap_to_rrd(args.mcap, args.rrd))
+        return 0
+    if args.render:
+        outfile.refuse_input(args.render[1], args.mcap)
+    rec = mcapio.read(args.mcap)
+    if args.cycle is None and not args.render:
+        print(overview(rec, args.mcap))
+        if rec.truncated:
+            print(f"error: {args.mcap}: {rec.cut_note()}", file=sys.stderr)
+            return 1
+        return 0
+    if rec.truncated:
+        print(f"warning: {args.mcap}: {rec.cut_note()}", file=sys.stderr)
+    if args.cycle is not None:
+        print(show_cycle(rec, args.cycle))
+        return 0
+    k, out = args.render
+    render(rec, k, out, *args.size, rec_path=args.mcap)
+    print(out)
+    return 0
 
 
 if __name__ == "__main__":

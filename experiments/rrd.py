@@ -28,12 +28,13 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from . import mcapio
+from . import mcapio, outfile
 from .recorder import blocks_and_table
 
 APP_ID = "icarus_mahru"
 BLOCK_COLOR = (217, 140, 51)
 TABLE_COLOR = (140, 115, 90)
+FLUSH_TIMEOUT = 600.0  # [s] encoding in memory; never waits on a disk
 
 
 def make_blueprint() -> rrb.Blueprint:
@@ -87,15 +88,30 @@ def _set_time(stream: rr.RecordingStream, cycle: int, t_ns: int) -> None:
 
 
 def mcap_to_rrd(mcap_path: str | Path, rrd_path: str | Path) -> Path:
-    """Write the Rerun recording of ``mcap_path`` to ``rrd_path`` (overwritten)."""
+    """Write the Rerun recording of ``mcap_path`` to ``rrd_path`` (replaced in one step).
+
+    Logged into an in-memory binary stream, then written here: a write error (disk full, a
+    file size limit, a read-only folder) is an :class:`~experiments.outfile.OutputError`
+    naming the file, not a hang in Rerun's file sink, and a failed write leaves no half file
+    (nor the recording itself: same inode refused)."""
+    rrd_path = Path(rrd_path)
+    outfile.refuse_input(rrd_path, mcap_path)
     rec = mcapio.read(mcap_path)
     run_meta = rec.metadata.get("icarus.run", {})
     run_id = run_meta.get("run_id", Path(mcap_path).parent.name)
     stream = rr.RecordingStream(APP_ID, recording_id=run_id, send_properties=False)
     stream.set_log_time_enabled(False)  # no wall-clock timeline: only cycle and sim_t
-    rrd_path = Path(rrd_path)
-    stream.save(str(rrd_path), default_blueprint=make_blueprint())
+    sink = rr.binary_stream(stream)
+    stream.send_blueprint(make_blueprint(), make_active=False, make_default=True)
+    try:
+        _log_recording(stream, rec)
+        data = sink.read(flush=True, flush_timeout_sec=FLUSH_TIMEOUT) or b""
+    finally:
+        stream.disconnect()
+    return outfile.write_bytes(rrd_path, data, mcap_path)
 
+
+def _log_recording(stream: rr.RecordingStream, rec: mcapio.Recording) -> None:
     stream.log(
         "panels/run",
         rr.TextDocument(_run_text(rec), media_type=rr.MediaType.MARKDOWN),
@@ -111,9 +127,6 @@ def mcap_to_rrd(mcap_path: str | Path, rrd_path: str | Path) -> Path:
     _log_cycles(stream, rec, block_transforms=poser is None)
     if poser is not None:
         _log_ticks(stream, rec, poser)
-    stream.flush()
-    stream.disconnect()
-    return rrd_path
 
 
 def _run_text(rec: mcapio.Recording) -> str:
