@@ -5,14 +5,11 @@
     python analysis/compare.py recordings/RUN/run.mcap     # one recording (e.g. a broken one)
     python analysis/compare.py DIR --out OUT               # outputs to OUT (default DIR/analysis)
 
-Reads only what runs left behind (``summary.json``, ``run.mcap`` through
-``experiments.mcapio``, a sweep's ``jobs.json``); never imports ``robot`` nor runs anything.
-
-A run is *broken* when its ``summary.json`` is missing, unparseable or incomplete, or its
-``run.mcap`` is truncated or corrupt. A broken run stays in the table (``status`` broken,
-``problem`` says why) with what could be salvaged: the summary if it parsed, else the MCAP's
-``icarus.result`` metadata, else its readable ``/icarus/cycle`` messages. Broken runs are counted
-(column ``broken``) but their moves and successes are not used.
+Reads only what runs left behind (:mod:`analysis.runs`: ``summary.json``, ``run.mcap``
+through ``experiments.mcapio``, a sweep's ``jobs.json``); never imports ``robot`` nor runs
+anything. A broken run (damaged, contradictory or incomplete files: see ``analysis.runs``)
+stays in the table (``status`` broken, ``problem`` says why) with what could be salvaged;
+broken runs are counted (column ``broken``) but their moves and successes are not used.
 
 Writes to OUT: ``runs.csv`` (one row per run), ``moves.md``/``moves.csv`` (per layout x
 solver: runs, broken, successes, success rate, mean/min/max moves of the successful runs),
@@ -23,8 +20,6 @@ sim), and the plots ``moves.png``, ``gap_random.png``, ``ps_cycles.png``.
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -35,149 +30,11 @@ if str(ROOT) not in sys.path:
 
 import pandas as pd  # noqa: E402
 
-SUMMARY, MCAP, JOBS = "summary.json", "run.mcap", "jobs.json"
-# Summary fields a run must have for its numbers to be used.
-REQUIRED = ("layout", "solver", "goal", "seed", "success", "moves", "cycles",
-            "problem_solving_cycles", "complete")
-COLUMNS = ["run", "status", "problem", "source", "layout", "blocks", "solver", "goal", "letter",
-           "sim", "seed", "success", "end", "moves", "cycles", "problem_solving_cycles",
-           "learned_skill_count", "extra_knowledge", "sim_time", "wall_time", "failure_reason",
-           "faults", "layout_key"]
+from analysis.runs import COLUMNS, MCAP, SUMMARY, load, load_run, typed  # noqa: E402, F401
+
 OPTIMAL = "optimal"
 RANDOM = "random"
 SOLVER_ORDER = ["extended", "optimal", "original-name", "original-random", "original"]
-
-
-# -- loading -----------------------------------------------------------------------------------
-def _read_summary(path: Path) -> tuple[dict | None, str]:
-    """(summary, problem): the summary if usable for its values, and what is wrong if anything."""
-    if not path.is_file():
-        return None, f"{path.name} missing"
-    try:
-        s = json.loads(path.read_text(encoding="utf-8"))
-    except ValueError as exc:
-        return None, f"{path.name} unparseable ({exc})"
-    except OSError as exc:
-        return None, f"{path.name} unreadable ({exc.strerror})"
-    if not isinstance(s, dict):
-        return None, f"{path.name}: expected a JSON object, got {type(s).__name__}"
-    missing = [k for k in REQUIRED if k not in s]
-    if missing:
-        return None, f"{path.name} incomplete: no {', '.join(missing)}"
-    if not s.get("complete"):
-        return s, f"run incomplete ({s.get('failure_reason') or 'complete: false'})"
-    return s, ""
-
-
-def _read_mcap(path: Path) -> tuple[Any, str]:
-    """(recording or None, problem). Truncation keeps what was read before the cut."""
-    from experiments.mcapio import read
-
-    try:
-        rec = read(path)
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is reported, not raised
-        return None, f"{path.name} corrupt, unreadable ({type(exc).__name__}: {exc})"
-    if rec.truncated:
-        n = len(rec.topic("/icarus/cycle"))
-        return rec, f"{path.name} truncated or corrupt ({rec.error}; {n} cycles readable)"
-    return rec, ""
-
-
-def _from_mcap(rec: Any) -> tuple[dict, str]:
-    """Salvage a summary-like dict from a recording: its result metadata, else its cycles."""
-    out: dict[str, Any] = {}
-    try:
-        out["config"] = rec.config()
-    except Exception:  # noqa: BLE001 - no config metadata: salvage without it
-        pass
-    result = rec.metadata.get("icarus.result")
-    if result:
-        out.update({k: json.loads(v) for k, v in result.items()})
-        return out, "mcap-result"
-    cycles = [m.json() for m in rec.topic("/icarus/cycle")]
-    if not cycles and "config" not in out:
-        return out, "none"
-    c = out.get("config") or {}
-    last = cycles[-1] if cycles else {}
-    s = c.get("solver") or {}
-    out.update({
-        "layout": (c.get("layout") or {}).get("name"),
-        "solver": (s.get("variant") if s.get("grounding", "none") == "none"
-                   else f"{s.get('variant')}-{s.get('grounding')}") if s else None,
-        "sim": (c.get("sim") or {}).get("kind"), "goal": c.get("goal"), "seed": c.get("seed"),
-        "cycles": len(cycles), "moves": last.get("moves"),
-        "problem_solving_cycles": sum(bool(r.get("problem_solving")) for r in cycles),
-        "success": bool(last.get("success")), "sim_time": last.get("sim_time"),
-        "failure_reason": last.get("failure_reason"),
-    })
-    return out, "mcap-cycles"
-
-
-def _blocks(layout: dict) -> int | None:
-    if layout.get("blocks"):
-        return len(layout["blocks"])
-    gen = layout.get("generator") or {}
-    return int(gen["count"]) if gen.get("count") is not None else None
-
-
-def _extra_knowledge(config: dict) -> int:
-    """Knowledge files beyond the shipped ones (learned skills, typically)."""
-    files = (config.get("knowledge") or {}).get("files") or []
-    shipped = ROOT / "conf" / "knowledge"
-    return sum(1 for f in files if "/" in str(f) and Path(str(f)).resolve().parent != shipped)
-
-
-def _end(s: dict) -> str | None:
-    if s.get("end"):
-        return str(s["end"])
-    if s.get("success"):
-        return "success"
-    if str(s.get("failure_reason") or "").startswith("max_cycles"):
-        return "limit"
-    return "failure" if s.get("complete") else None
-
-
-def _row(run: str, s: dict, status: str, problem: str, source: str) -> dict:
-    c = s.get("config") or {}
-    layout = c.get("layout") or {}
-    goal = s.get("goal") or c.get("goal")
-    key = None
-    faults = _faults(c.get("faults"))
-    if c:
-        basis = [layout, goal, (c.get("sim") or {}).get("kind"), c.get("tolerance")]
-        if faults != "none":  # a faulted run is compared only with the same faults
-            basis.append(c.get("faults"))
-        key = hashlib.sha256(json.dumps(basis, sort_keys=True).encode()).hexdigest()[:12]
-    head = str(goal).strip("( ").split(" ")[0] if goal else ""
-    wall = s.get("wall_clock") or {}
-    return {
-        "run": run, "status": status, "problem": problem, "source": source,
-        "layout": s.get("layout"), "blocks": _blocks(layout), "solver": s.get("solver"),
-        "goal": goal, "letter": head.removeprefix("letter-").upper() if head.startswith("letter-")
-        else head, "sim": s.get("sim"), "seed": s.get("seed"), "success": s.get("success"),
-        "end": _end(s), "moves": s.get("moves"), "cycles": s.get("cycles"),
-        "problem_solving_cycles": s.get("problem_solving_cycles"),
-        "learned_skill_count": s.get("learned_skill_count"),
-        "extra_knowledge": _extra_knowledge(c), "sim_time": s.get("sim_time"),
-        "wall_time": wall.get("total_s"), "failure_reason": s.get("failure_reason"),
-        "faults": faults, "layout_key": key,
-    }
-
-
-def _faults(f) -> str:
-    """The run's injected-fault condition in short (``none`` without faults)."""
-    if not isinstance(f, dict) or f.get("kind", "none") == "none":
-        return "none"
-    kind = f["kind"]
-    if kind == "noise":
-        return f"noise {float(f.get('noise_std') or 0) * 1000:g} mm"
-    if kind == "push":
-        at = f.get("at_cycle") or 0
-        where = f"cycle {at}" if at else f"move {f.get('move', 1)}"
-        return f"push {f.get('block') or ''} after {where}".replace("  ", " ")
-    if kind == "slip":
-        return f"slip move {f.get('move', 1)} x{f.get('times', 1)}"
-    return str(kind)
 
 
 def _keys(df: pd.DataFrame) -> list[str]:
@@ -185,73 +42,6 @@ def _keys(df: pd.DataFrame) -> list[str]:
     has = "faults" in df.columns and (df["faults"].fillna("none") != "none").any()
     return ["layout", "faults", "solver"] if has else ["layout", "solver"]
 
-
-def load_run(run_dir: Path, name: str | None = None, mcap: Path | None = None) -> dict:
-    """One row for the run in ``run_dir`` (or for the recording ``mcap`` alone)."""
-    name = name if name is not None else str(run_dir)
-    summary, s_problem = _read_summary(run_dir / SUMMARY) if mcap is None else (None, "")
-    mcap = mcap if mcap is not None else run_dir / MCAP
-    rec, m_problem = _read_mcap(mcap) if mcap.is_file() else (None, "")
-    problems = [p for p in (s_problem, m_problem) if p]
-    if summary is not None:
-        return _row(name, summary, "broken" if problems else "ok", "; ".join(problems), "summary")
-    if rec is None:
-        return _row(name, {}, "broken", "; ".join(problems + ["nothing to salvage"]),
-                    "none")
-    salvaged, source = _from_mcap(rec)
-    if not problems:
-        return _row(name, salvaged, "ok", "", source)
-    return _row(name, salvaged, "broken", "; ".join(problems), source)
-
-
-def _from_job_name(job: str) -> dict:
-    """Layout, solver and seed from a sweep job's ``override_dirname`` (``k=v,k=v``)."""
-    kv = dict(p.split("=", 1) for p in job.split(",") if "=" in p)
-    solver = kv.get("solver")
-    if solver and kv.get("solver.grounding", "none") != "none":
-        solver = f"{solver}-{kv['solver.grounding']}"
-    return {"layout": kv.get("layout"), "solver": solver, "seed": kv.get("seed")}
-
-
-def _run_dirs(root: Path) -> list[Path]:
-    found = {p.parent for pat in (SUMMARY, MCAP) for p in root.rglob(pat)}
-    return sorted(found)
-
-
-def load(root: Path) -> pd.DataFrame:
-    """One row per run below ``root`` (``run`` = its folder relative to root); a sweep job
-    listed in ``jobs.json`` that left nothing behind is a broken row too."""
-    root = Path(root)
-    if root.is_file():
-        return typed(pd.DataFrame([load_run(root.parent, str(root), mcap=root)], columns=COLUMNS))
-    rows = [load_run(d, str(d.relative_to(root)) or ".") for d in _run_dirs(root)]
-    seen = {r["run"] for r in rows}
-    for jobs in sorted(root.rglob(JOBS)):
-        try:
-            listed = json.loads(jobs.read_text())
-        except (OSError, ValueError):
-            continue
-        for j in listed if isinstance(listed, list) else []:
-            name = str((jobs.parent / str(j)).relative_to(root))
-            if name not in seen:
-                rows.append(_row(name, _from_job_name(str(j)), "broken", "listed in jobs.json, "
-                                 "left no summary.json nor run.mcap (job did not run)", "none"))
-    return typed(pd.DataFrame(rows, columns=COLUMNS))
-
-
-NUMERIC = ("blocks", "seed", "moves", "cycles", "problem_solving_cycles", "learned_skill_count",
-           "extra_knowledge", "sim_time", "wall_time")
-
-
-def typed(df: pd.DataFrame) -> pd.DataFrame:
-    """Numbers as numbers (nullable), success as a nullable boolean, whatever was salvaged."""
-    df = df.copy()
-    for c in NUMERIC:
-        df[c] = pd.to_numeric(df[c], errors="coerce")
-        if c not in ("sim_time", "wall_time"):
-            df[c] = df[c].astype("Int64")
-    df["success"] = df["success"].astype("boolean")
-    return df
 
 
 # -- tables ------------------------------------------------------------------------------------
@@ -471,6 +261,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=None,
                     help="output folder (default: ROOT/analysis, or beside a run.mcap)")
     args = ap.parse_args(argv)
+    try:
+        return _main(args)
+    except OSError as exc:  # an output folder that cannot be written, a vanishing file
+        print(f"error: {exc.filename or args.root}: {exc.strerror or exc}", file=sys.stderr)
+        return 1
+
+
+def _main(args: argparse.Namespace) -> int:
     root: Path = args.root
     if not root.exists():
         print(f"error: {root}: no such file or folder", file=sys.stderr)
