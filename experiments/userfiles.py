@@ -146,7 +146,13 @@ def load_yaml(data: bytes, label: str) -> Any:
     except UnicodeDecodeError as exc:
         raise UserFileError(f"{label}: not UTF-8 text: {exc.reason} at byte {exc.start}") \
             from None
-    loader = _BoundedLoader(text)
+    try:
+        loader = _BoundedLoader(text)  # the reader checks the characters here already
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        raise UserFileError(f"{label}:{line}:{col}: invalid YAML: unacceptable character "
+                            f"#x{exc.character:04x} (special characters are not allowed)") from None
     try:
         return loader.get_single_data()
     except yaml.YAMLError as exc:

@@ -265,6 +265,8 @@ def _bomb(levels=12):
     (b"name: !!python/object/apply:os.system [ls]\n", "could not determine a constructor"),
     (b"\xff\xfe\x00n", "not UTF-8 text"),
     (b"name: [unclosed\n", "invalid YAML"),
+    (b"name: a\nblocks: []\x00\x00\n", "unacceptable character #x0000"),
+    (b"name: a\x07b\n", "unacceptable character #x0007"),
 ])
 def test_yaml_is_bounded_and_safe(text, needle):
     t0 = time.perf_counter()
