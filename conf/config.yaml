@@ -22,17 +22,19 @@ learning: true
 # Where recordings go; run_id null = derived from the config (<layout>-<solver>-<sim>-s<seed>-<hash>).
 output_root: recordings
 run_id: null
-# A run whose recording is complete for the same config is skipped; force=true runs it again.
+# A run whose recording is complete (and intact) for the same config is skipped; a folder
+# holding another config's run is refused; force=true runs again, replacing the old run's files.
 force: false
-# Multirun jobs go to ${output_root}/sweeps/${sweep_name}/<override_dirname>/.
-sweep_name: default
+# Multirun jobs go to ${output_root}/sweeps/<sweep name>/<override_dirname>[+hash]/; an empty
+# sweep_name = sweep-<hash of the sweep's arguments> (experiments/sweepdirs.py).
+sweep_name: ""
 
 hydra:
   run:
     dir: .   # no chdir, nothing written here: the pipeline writes ${output_root}/<run-id>/
   sweep:
-    dir: ${output_root}/sweeps/${sweep_name}
-    subdir: ${hydra:job.override_dirname}
+    dir: ${output_root}/sweeps/${icarus_sweep_name:${sweep_name},${hydra.overrides.task}}
+    subdir: ${icarus_job_subdir:${hydra:job.override_dirname}}
   callbacks:
     sweep_summary:
       _target_: experiments.callbacks.SweepSummary

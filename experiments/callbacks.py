@@ -1,85 +1,65 @@
-"""Hydra callback for sweeps: progress lines and one table of all jobs' summaries.
+"""Hydra callback for sweeps: one line per job, one table of all jobs' summaries.
 
-``on_multirun_start`` lists the sweep's jobs (their ``override_dirname`` folders) in
-``<sweep dir>/jobs.json``; ``on_job_end`` prints ``progress: k/N done, f failed`` (read from
-the jobs' ``summary.json`` files, so it is right across worker processes);
-``on_multirun_end`` writes ``summary.csv`` and ``summary.parquet`` with one row per job and
-prints how many jobs ran and how many were skipped (their complete ``summary.json`` for the
-same config hash predates this sweep: a resumed sweep redoes only incomplete jobs).
+``on_multirun_start`` lists the sweep's jobs (their folders, see :mod:`experiments.sweepdirs`)
+in ``<sweep dir>/sweep.json`` and adds them to ``jobs.json`` (every job this folder's sweeps
+ran: the table covers them all, so a sweep never drops another's rows), and starts
+``progress.jsonl``. ``on_job_end`` (in whichever process ran the job: joblib and submitit run
+it in the worker) appends the job's outcome to ``progress.jsonl`` under a lock and prints one
+line: the job, how it ended, its moves, and the sweep's counts so far (succeeded = the goal
+was reached; failed = the run ended without it; crashed = the run did not end: an error, a
+bad input, an interrupt). ``on_multirun_end`` writes ``summary.csv`` and ``summary.parquet``
+(one row per job, ``sweep_status`` = this sweep's outcome of the job) and prints the totals;
+a job whose complete ``summary.json`` for the same config hash was there already is skipped
+(a resumed sweep redoes only incomplete jobs). Ctrl-C ends the sweep with one line; the table
+of what ran is written.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
-import time
+import os
+import sys
 from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
+from .rundir import RunDirError, under
+from .sweepdirs import sweep_jobs
+
 JOBS = "jobs.json"
+SWEEP = "sweep.json"
+PROGRESS = "progress.jsonl"
 TABLE_CSV = "summary.csv"
 TABLE_PARQUET = "summary.parquet"
-DROP = ("config", "files")
-
-
-def sweep_jobs(config: DictConfig) -> list[str]:
-    """The ``override_dirname`` of every job the basic sweeper will launch."""
-    from hydra._internal.config_loader_impl import get_overrides_dirname
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    hc = config.hydra
-    parser = OverridesParser.create()
-    overrides = parser.parse_overrides(list(hc.overrides.task))
-    od = hc.job.config.override_dirname
-    jobs = []
-    for batch in BasicSweeper.split_arguments(overrides, None):
-        for job in batch:
-            parsed = parser.parse_overrides(job)
-            jobs.append(
-                get_overrides_dirname(
-                    parsed, list(od.exclude_keys), str(od.item_sep), str(od.kv_sep)
-                )
-            )
-    return jobs
+DROP = ("config", "files", "file_sizes")
+STATUSES = ("succeeded", "failed", "crashed")
 
 
 def _summary(job_dir: Path) -> dict[str, Any] | None:
     try:
-        return json.loads((job_dir / "summary.json").read_text())
+        s = json.loads((job_dir / "summary.json").read_text())
     except (OSError, ValueError):
         return None
+    return s if isinstance(s, dict) else None
+
+
+def _read_list(path: Path, key: str | None = None) -> list[str] | None:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    data = data.get(key) if key and isinstance(data, dict) else data
+    return [str(j) for j in data] if isinstance(data, list) else None
 
 
 def _jobs(sweep_dir: Path) -> list[str]:
-    try:
-        return list(json.loads((sweep_dir / JOBS).read_text()))
-    except (OSError, ValueError):
-        return sorted(p.parent.name for p in sweep_dir.glob("*/summary.json"))
-
-
-# summary.json path -> (mtime_ns, complete): progress after each job reads only the summaries
-# written since it last looked (re-reading all of them made a 500-job sweep quadratic)
-_COMPLETE: dict[Path, tuple[int, bool]] = {}
-
-
-def _complete(job_dir: Path) -> bool | None:
-    """Whether the job's summary says complete; None without a readable summary."""
-    p = job_dir / "summary.json"
-    try:
-        m = p.stat().st_mtime_ns
-    except OSError:
-        return None
-    hit = _COMPLETE.get(p)
-    if hit is not None and hit[0] == m:
-        return hit[1]
-    s = _summary(job_dir)
-    if s is None:
-        return None
-    _COMPLETE[p] = (m, bool(s.get("complete")))
-    return _COMPLETE[p][1]
+    jobs = _read_list(sweep_dir / JOBS)
+    if jobs is not None:
+        return jobs
+    return sorted(str(p.parent.relative_to(sweep_dir)) for p in sweep_dir.glob("*/summary.json"))
 
 
 def rss_mb() -> float:
@@ -95,32 +75,6 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def progress(sweep_dir: Path) -> tuple[int, int, int]:
-    """(jobs with a summary, jobs in total, jobs whose summary is incomplete = failed)."""
-    jobs = _jobs(sweep_dir)
-    done = failed = 0
-    for j in jobs:
-        c = _complete(sweep_dir / j)
-        if c is None:
-            continue
-        done += 1
-        failed += 0 if c else 1
-    return done, len(jobs), failed
-
-
-def skipped(sweep_dir: Path, since_ns: int) -> tuple[int, int]:
-    """(jobs whose summary.json was not rewritten since ``since_ns``, jobs rewritten)."""
-    old = new = 0
-    for j in _jobs(sweep_dir):
-        try:
-            m = (sweep_dir / j / "summary.json").stat().st_mtime_ns
-        except OSError:
-            continue
-        if m < since_ns:
-            old += 1
-        else:
-            new += 1
-    return old, new
 
 
 def flatten(summary: dict[str, Any]) -> dict[str, Any]:
@@ -136,14 +90,79 @@ def flatten(summary: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
+def job_outcome(job_return: Any) -> dict[str, Any]:
+    """What a job's return says: ``status`` (succeeded | failed | crashed), ``skipped``, and
+    end, moves, cycles or the failure reason for the job's line."""
+    value = getattr(job_return, "_return_value", None)  # .return_value re-raises a failure
+    if not isinstance(value, dict):
+        return {"status": "crashed", "skipped": False,
+                "failure_reason": f"{type(value).__name__}: {value}"}
+    if not value.get("complete"):
+        status = "crashed"
+    else:
+        status = "succeeded" if value.get("success") else "failed"
+    keep = ("end", "end_cause", "moves", "cycles", "failure_reason")
+    return {"status": status, "skipped": bool(value.get("skipped")),
+            **{k: value.get(k) for k in keep}}
+
+
+def record_job(sweep_dir: Path, job: str, outcome: dict[str, Any]) -> list[dict[str, Any]]:
+    """Append the job's outcome to ``progress.jsonl`` and return the sweep's outcomes so far
+    (under an exclusive lock: each job sees its own line and those before it)."""
+    with open(sweep_dir / PROGRESS, "a+", encoding="utf-8") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        f.write(json.dumps({"job": job, **outcome}, sort_keys=True) + "\n")
+        f.flush()
+        f.seek(0)
+        return _outcomes(f.read())
+
+
+def _outcomes(text: str) -> list[dict[str, Any]]:
+    out = []
+    for line in text.splitlines():
+        try:
+            row = json.loads(line)
+        except ValueError:
+            continue
+        if isinstance(row, dict):
+            out.append(row)
+    return out
+
+
+def read_outcomes(sweep_dir: Path) -> list[dict[str, Any]]:
+    try:
+        return _outcomes((sweep_dir / PROGRESS).read_text(encoding="utf-8"))
+    except OSError:
+        return []
+
+
+def counts(outcomes: list[dict[str, Any]], total: int | None) -> str:
+    """``3/8 done: 2 succeeded, 1 failed, 0 crashed``."""
+    n = {s: sum(o.get("status") == s for o in outcomes) for s in STATUSES}
+    of = f"/{total}" if total is not None else ""
+    return f"{len(outcomes)}{of} done: " + ", ".join(f"{n[s]} {s}" for s in STATUSES)
+
+
+def job_line(job: str, outcome: dict[str, Any]) -> str:
+    """One line for a job: what happened, then how it ended."""
+    tag = "skipped (already complete)" if outcome.get("skipped") else "recorded"
+    if outcome["status"] == "crashed":
+        reason = " ".join(str(outcome.get("failure_reason") or "").split())
+        return f"crashed: {job}: {reason[:200]}"
+    return (f"{tag}: {job}: {outcome.get('end')} ({outcome.get('end_cause')}), "
+            f"{outcome.get('moves')} moves, {outcome.get('cycles')} cycles")
+
+
 def write_table(sweep_dir: Path) -> Path:
-    """One row per job (a job without summary.json: complete=False and why)."""
+    """One row per job (a job without summary.json: complete=False and why); ``sweep_status``
+    is the last sweep's outcome of the job (``not run`` if it did not get to it)."""
     import pandas as pd
 
+    status = {o.get("job"): o.get("status") for o in read_outcomes(sweep_dir)}
     rows = []
     for j in _jobs(sweep_dir):
         s = _summary(sweep_dir / j)
-        row = {"job": j}
+        row = {"job": j, "sweep_status": status.get(j, "not run")}
         row.update(
             flatten(s) if s is not None
             else {"complete": False, "failure_reason": "no summary.json (job did not run)"}
@@ -161,22 +180,40 @@ def write_table(sweep_dir: Path) -> Path:
     return csv
 
 
-class SweepSummary(Callback):
-    def __init__(self) -> None:
-        self.started_ns = 0
+def _job_name(config: DictConfig, sweep_dir: Path) -> str:
+    out = Path(str(config.hydra.runtime.output_dir))
+    try:
+        return str(out.resolve().relative_to(sweep_dir.resolve())) if out != sweep_dir else "."
+    except ValueError:
+        return str(out)
 
+
+class SweepSummary(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        self.started_ns = time.time_ns()
-        sweep_dir = Path(str(config.hydra.sweep.dir))
-        sweep_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            sweep_dir = under(str(config.output_root), str(config.hydra.sweep.dir), "sweep")
+            sweep_dir.mkdir(parents=True, exist_ok=True)
+        except Exception as exc:  # noqa: BLE001 - before any job: one line, no traceback
+            cause = exc.__cause__ if isinstance(exc.__cause__, RunDirError) else exc
+            print(f"error: {cause}", file=sys.stderr)
+            sys.exit(1)
         try:
             jobs = sweep_jobs(config)
         except Exception as exc:  # noqa: BLE001 - another sweeper: fall back to scanning
             print(f"sweep: cannot list jobs up front ({exc}); the table lists what ran")
+            jobs = None
+        old = _read_list(sweep_dir / JOBS) or []
+        if jobs is None:
             (sweep_dir / JOBS).unlink(missing_ok=True)
-            return
-        (sweep_dir / JOBS).write_text(json.dumps(jobs, indent=1) + "\n")
-        print(f"sweep: {len(jobs)} jobs -> {sweep_dir}")
+        else:
+            union = old + [j for j in jobs if j not in set(old)]
+            (sweep_dir / JOBS).write_text(json.dumps(union, indent=1) + "\n")
+        args = [str(o) for o in config.hydra.overrides.task]
+        (sweep_dir / SWEEP).write_text(json.dumps({"args": args, "jobs": jobs}, indent=1) + "\n")
+        (sweep_dir / PROGRESS).write_text("")
+        _stop_quietly_on_interrupt(sweep_dir)
+        n = f"{len(jobs)} jobs" if jobs is not None else "jobs"
+        print(f"sweep: {n} -> {sweep_dir}", flush=True)
 
     def on_job_end(self, config: DictConfig, job_return: Any, **kwargs: Any) -> None:
         if str(config.hydra.mode) != "RunMode.MULTIRUN":
@@ -188,17 +225,46 @@ class SweepSummary(Callback):
             if hasattr(job_return, attr):
                 setattr(job_return, attr, None)
         sweep_dir = Path(str(config.hydra.sweep.dir))
-        if not (sweep_dir / JOBS).is_file():
+        job = _job_name(config, sweep_dir)
+        outcome = job_outcome(job_return)
+        try:
+            done = record_job(sweep_dir, job, outcome)
+        except OSError as exc:
+            print(f"{job_line(job, outcome)} | progress not recorded: {exc}", flush=True)
             return
-        done, total, failed = progress(sweep_dir)
-        print(f"progress: {done}/{total} done, {failed} failed, this process {rss_mb():.0f} MB "
-              "resident", flush=True)
+        jobs = _read_list(sweep_dir / SWEEP, "jobs")
+        total = len(jobs) if jobs is not None else None
+        print(f"{job_line(job, outcome)} | progress: {counts(done, total)}; this process "
+              f"{rss_mb():.0f} MB resident", flush=True)
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(str(config.hydra.sweep.dir))
-        done, total, failed = progress(sweep_dir)
+        done = read_outcomes(sweep_dir)
+        jobs = _read_list(sweep_dir / SWEEP, "jobs")
         csv = write_table(sweep_dir)
-        old, new = skipped(sweep_dir, self.started_ns)
-        print(f"sweep finished: {done}/{total} jobs with a summary, {failed} failed, "
-              f"{new} run, {old} skipped (already complete)")
+        skipped = sum(bool(o.get("skipped")) for o in done)
+        print(f"sweep finished: {counts(done, len(jobs) if jobs is not None else None)}; "
+              f"{len(done) - skipped} run, {skipped} skipped (already complete)")
         print(f"sweep table: {csv}")
+
+
+def _stop_quietly_on_interrupt(sweep_dir: Path) -> None:
+    """Ctrl-C during the sweep: no traceback; one line, and the table of what ran (each
+    interrupted job's summary.json says complete: false; the same command resumes)."""
+    previous = sys.excepthook
+    pid = os.getpid()
+
+    def hook(kind, value, tb):
+        if not issubclass(kind, KeyboardInterrupt) or os.getpid() != pid:
+            previous(kind, value, tb)
+            return
+        done = read_outcomes(sweep_dir)
+        jobs = _read_list(sweep_dir / SWEEP, "jobs")
+        try:
+            where = f"; table of what ran: {write_table(sweep_dir)}"
+        except Exception as exc:  # noqa: BLE001 - the line must still be printed
+            where = f"; table not written: {exc}"
+        print(f"interrupted: sweep stopped at {counts(done, len(jobs) if jobs else None)}"
+              f"{where} (the same command resumes it)", file=sys.stderr, flush=True)
+
+    sys.excepthook = hook

@@ -1,8 +1,10 @@
 """What ``run.py`` does inside a Hydra job: pick the output folder, run, report.
 
 Single run: ``<output_root>/<run-id>/``; bad inputs print one ``error:`` line and exit 1.
-Multirun job: Hydra's job folder (``sweeps/<name>/<override_dirname>/``); a failure is
-written to that job's ``summary.json`` and the sweep goes on.
+Multirun job: Hydra's job folder (``sweeps/<name>/<override_dirname>/``, see
+:mod:`experiments.sweepdirs`); a failure is written to that job's ``summary.json`` (unless
+the folder holds a run's summary) and the sweep goes on; the sweep callback prints one line
+per job.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from hydra.types import RunMode
 
 from icarus.errors import IcarusError
 
-from . import pipeline
+from . import callbacks, pipeline, rundir, sweepdirs  # noqa: F401 - sweepdirs: resolvers
 from .spec import to_plain
 
 
@@ -67,8 +69,10 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
 
 
 def failure_summary(cfg: Any, out: Path, exc: BaseException) -> dict:
-    """A summary for a job that could not start (bad layout, knowledge, goal)."""
-    data = to_plain(cfg)
+    """A summary for a job that could not start (bad layout, knowledge, goal), written to
+    ``out/summary.json`` unless that holds a run's summary (another config's, or a folder
+    another run holds): a failure never replaces a recording's summary."""
+    data = to_plain_or_empty(cfg)
     s = {
         "layout": (data.get("layout") or {}).get("name"),
         "solver": (data.get("solver") or {}).get("variant"),
@@ -80,41 +84,76 @@ def failure_summary(cfg: Any, out: Path, exc: BaseException) -> dict:
         "failure_reason": str(exc),
         "config": data,
     }
-    out.mkdir(parents=True, exist_ok=True)
-    pipeline.write_json(out / pipeline.SUMMARY, s)
+    old = rundir.read_summary(out)
+    if isinstance(exc, rundir.RunDirError) or (old is not None and old.get("config_hash")):
+        return s
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        pipeline.write_json(out / pipeline.SUMMARY, s)
+    except OSError:  # the job's line still says why it failed
+        pass
     return s
+
+
+def to_plain_or_empty(cfg: Any) -> dict:
+    try:
+        return to_plain(cfg)
+    except IcarusError:
+        return {}
+
+
+def error_line(exc: BaseException) -> str:
+    """``error: ...`` for a run that stopped on an error of its own."""
+    line = f"error: {exc}" if isinstance(exc, IcarusError) else (
+        f"error: run failed: {type(exc).__name__}: {exc}")
+    written = getattr(exc, "summary_written", None)
+    if isinstance(exc, rundir.RunIOError):
+        line += " (recorded in summary.json)" if written else " (summary.json not updated)"
+    return line
 
 
 def hydra_job(cfg: Any) -> dict | None:
     multirun, job_dir, search, layout_file = _hydra_context()
     if multirun:
-        out = Path(job_dir)
-        try:
-            summary = pipeline.run(cfg, out_dir=out, search_dirs=search, layout_file=layout_file)
-        except KeyboardInterrupt:
-            raise
-        except Exception as exc:  # noqa: BLE001 - one failing job must not stop the sweep
-            if not getattr(exc, "summary_written", False):
-                failure_summary(cfg, out, exc)
-            print(f"job failed: {out}: {exc}", file=sys.stderr)
-            return {"complete": False, "failure_reason": str(exc)}
-        print_summary(summary, out)
-        # Hydra keeps every job's return value until the sweep ends: the results only (the
-        # resolved config is in the job's summary.json), so a long sweep's memory stays flat
-        return {k: v for k, v in summary.items() if k not in ("config", "files")}
+        return _sweep_job(cfg, Path(job_dir), search, layout_file)
     try:
         summary = pipeline.run(cfg, search_dirs=search, layout_file=layout_file)
-    except IcarusError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        sys.exit(1)
     except KeyboardInterrupt:
         print("interrupted; partial recording kept (summary.json has complete: false)",
               file=sys.stderr)
         sys.exit(1)
     except Exception as exc:  # noqa: BLE001 - the summary already records it
-        print(f"error: run failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(error_line(exc), file=sys.stderr)
         sys.exit(1)
     out = Path(str(cfg.output_root)) / summary["run_id"]
     print_summary(summary, out)
     return summary
 
+
+def _sweep_job(cfg: Any, out: Path, search: tuple[str, ...], layout_file: str) -> dict:
+    """One job of a sweep, in its own folder; the sweep callback prints its line. A failing
+    job returns its failure (and the sweep goes on); Ctrl-C stops the sweep."""
+    try:
+        rundir.under(str(cfg.output_root), out, "sweep job")
+        summary = pipeline.run(cfg, out_dir=out, search_dirs=search, layout_file=layout_file)
+    except KeyboardInterrupt:  # the sweep stops (callbacks: one line, the table of what ran)
+        _record_interrupted(out)
+        raise
+    except Exception as exc:  # noqa: BLE001 - one failing job must not stop the sweep
+        if not getattr(exc, "summary_written", False):
+            failure_summary(cfg, out, exc)
+        return {"complete": False, "failure_reason": error_line(exc)[len("error: "):]}
+    # Hydra keeps every job's return value until the sweep ends: the results only (the
+    # resolved config is in the job's summary.json), so a long sweep's memory stays flat
+    return {k: v for k, v in summary.items() if k not in ("config", "files", "file_sizes")}
+
+
+def _record_interrupted(out: Path) -> None:
+    """The interrupted job in the sweep's progress (the callback never sees it end)."""
+    try:
+        sweep_dir = Path(str(HydraConfig.get().sweep.dir))
+        job = str(out.resolve().relative_to(sweep_dir.resolve()))
+        callbacks.record_job(sweep_dir, job, {"status": "crashed", "skipped": False,
+                                              "failure_reason": "interrupted"})
+    except (ValueError, OSError):
+        pass

@@ -8,8 +8,6 @@ around it). ``execute(spec, out_dir)`` runs from a :class:`RunSpec` alone, which
 from __future__ import annotations
 
 import hashlib
-import json
-import os
 import tempfile
 import time
 from collections.abc import Callable, Iterator
@@ -20,13 +18,17 @@ from typing import Any
 from icarus.errors import IcarusError
 from icarus.layout import Layout, check_goal_blocks, from_mapping
 
+from . import rundir
 from . import spec as spec_mod
-from .spec import RunSpec, canonical_json, make_spec
-
-SUMMARY = "summary.json"
-MCAP = "run.mcap"
-RRD = "run.rrd"
-LEARNED = "learned_skills.lisp"
+from .results import (  # noqa: F401 - final_state_hash, write_json re-exported
+    McapFile,
+    end_fields,
+    final_state_hash,
+    outcome,
+    write_json,
+)
+from .rundir import LEARNED, LOCK, MCAP, RRD, SUMMARY, RunIOError, writing
+from .spec import RunSpec, make_spec
 
 
 class RunError(IcarusError):
@@ -49,28 +51,29 @@ def run(
 ) -> dict:
     """Compose-level entry: build the spec, skip if already complete, execute, summarise.
 
-    ``out_dir`` defaults to ``<output_root>/<run-id>``; ``layout_file`` only names the
-    layout's file in error messages. Returns the summary dict.
+    ``out_dir`` defaults to ``<output_root>/<run-id>`` (the run id checked to be a safe name
+    that stays inside ``output_root``); ``layout_file`` only names the layout's file in error
+    messages. Returns the summary dict.
     """
     spec = make_spec(cfg, search_dirs, layout_file=layout_file)
     root = Path(str(cfg.get("output_root", "recordings")))
-    out = Path(out_dir) if out_dir is not None else root / spec.run_id
-    done = None if cfg.get("force", False) else completed_summary(out, spec.config_hash)
+    out = Path(out_dir) if out_dir is not None else rundir.run_folder(root, spec.run_id)
+    force = bool(cfg.get("force", False))
+    done = None if force else completed_summary(out, spec.config_hash)
     if done is not None:
-        done = dict(done, skipped=True)
-        return done
-    return execute(spec, out)
+        return dict(done, skipped=True)
+    return execute(spec, out, force=force)
 
 
 def completed_summary(out: Path, config_hash: str) -> dict | None:
-    """The summary in ``out`` if it is complete and for the same config hash."""
-    try:
-        s = json.loads((out / SUMMARY).read_text())
-    except (OSError, ValueError):
+    """The summary in ``out`` if it is complete, for the same config hash, no run holds the
+    folder and its files are intact (sizes and run.mcap's sha256 as recorded)."""
+    s = rundir.read_summary(out)
+    if s is None or not s.get("complete") or s.get("config_hash") != config_hash:
         return None
-    if s.get("complete") and s.get("config_hash") == config_hash:
-        return s
-    return None
+    if rundir.is_locked(out) or not rundir.intact(out, s):
+        return None
+    return s
 
 
 # -- building the parts ----------------------------------------------------------------------
@@ -223,60 +226,6 @@ def episode(agent, world, max_cycles: int) -> Iterator[dict]:
         yield out
 
 
-# -- results ---------------------------------------------------------------------------------
-def final_state_hash(world) -> str:
-    """sha256 of the sorted block positions rounded to 1e-4 m."""
-    pos = world.block_positions()
-    rows = [[name, *(f"{round(float(v), 4) + 0.0:.4f}" for v in pos[name])] for name in sorted(pos)]
-    return hashlib.sha256(canonical_json(rows).encode()).hexdigest()
-
-
-def outcome(spec: RunSpec, agent, world, cycles: int, complete: bool, reason: str | None) -> dict:
-    """Deterministic results (also stored in run.mcap's ``icarus.result``)."""
-    c = spec.config
-    return {
-        "run_id": spec.run_id,
-        "config_hash": spec.config_hash,
-        "layout": spec.layout_label,
-        "solver": spec.solver_label,
-        "sim": str(c["sim"]["kind"]),
-        "goal": str(c["goal"]),
-        "seed": int(c["seed"]),
-        "success": bool(getattr(agent, "success", False)) if agent is not None else False,
-        "moves": int(getattr(agent, "moves", 0)) if agent is not None else 0,
-        "cycles": cycles,
-        "problem_solving_cycles": int(getattr(agent, "problem_solving_cycles", 0))
-        if agent is not None
-        else 0,
-        "learned_skill_count": len(getattr(agent, "learned_skills", ()) or ())
-        if agent is not None
-        else 0,
-        "sim_time": float(world.sim_time) if world is not None else 0.0,
-        "final_state_hash": final_state_hash(world) if world is not None else None,
-        "complete": complete,
-        "failure_reason": reason,
-        **end_fields(agent, complete, reason),
-        "faults": str((c.get("faults") or {}).get("kind", "none")),
-        "faults_injected": list(getattr(world, "injected", ())),
-    }
-
-
-def end_fields(agent, complete: bool, reason: str | None) -> dict:
-    """``end`` (success | failure | limit) and ``end_cause`` (see icarus.agent.end_of)."""
-    from icarus.agent import end_of
-
-    if not complete or agent is None:
-        return {"end": "failure", "end_cause": "incomplete"}
-    end, cause = end_of(bool(agent.success), reason or "")
-    return {"end": end, "end_cause": cause}
-
-
-def write_json(path: Path, data: dict) -> None:
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, sort_keys=True, indent=2) + "\n")
-    os.replace(tmp, path)
-
-
 # -- the run ---------------------------------------------------------------------------------
 def execute(
     spec: RunSpec,
@@ -284,15 +233,17 @@ def execute(
     on_cycle: Callable[[dict], None] | None = None,
     record: bool | None = None,
     rrd: bool | None = None,
+    force: bool = False,
 ) -> dict:
     """Run the spec, recording into ``out``; returns the summary (also ``out/summary.json``).
 
-    Setup errors (layout, knowledge, goal) raise before anything is written. Errors and
-    interrupts during the episode write ``summary.json`` with ``complete: false`` and the
-    error, close ``run.mcap`` cleanly, then re-raise.
+    Setup errors (layout, knowledge, goal) raise before anything is written. Then the run
+    claims ``out`` (:func:`rundir.claim`: refused at once if another run writes it, or, unless
+    ``force``, if it holds a run of another config) and removes the old run's files. Errors
+    and interrupts during the episode, and I/O errors of its files (disk full, file too large,
+    permission), write ``summary.json`` with ``complete: false`` and the error, close
+    ``run.mcap`` cleanly, then re-raise.
     """
-    from .recorder import McapRecorder
-
     out = Path(out)
     t0 = time.perf_counter()
     layout = build_layout(spec)
@@ -301,30 +252,71 @@ def execute(
                       str(spec.config["goal"]))
     rec_cfg = spec.config["recording"]
     want_mcap = bool(rec_cfg["mcap"]) if record is None else record
+    want_rrd = want_mcap and (bool(rec_cfg["rrd"]) if rrd is None else rrd)
     world = build_world(spec, layout)
-    t_setup = time.perf_counter() - t0
+    clock = {"t0": t0, "setup_s": time.perf_counter() - t0}
+    with rundir.claim(out, spec.config_hash, force):
+        return _record(spec, out, layout, Episode(agent, world), want_mcap, want_rrd,
+                       on_cycle, clock)
 
-    out.mkdir(parents=True, exist_ok=True)
+
+def _record(spec: RunSpec, out: Path, layout: Layout, ep: Episode, want_mcap: bool,
+            want_rrd: bool, on_cycle, clock: dict) -> dict:
+    """The claimed part of :func:`execute`: provisional summary, episode, files, summary."""
     # Until the run ends, summary.json says it is incomplete: a killed process (SIGKILL, power
     # loss) leaves this behind, and a sweep rerun redoes the job.
     provisional = outcome(spec, None, None, 0, False, "run did not finish (killed, or still "
                           "running); run.mcap holds what was recorded up to the cut")
-    write_json(out / SUMMARY, dict(provisional, config=spec.config))
-    is_mujoco = spec.config["sim"]["kind"] == "mujoco"
-    stream = open(out / MCAP, "wb") if want_mcap else None  # noqa: SIM115 - closed below
-    recorder = McapRecorder(stream, spec, layout_blocks(layout), is_mujoco) if stream else None
-    if recorder is not None and is_mujoco:
-        recorder.initial_state(world.sim_time, *initial_state(world))
-        world.on_tick = recorder.tick
-    cycles = 0
-    complete, reason, error = False, None, None
+    with writing(out / SUMMARY):
+        write_json(out / SUMMARY, dict(provisional, config=spec.config))
     t1 = time.perf_counter()
+    mcap, cycles, complete, reason, error = _run_episode(spec, out, layout, ep, want_mcap,
+                                                         on_cycle)
+    clock["episode_s"] = time.perf_counter() - t1
+    result = outcome(spec, ep.agent, ep.world, cycles, complete, reason)
+    closed = mcap.close(result) if mcap is not None else None
+    learned = _write_learned(out, ep.agent)
+    error = error or closed or learned  # the first error is the one reported
+    t2 = time.perf_counter()
+    if error is None and want_rrd:
+        from .rrd import mcap_to_rrd
+
+        try:
+            with writing(out / RRD):
+                mcap_to_rrd(out / MCAP, out / RRD)
+        except RunIOError as exc:
+            error = exc
+    clock["rrd_s"] = time.perf_counter() - t2 if want_rrd else 0.0
+    summary = _summary(spec, out, ep.agent, result, error, clock)
+    try:
+        with writing(out / SUMMARY):
+            write_json(out / SUMMARY, summary)
+        written = True
+    except RunIOError as exc:
+        error, written = error or exc, False
+    if error is not None:
+        try:
+            error.summary_written = written  # type: ignore[attr-defined]
+        except AttributeError:
+            pass
+        raise error
+    return summary
+
+
+def _run_episode(spec: RunSpec, out: Path, layout: Layout, ep: Episode, want_mcap: bool,
+                 on_cycle) -> tuple[McapFile | None, int, bool, str | None, BaseException | None]:
+    """(run.mcap, cycles, complete, reason, error): the episode, recorded as it goes."""
+    mcap, cycles = None, 0
+    complete, reason, error = False, None, None
+    agent = ep.agent
     restore_sigterm = _sigterm_as_interrupt()
     try:
-        for rec in episode(agent, world, int(spec.config["max_cycles"])):
+        if want_mcap:
+            mcap = McapFile(out / MCAP, spec, layout_blocks(layout), ep.world, initial_state)
+        for rec in episode(agent, ep.world, int(spec.config["max_cycles"])):
             cycles += 1
-            if recorder is not None:
-                recorder.cycle(rec)
+            if mcap is not None:
+                mcap.cycle(rec)
             if on_cycle is not None:
                 on_cycle(rec)
         complete = True
@@ -336,39 +328,41 @@ def execute(
         reason = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
     finally:
         restore_sigterm()
-    t_episode = time.perf_counter() - t1
-    result = outcome(spec, agent, world, cycles, complete, reason)
-    if recorder is not None:
-        recorder.close(result)
-        stream.close()
-    try:
-        (out / LEARNED).write_text(agent.learned_skills_text() or "")
-    except Exception:  # noqa: BLE001 - never lose the summary for the learned-skills file
-        pass
-    t_rrd = 0.0
-    want_rrd = bool(rec_cfg["rrd"]) if rrd is None else rrd
-    if error is None and want_mcap and want_rrd:
-        from .rrd import mcap_to_rrd
+    return mcap, cycles, complete, reason, error
 
-        t2 = time.perf_counter()
-        mcap_to_rrd(out / MCAP, out / RRD)
-        t_rrd = time.perf_counter() - t2
+
+def _write_learned(out: Path, agent) -> RunIOError | None:
+    try:
+        text = agent.learned_skills_text() or ""
+    except Exception:  # noqa: BLE001 - never lose the summary for the learned-skills file
+        return None
+    try:
+        with writing(out / LEARNED):
+            (out / LEARNED).write_text(text)
+    except RunIOError as exc:
+        return exc
+    return None
+
+
+def _summary(spec: RunSpec, out: Path, agent, result: dict, error, clock: dict) -> dict:
+    """The final summary: the result, an I/O error if any, timings, the files and their
+    sizes (and run.mcap's sha256: a complete run is skipped only over intact files)."""
     summary = dict(result)
+    if isinstance(error, RunIOError):  # the recording is not whole: not complete
+        summary.update(end_fields(agent, False, None), complete=False,
+                       failure_reason=str(error),
+                       io_error={"file": error.path, "reason": error.reason})
     summary["wall_clock"] = {
-        "setup_s": round(t_setup, 4),
-        "episode_s": round(t_episode, 4),
-        "rrd_s": round(t_rrd, 4),
-        "total_s": round(time.perf_counter() - t0, 4),
+        "setup_s": round(clock["setup_s"], 4),
+        "episode_s": round(clock["episode_s"], 4),
+        "rrd_s": round(clock["rrd_s"], 4),
+        "total_s": round(time.perf_counter() - clock["t0"], 4),
     }
-    summary["files"] = sorted(p.name for p in out.iterdir() if p.is_file() and p.name != SUMMARY)
+    skip = {SUMMARY, LOCK, "summary.json.tmp"}
+    names = sorted(p.name for p in out.iterdir() if p.is_file() and p.name not in skip)
+    summary["files"] = names
+    summary.update(rundir.file_record(out, names))
     summary["config"] = spec.config
-    write_json(out / SUMMARY, summary)
-    if error is not None:
-        try:
-            error.summary_written = True  # type: ignore[attr-defined]
-        except AttributeError:
-            pass
-        raise error
     return summary
 
 

@@ -18,6 +18,8 @@ from typing import Any
 
 from icarus.errors import IcarusError
 
+from .rundir import check_name
+
 ROOT = Path(__file__).resolve().parents[1]
 CONF_DIR = ROOT / "conf"
 # Of run.mcap; bump when channels or payloads change meaning.
@@ -202,7 +204,11 @@ def make_spec(
         knowledge = resolve_knowledge(list(config["knowledge"]["files"]), search_dirs)
     digest = config_hash(config, knowledge)
     spec = RunSpec(config, knowledge, digest, "", layout_file)
-    if not run_id:
+    where = f" (layout file {layout_file})" if layout_file else ""
+    check_name(f"layout name{where}", spec.layout_label)
+    if run_id:  # also a folder name: checked here, so a bad one fails before any work
+        check_name("run_id", run_id)
+    else:
         run_id = (
             f"{spec.layout_label}-{spec.solver_label}-{config['sim']['kind']}"
             f"-s{config['seed']}-{digest[:8]}"

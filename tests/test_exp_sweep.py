@@ -31,7 +31,8 @@ def test_joblib_sweep_table_and_resume(tmp_path):
     after one job's summary is made incomplete, a rerun redoes exactly that job."""
     r = _sweep(tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "sweep: 8 jobs" in r.stdout and "progress: 8/8 done, 0 failed" in r.stdout
+    assert "sweep: 8 jobs" in r.stdout
+    assert "progress: 8/8 done: 4 succeeded, 4 failed, 0 crashed" in r.stdout
     assert "8 run, 0 skipped" in r.stdout
     sweep = tmp_path / "sweeps" / "t"
     table = pd.read_csv(sweep / "summary.csv")
@@ -82,4 +83,4 @@ def test_submitit_local_sweep_survives_a_failing_job(tmp_path):
     good = table[table["job"].str.contains("partial_L")].iloc[0]
     assert not bad["complete"] and "off the table" in bad["failure_reason"]
     assert good["complete"] and good["success"]
-    assert "1 failed" in r.stdout
+    assert "2/2 done: 1 succeeded, 0 failed, 1 crashed" in r.stdout  # a bad input: crashed

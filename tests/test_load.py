@@ -42,7 +42,8 @@ def test_hydra_multirun_keeps_memory_flat(tmp_path):
                 f"output_root={tmp_path}", "seed=range(0,60)", timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     rss = {int(m.group(1)): float(m.group(2)) for m in re.finditer(
-        r"progress: (\d+)/60 done, 0 failed, this process (\d+) MB resident", r.stdout)}
+        r"progress: (\d+)/60 done: \d+ succeeded, 0 failed, 0 crashed; this process (\d+) MB "
+        r"resident", r.stdout)}
     assert sorted(rss) == list(range(1, 61))
     assert rss[60] - rss[15] < 3.0, rss
-    assert "sweep finished: 60/60 jobs with a summary, 0 failed, 60 run, 0 skipped" in r.stdout
+    assert "sweep finished: 60/60 done: 60 succeeded, 0 failed, 0 crashed; 60 run, 0 skipped" in r.stdout

@@ -1,0 +1,121 @@
+"""A run's deterministic results (``outcome``: also stored in run.mcap's ``icarus.result``),
+the atomic JSON writer of ``summary.json`` and ``run.mcap`` as a run writes it."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from .rundir import RunIOError, writing
+from .spec import RunSpec, canonical_json
+
+
+def final_state_hash(world) -> str:
+    """sha256 of the sorted block positions rounded to 1e-4 m."""
+    pos = world.block_positions()
+    rows = [[name, *(f"{round(float(v), 4) + 0.0:.4f}" for v in pos[name])] for name in sorted(pos)]
+    return hashlib.sha256(canonical_json(rows).encode()).hexdigest()
+
+
+def outcome(spec: RunSpec, agent, world, cycles: int, complete: bool, reason: str | None) -> dict:
+    """Deterministic results (also stored in run.mcap's ``icarus.result``)."""
+    c = spec.config
+    return {
+        "run_id": spec.run_id,
+        "config_hash": spec.config_hash,
+        "layout": spec.layout_label,
+        "solver": spec.solver_label,
+        "sim": str(c["sim"]["kind"]),
+        "goal": str(c["goal"]),
+        "seed": int(c["seed"]),
+        "success": bool(getattr(agent, "success", False)) if agent is not None else False,
+        "moves": int(getattr(agent, "moves", 0)) if agent is not None else 0,
+        "cycles": cycles,
+        "problem_solving_cycles": int(getattr(agent, "problem_solving_cycles", 0))
+        if agent is not None
+        else 0,
+        "learned_skill_count": len(getattr(agent, "learned_skills", ()) or ())
+        if agent is not None
+        else 0,
+        "sim_time": float(world.sim_time) if world is not None else 0.0,
+        "final_state_hash": final_state_hash(world) if world is not None else None,
+        "complete": complete,
+        "failure_reason": reason,
+        **end_fields(agent, complete, reason),
+        "faults": str((c.get("faults") or {}).get("kind", "none")),
+        "faults_injected": list(getattr(world, "injected", ())),
+    }
+
+
+def end_fields(agent, complete: bool, reason: str | None) -> dict:
+    """``end`` (success | failure | limit) and ``end_cause`` (see icarus.agent.end_of)."""
+    from icarus.agent import end_of
+
+    if not complete or agent is None:
+        return {"end": "failure", "end_cause": "incomplete"}
+    end, cause = end_of(bool(agent.success), reason or "")
+    return {"end": end, "end_cause": cause}
+
+
+def write_json(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(data, sort_keys=True, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+class McapFile:
+    """run.mcap while a run writes it: an ``OSError`` of any write is a :class:`RunIOError`
+    naming the file, after which nothing more is written to it."""
+
+    def __init__(self, path: Path, spec: RunSpec, blocks: list[dict], world,
+                 initial_state: Callable[[Any], tuple]) -> None:
+        """Open ``path``; in a MuJoCo world record ``initial_state(world)`` and every tick."""
+        from .recorder import McapRecorder
+
+        self.path, self.failed = path, False
+        with writing(path):
+            self.stream = open(path, "wb")  # noqa: SIM115 - closed by close()
+        is_mujoco = spec.config["sim"]["kind"] == "mujoco"
+        self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco)
+        if is_mujoco:
+            self._do(self.recorder.initial_state, world.sim_time, *initial_state(world))
+            world.on_tick = self.tick
+
+    def _do(self, fn, *args):
+        if self.failed:
+            raise RunIOError(self.path, OSError("an earlier write failed"))
+        try:
+            with writing(self.path):
+                return fn(*args)
+        except RunIOError:
+            self.failed = True
+            raise
+
+    def tick(self, sim_time: float, state: Any, ctrl: Any) -> None:
+        self._do(self.recorder.tick, sim_time, state, ctrl)
+
+    def cycle(self, rec: dict) -> None:
+        self._do(self.recorder.cycle, rec)
+
+    def close(self, result: dict) -> RunIOError | None:
+        """Finish the file (its summary section and ``icarus.result``) and close it; the
+        I/O error if that fails."""
+        try:
+            if not self.failed:
+                self._do(self.recorder.close, result)
+        except RunIOError as exc:
+            self._close_stream()
+            return exc
+        return self._close_stream()
+
+    def _close_stream(self) -> RunIOError | None:
+        try:
+            with writing(self.path):
+                self.stream.close()  # a failed flush still closes the file
+        except RunIOError as exc:
+            return None if self.failed else exc
+        return None
