@@ -194,8 +194,7 @@ class SweepSummary(Callback):
             sweep_dir = under(str(config.output_root), str(config.hydra.sweep.dir), "sweep")
             sweep_dir.mkdir(parents=True, exist_ok=True)
         except Exception as exc:  # noqa: BLE001 - before any job: one line, no traceback
-            cause = exc.__cause__ if isinstance(exc.__cause__, RunDirError) else exc
-            print(f"error: {cause}", file=sys.stderr)
+            print(f"error: {_own_error(exc)}", file=sys.stderr)
             sys.exit(1)
         try:
             jobs = sweep_jobs(config)
@@ -246,6 +245,16 @@ class SweepSummary(Callback):
         print(f"sweep finished: {counts(done, len(jobs) if jobs is not None else None)}; "
               f"{len(done) - skipped} run, {skipped} skipped (already complete)")
         print(f"sweep table: {csv}")
+
+
+def _own_error(exc: BaseException) -> BaseException:
+    """The :class:`RunDirError` OmegaConf wrapped while resolving the sweep folder, if any."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, RunDirError):
+            return seen
+        seen = seen.__cause__ or seen.__context__
+    return exc
 
 
 def _stop_quietly_on_interrupt(sweep_dir: Path) -> None:

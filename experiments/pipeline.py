@@ -27,7 +27,7 @@ from .results import (  # noqa: F401 - final_state_hash, write_json re-exported
     outcome,
     write_json,
 )
-from .rundir import LEARNED, LOCK, MCAP, RRD, SUMMARY, RunIOError, writing
+from .rundir import LEARNED, MCAP, RRD, SUMMARY, RunIOError, writing
 from .spec import RunSpec, make_spec
 
 
@@ -358,8 +358,7 @@ def _summary(spec: RunSpec, out: Path, agent, result: dict, error, clock: dict) 
         "rrd_s": round(clock["rrd_s"], 4),
         "total_s": round(time.perf_counter() - clock["t0"], 4),
     }
-    skip = {SUMMARY, LOCK, "summary.json.tmp"}
-    names = sorted(p.name for p in out.iterdir() if p.is_file() and p.name not in skip)
+    names = sorted(n for n in (MCAP, RRD, LEARNED) if (out / n).is_file())  # the run's own
     summary["files"] = names
     summary.update(rundir.file_record(out, names))
     summary["config"] = spec.config
