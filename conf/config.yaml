@@ -39,6 +39,9 @@ hydra:
     sweep_summary:
       _target_: experiments.callbacks.SweepSummary
   output_subdir: null   # no .hydra/ folders; the resolved config is in run.mcap and summary.json
+  hydra_logging:
+    root:
+      level: WARNING   # no "Launching"/"#k : overrides" lines: the sweep callback prints one per job
   job:
     chdir: false
     config:

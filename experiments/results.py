@@ -3,6 +3,7 @@ the atomic JSON writer of ``summary.json`` and ``run.mcap`` as a run writes it."
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -62,9 +63,15 @@ def end_fields(agent, complete: bool, reason: str | None) -> dict:
 
 
 def write_json(path: Path, data: dict) -> None:
+    """Write ``path`` atomically (a failed write leaves the old file, and no temporary)."""
     tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, sort_keys=True, indent=2) + "\n")
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(json.dumps(data, sort_keys=True, indent=2) + "\n")
+        os.replace(tmp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
 
 
 class McapFile:
@@ -80,9 +87,14 @@ class McapFile:
         with writing(path):
             self.stream = open(path, "wb")  # noqa: SIM115 - closed by close()
         is_mujoco = spec.config["sim"]["kind"] == "mujoco"
-        self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco)
+        try:
+            self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco)
+            if is_mujoco:
+                self._do(self.recorder.initial_state, world.sim_time, *initial_state(world))
+        except RunIOError:
+            self._close_stream()
+            raise
         if is_mujoco:
-            self._do(self.recorder.initial_state, world.sim_time, *initial_state(world))
             world.on_tick = self.tick
 
     def _do(self, fn, *args):

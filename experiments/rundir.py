@@ -34,9 +34,8 @@ LOCK = ".lock"
 # Every file a run writes into its folder (summary.json first: it is removed before the rest,
 # so no summary ever describes files being replaced).
 RUN_FILES = (SUMMARY, MCAP, RRD, LEARNED, "summary.json.tmp")
-NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,127}")
-NAME_RULE = ("1-128 letters, digits, '.', '_' or '-', starting with a letter or digit, "
-             "without '..'")
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+MAX_NAME = 128  # characters of a run_id, layout name or sweep name
 
 
 class RunDirError(IcarusError):
@@ -53,11 +52,13 @@ class RunIOError(IcarusError):
         self.path, self.reason = str(path), reason
 
 
-def check_name(what: str, value: Any) -> str:
+def check_name(what: str, value: Any, max_len: int = MAX_NAME) -> str:
     """``value`` if it is a safe single folder name, else a :class:`RunDirError`."""
     text = str(value)
-    if not NAME.fullmatch(text) or ".." in text:
-        raise RunDirError(f"{what} {text!r}: not a safe folder name; expected {NAME_RULE}")
+    if not NAME.fullmatch(text) or ".." in text or len(text) > max_len:
+        raise RunDirError(
+            f"{what} {text[:200]!r}: not a safe folder name; expected 1-{max_len} letters, "
+            "digits, '.', '_' or '-', starting with a letter or digit, without '..'")
     return text
 
 
@@ -72,8 +73,9 @@ def under(root: str | Path, path: str | Path, what: str) -> Path:
 
 
 def run_folder(root: str | Path, run_id: str) -> Path:
-    """``<root>/<run_id>`` after checking the name and where it resolves."""
-    check_name("run_id", run_id)
+    """``<root>/<run_id>`` after checking the name (a derived id may be longer than a given
+    one: layout name + solver + sim + seed + hash) and where it resolves."""
+    check_name("run_id", run_id, max_len=220)
     return under(root, Path(root) / run_id, f"run_id {run_id!r}")
 
 
