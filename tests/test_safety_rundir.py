@@ -157,13 +157,15 @@ def test_complete_run_is_skipped_only_over_intact_files(tmp_path, damage):
 
 
 # -- 3. safe names ---------------------------------------------------------------------------
-@pytest.mark.parametrize("run_id", ["../../x", "/abs/x", ".", "..", "a/b", "x/../../y",
+@pytest.mark.parametrize("run_id", ["../../x", "ABS", ".", "..", "a/b", "x/../../y",
                                     ".hidden", "a..b", "-x", "a b", "x" * 129])
 def test_unsafe_run_ids_are_refused(tmp_path, run_id):
+    """Nothing is written anywhere (ABS: an absolute path, here under tmp_path)."""
     root = tmp_path / "deep" / "rec"
+    run_id = str(tmp_path / "abs" / "x") if run_id == "ABS" else run_id
     with pytest.raises(rundir.RunDirError, match="not a safe folder name"):
         pipeline.run(_cfg(root, f"run_id='{run_id}'"))
-    assert not (tmp_path / "deep").exists() and not Path("/abs/x").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
 def test_unsafe_names_on_the_command_line(tmp_path):
