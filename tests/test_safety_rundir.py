@@ -180,7 +180,8 @@ def test_unsafe_names_on_the_command_line(tmp_path):
         mode = ["-m"] if "seed=0,1" in args else []
         (line,) = _error_lines(run_cli("experiments/run.py", *mode, *KIN, f"output_root={root}",
                                        *args))
-        assert "not a safe folder name" in line, line
+        # a layout file's name is refused already where the file is read as data
+        assert "not a safe folder name" in line or "no '..'" in line, line
     assert not root.exists() and not (tmp_path / "escaped").exists()
     assert not (tmp_path / "up").exists()
 
