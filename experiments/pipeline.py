@@ -15,8 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from icarus.errors import IcarusError
+from icarus.errors import IcarusError, LocatedError
 from icarus.layout import Layout, check_goal_blocks, from_mapping
+from icarus.textfile import read_text_file
 
 from . import rundir
 from . import spec as spec_mod
@@ -99,6 +100,15 @@ def layout_blocks(layout: Layout) -> list[dict]:
     return [{"name": b.name, "x": b.x, "y": b.y} for b in layout.blocks]
 
 
+def _same_text(path: Path, sha256: str) -> bool:
+    """Whether ``path`` is a readable knowledge file (bounded read) with this text hash."""
+    try:
+        text = read_text_file(path, "knowledge file")
+    except LocatedError:
+        return False
+    return hashlib.sha256(text.encode()).hexdigest() == sha256
+
+
 def load_knowledge_files(spec: RunSpec):
     """Load the spec's knowledge from its recorded paths, or from its recorded texts when a
     file changed or is missing (replay on another checkout)."""
@@ -108,7 +118,7 @@ def load_knowledge_files(spec: RunSpec):
     tmp = None
     for k in spec.knowledge:
         p = Path(k.path)
-        if p.is_file() and hashlib.sha256(p.read_bytes()).hexdigest() == k.sha256:
+        if _same_text(p, k.sha256):
             paths.append(str(p))
             continue
         if tmp is None:

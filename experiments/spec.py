@@ -16,7 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from icarus.errors import IcarusError
+from icarus.errors import IcarusError, LocatedError
+from icarus.textfile import read_text_file
 
 from .rundir import check_name
 
@@ -100,19 +101,17 @@ def resolve_knowledge(
     dirs = knowledge_dirs(search_dirs)
     for name in files:
         candidates = [Path(name)] if os.path.isabs(name) else [d / name for d in dirs]
-        path = next((c for c in candidates if c.is_file()), None)
+        # anything there (a directory, FIFO, device, symlink loop) is read and refused by kind
+        path = next((c for c in candidates if c.exists() or c.is_symlink()), None)
         if path is None:
             raise ConfigError(
                 f"knowledge file {name!r} not found (looked in: "
                 f"{', '.join(str(c) for c in candidates)})"
             )
         try:
-            text = path.read_text(encoding="utf-8")
-        except UnicodeDecodeError as exc:
-            raise ConfigError(
-                f"{path}:1:1: not UTF-8 text: {exc.reason} at byte {exc.start} "
-                "(is this a binary file?)"
-            ) from None
+            text = read_text_file(path, "knowledge file")  # bounded, regular files only
+        except LocatedError as exc:
+            raise ConfigError(str(exc)) from None
         out.append(
             KnowledgeFile(
                 name, str(path.resolve()), hashlib.sha256(text.encode()).hexdigest(), text

@@ -159,3 +159,24 @@ def test_help_prints_usage_and_exits_0(tmp_path):
     assert r.returncode == 2 and "usage:" in r.stderr
     r = check("check", "--", "--help")  # a file really named --help
     assert r.returncode == 1 and r.stdout.startswith("--help:1:1: cannot read knowledge file")
+
+
+def test_run_refuses_non_regular_knowledge_files(tmp_path):
+    """run.py: a FIFO, a device, a directory or an oversized file in knowledge.files is one
+    error line naming what the path is, before anything is read or written."""
+    from tests.exp_helpers import run_cli
+
+    fifo = tmp_path / "k.lisp"
+    os.mkfifo(fifo)
+    big = tmp_path / "big.lisp"
+    big.write_bytes(b";" * (3 * 1024 * 1024))
+    cases = {str(fifo): "a FIFO", "/dev/zero": "a character device", str(tmp_path): "a directory",
+             str(big): "over"}
+    for path, needle in cases.items():
+        r = run_cli("experiments/run.py", "layout=partial_L", "sim=kinematic",
+                    f"output_root={tmp_path / 'rec'}",
+                    f"knowledge.files=[blocks.lisp,moves.lisp,letters.lisp,{path}]", timeout=60)
+        lines = [x for x in r.stderr.splitlines() if x.strip()]
+        assert r.returncode == 1 and len(lines) == 1 and lines[0].startswith("error:"), r.stderr
+        assert needle in lines[0] and path in lines[0], lines[0]
+    assert not (tmp_path / "rec").exists()
