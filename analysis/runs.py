@@ -207,6 +207,25 @@ def _contradiction(summary: dict, rec: Any) -> str:
     return ""
 
 
+def _changed_since_written(summary: dict, mcap: Path) -> str:
+    """``run.mcap`` is not the file the run wrote: its size or sha256 differs from what the
+    run recorded in ``summary.json`` (damage where MCAP keeps no CRC: header, metadata)."""
+    size = (summary.get("file_sizes") or {}).get(MCAP) if isinstance(
+        summary.get("file_sizes"), dict) else None
+    digest = summary.get("mcap_sha256")
+    if isinstance(size, int) and mcap.stat().st_size != size:
+        return (f"{MCAP} is {mcap.stat().st_size} bytes, the run wrote {size} "
+                f"(summary.json file_sizes)")
+    if isinstance(digest, str):
+        h = hashlib.sha256()
+        with mcap.open("rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+        if h.hexdigest() != digest:
+            return f"{MCAP} changed since the run wrote it (sha256 differs from summary.json)"
+    return ""
+
+
 def _blocks(layout: dict) -> int | None:
     blocks = layout.get("blocks")
     if isinstance(blocks, list) and blocks:
@@ -285,6 +304,8 @@ def load_run(run_dir: Path, name: str | None = None, mcap: Path | None = None) -
     problems = [p for p in (s_problem, m_problem) if p]
     if summary is not None and rec is not None and not m_problem:
         problems += [p for p in [_contradiction(summary, rec)] if p]
+    if summary is not None and mcap.is_file():
+        problems += [p for p in [_changed_since_written(summary, mcap)] if p]
     status = "broken" if problems else "ok"
     if summary is not None and (summary.get("complete") or rec is None) and not m_problem:
         return _row(name, summary, status, "; ".join(problems), "summary")

@@ -385,3 +385,23 @@ def test_compare_salvages_a_killed_run_from_its_mcap(runs, tmp_path):
     row = compare.load(tmp_path).set_index("run").loc["killed"]
     assert row["status"] == "broken" and row["source"] == "mcap-cycles"
     assert row["cycles"] == len(cycles) > 0 and row["moves"] == cycles[-1]["moves"] > 0
+
+
+def test_compare_finds_damage_no_crc_covers(runs, tmp_path):
+    """Bytes of the header and of a metadata value (no CRC covers them) changed after the run:
+    the sha256 the run recorded in summary.json calls the run broken."""
+    from analysis import compare
+
+    root = tmp_path / "runs"
+    data = (runs["zstd"] / "run.mcap").read_bytes()
+    s, e = metadata_spans(data)["icarus.run"]
+    for name, at in (("header", 30), ("run_meta", (s + e) // 2), ("last_meta", e - 2)):
+        b = bytearray(data)
+        b[at] = (b[at] + 1) % 256
+        (_copy_run(runs, root, name) / "run.mcap").write_bytes(bytes(b))
+    _copy_run(runs, root, "good")
+    df = compare.load(root).set_index("run")
+    assert df.loc["good", "status"] == "ok", df.loc["good", "problem"]
+    for name in ("header", "run_meta", "last_meta"):
+        assert df.loc[name, "status"] == "broken", (name, df.loc[name, "problem"])
+    assert "changed since the run wrote it" in df.loc["header", "problem"]
