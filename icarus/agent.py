@@ -2,7 +2,9 @@
 
 Each :meth:`Agent.step`: perceive -> infer beliefs -> (if no action is under way) select a
 skill path top-down from the current goal, or problem-solve at an impasse -> put the
-path's actions in the motor buffer and start them. Returns an immutable
+path's actions in the motor buffer and start them. The goal is a conjunction of literals,
+positive or negated (one literal is a one-goal conjunction); :attr:`Agent.goal_status`
+reports each goal's text and whether it holds. Returns an immutable
 :class:`~icarus.record.CycleRecord`; performs no I/O and reads no clock.
 """
 
@@ -15,6 +17,7 @@ from . import learning
 from .bindings import clause_objects
 from .env import Action, Environment, Status
 from .execute import Executor, Path, holds
+from .goals import as_goals
 from .infer import Inference
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
@@ -80,10 +83,16 @@ class AgentConfig:
 
 
 class Agent:
-    def __init__(self, knowledge: Knowledge, goal: Literal, config: AgentConfig = AgentConfig()):
+    def __init__(self, knowledge: Knowledge, goal: Literal | tuple[Literal, ...] | None = None,
+                 config: AgentConfig = AgentConfig()):
+        """``goal``: one literal, a sequence of literals (a conjunction), or None for the
+        knowledge's ``create-goals``."""
         self.knowledge = knowledge
         self.config = config
-        self.goal = goal
+        self.goals: tuple[Literal, ...] = as_goals(goal, knowledge.goals)
+        self.goal = self.goals[0]  # the first goal (the only one, as most runs have)
+        # (goal text, holds) per goal, in the last cycle's state
+        self.goal_status: tuple[tuple[str, bool], ...] = ()
         self.inference = Inference(knowledge.concepts, config.tolerance)
         self.executor = Executor(knowledge, config.tolerance)
         self.solver = ProblemSolver(
@@ -138,11 +147,12 @@ class Agent:
                 waiting = True
         if not self._started:
             self._start(pi, bi, events)
+        self.goal_status = tuple((literal_text(g), holds(g, bi)) for g in self.goals)
         if self.done:
             pass
         elif waiting:
             pass
-        elif holds(self.goal, bi):
+        elif all(ok for _, ok in self.goal_status):
             self.solver.decide(pi, bi, self._path, events)  # pops frames, learns
             self._finish(True, "")
         else:
@@ -178,7 +188,7 @@ class Agent:
             sim_time=env.sim_time,
             percepts=tuple((p.type, p.name, p.attrs) for p in percepts),
             beliefs=tuple(_belief_text(p, a) for p, a in bi.sorted_items()),
-            goal_stack=tuple(literal_text(f.goal) for f in self.solver.stack),
+            goal_stack=tuple(self.solver.frame_text(f) for f in self.solver.stack),
             skill_path=tuple(self._path_json(self._path)),
             impasse=impasse,
             actions=tuple(a.to_sexpr() for a in actions),
@@ -244,21 +254,26 @@ class Agent:
         return True
 
     def _start(self, pi: PerceptIndex, bi: BeliefIndex, events: list[dict]) -> None:
+        """Ground or constantize the positive goals' variables as the solver config says
+        (a negated goal's variables are universal and stay)."""
         self._started = True
-        goal = self.goal
         sc = self.config.solver
-        if goal.vars() and sc.grounding != "none":
-            goal = self._ground(goal, pi, bi, sc, events)
-        elif goal.vars() and sc.variant == "original":
-            consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
-            self._constants = tuple(str(v) for v in dict.fromkeys(goal.vars()))
-            events.append({
-                "kind": "variables-as-constants", "goal": literal_text(goal),
-                "note": "the original solver treats goal variables as constants",
-            })
-            goal = Literal(goal.pred, consts)
-        self.goal = goal
-        self.solver.stack = [Frame(goal, 0)]
+        goals = []
+        for goal in self.goals:
+            if goal.vars() and not goal.negated and sc.grounding != "none":
+                goal = self._ground(goal, pi, bi, sc, events)
+            elif goal.vars() and not goal.negated and sc.variant == "original":
+                consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
+                self._constants += tuple(str(v) for v in dict.fromkeys(goal.vars()))
+                events.append({
+                    "kind": "variables-as-constants", "goal": literal_text(goal),
+                    "note": "the original solver treats goal variables as constants",
+                })
+                goal = Literal(goal.pred, consts)
+            goals.append(goal)
+        self.goals = tuple(goals)
+        self.goal = self.goals[0]
+        self.solver.reset(self.goals)
 
     def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
                 events) -> Literal:

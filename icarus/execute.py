@@ -3,6 +3,12 @@
 Start conditions are checked when a skill instance is first selected; ``:requires`` holds
 throughout. Satisfied subgoals are skipped; the current path is preferred while it still
 applies. Goals may hold variables; matching binds them against beliefs.
+
+A skill is retrieved for a positive goal by its head; for a negated goal ``(not P)`` by an
+effect ``(not P')`` that unifies with it (a skill with an ``effects`` view, as the v3.1
+dialect states them), or else through a concept whose definition excludes it (a path for
+``(clear a)`` serves ``(not (on ?any a))``). No instance of a negated goal's variables may
+hold (universal).
 """
 
 from __future__ import annotations
@@ -11,6 +17,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from .env import Action
+from .goals import excluders
 from .interp import compile_expr
 from .match import BeliefIndex, PerceptIndex, located, plan, solve, substitute
 from .terms import Knowledge, Literal, Skill, Var
@@ -40,15 +47,31 @@ class Executor:
         self.tol = tol
         self.skills: list[Skill] = []
         self.by_pred: dict[str, list[int]] = {}
+        self.deleters: dict[str, list[tuple[int, Literal]]] = {}  # pred -> (skill, P of (not P))
         self._plans: dict[tuple, tuple] = {}
+        self.concepts: dict[str, list] = {}
+        for c in knowledge.concepts:
+            self.concepts.setdefault(c.head.pred, []).append(c)
+        self._excluders: dict[Literal, list[Literal]] = {}
         for s in knowledge.skills:
             self.add(s)
+        self.given = len(self.skills)  # skills after these were learned in the run
 
     def add(self, skill: Skill) -> int:
         i = len(self.skills)
         self.skills.append(skill)
         self.by_pred.setdefault(skill.head.pred, []).append(i)
+        for e in getattr(skill, "effects", ()):
+            if e.negated:
+                self.deleters.setdefault(e.pred, []).append((i, e.positive()))
         return i
+
+    def retrieve(self, goal: Literal) -> list[tuple[int, Literal]]:
+        """The skills for ``goal``, each with the literal of it that unifies with the goal
+        (its head for a positive goal, the positive form of a deleting effect otherwise)."""
+        if goal.negated:
+            return list(self.deleters.get(goal.pred, ()))
+        return [(i, self.skills[i].head) for i in self.by_pred.get(goal.pred, ())]
 
     # -- matching -----------------------------------------------------------------------
 
@@ -63,19 +86,22 @@ class Executor:
         return p
 
     def instances(
-        self, i: int, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, which: str = "start"
+        self, i: int, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, which: str = "start",
+        via: Literal | None = None,
     ) -> Iterable[dict[Var, object]]:
         """Bindings under which skill ``i`` applies to ``goal``: its percepts and ``which``
-        conditions ("start" = start and requires, "requires", or "percepts" alone)."""
-        b0 = unify_head(self.skills[i].head, goal)
+        conditions ("start" = start and requires, "requires", or "percepts" alone). ``via``:
+        the skill's literal unified with the goal (default its head)."""
+        b0 = unify_head(via or self.skills[i].head, goal)  # the sign is not compared
         if b0 is None:
             return ()
         steps = self._plan(i, which, frozenset(b0))
         return solve(steps, pi, bi, b0, self.tol)
 
-    def percept_matches(self, i: int, goal: Literal, pi: PerceptIndex, bi: BeliefIndex):
+    def percept_matches(self, i: int, goal: Literal, pi: PerceptIndex, bi: BeliefIndex,
+                        via: Literal | None = None):
         """Bindings under which skill ``i``'s head and percepts match (start ignored)."""
-        return self.instances(i, goal, pi, bi, "percepts")
+        return self.instances(i, goal, pi, bi, "percepts", via)
 
     # -- paths --------------------------------------------------------------------------
 
@@ -101,9 +127,9 @@ class Executor:
     def _find(self, goal, pi, bi, previous, prev, banned, protected, depth, on_path, max_depth):
         if depth > max_depth:
             return None
-        for i in self.by_pred.get(goal.pred, ()):
+        for i, via in self.retrieve(goal):
             s = self.skills[i]
-            for b in self._candidates(i, goal, pi, bi, previous, prev):
+            for b in self._candidates(i, goal, pi, bi, previous, prev, via):
                 inst = _instance(i, s, b)
                 key = (inst.index, inst.bindings)
                 if key in banned or key in on_path:
@@ -124,17 +150,27 @@ class Executor:
                     break  # only the first unsatisfied subgoal is worked on
                 if sub:
                     return (inst,) + sub
+        if goal.negated:  # a path for a concept that excludes it
+            if goal not in self._excluders:
+                self._excluders[goal] = excluders(goal, self.concepts)
+            for lit in self._excluders[goal]:
+                if holds(lit, bi):
+                    continue
+                sub = self._find(lit, pi, bi, previous, prev, banned, protected, depth + 1,
+                                 on_path, max_depth)
+                if sub:
+                    return sub
         return None
 
-    def _candidates(self, i, goal, pi, bi, previous: Path, prev: set):
+    def _candidates(self, i, goal, pi, bi, previous: Path, prev: set, via=None):
         for p in previous:  # the current path first, checked on :requires only
-            if p.index == i and _matches_goal(p.goal, goal):
+            if p.index == i and not goal.negated and _matches_goal(p.goal, goal):
                 b0 = p.binding_dict()
                 steps = self._plan(i, "requires", frozenset(b0))
                 if next(solve(steps, pi, bi, b0, self.tol), None) is not None:
                     yield b0
         n = 0
-        for b in self.instances(i, goal, pi, bi):
+        for b in self.instances(i, goal, pi, bi, via=via):
             if (i, tuple(sorted(b.items(), key=_key))) in prev:
                 continue
             yield b

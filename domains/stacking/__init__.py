@@ -1,0 +1,12 @@
+"""Blocks stacking: towers of named blocks on a table, one hand (the Sussman anomaly).
+
+Knowledge: ``stacking.lisp`` (Stanford ICARUS dialect). World: :class:`StackingWorld`.
+"""
+
+from pathlib import Path
+
+from .world import StackingWorld, parse_stacks
+
+KNOWLEDGE = Path(__file__).with_name("stacking.lisp")
+
+__all__ = ["KNOWLEDGE", "StackingWorld", "parse_stacks"]

@@ -1,0 +1,258 @@
+"""Concept chaining for the problem solver (:mod:`icarus.solver`): decompose a goal with a
+clause of its concept's definition, choose the bindings of its variables (the variant's
+strategy), push its subgoals one at a time, and back up: another binding set, the same
+bindings without keeping objects in place, then the concept's next clause.
+
+A clause's negated relations become negated subgoals; their variables that occur nowhere
+else in the clause stay universal (no instance may hold).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .bindings import BindingSet, Selection, select_extended
+from .execute import holds, unify_head
+from .geometry import shape
+from .goals import universal_vars
+from .match import BeliefIndex, PerceptIndex, substitute
+from .optimal import select_optimal
+from .terms import Concept, Literal, Var
+from .unparse import literal_text
+
+MAX_RIVALS_SHOWN = 10
+MAX_PUSHES = 3  # a subgoal pushed this often without coming to hold counts as failed
+
+
+@dataclass(eq=False)
+class Frame:
+    goal: Literal
+    depth: int
+    kind: str = "new"  # new | skill | concept | goals (the root of several goals)
+    # skill chaining
+    chain: tuple | None = None  # (skill index, bindings tuple, precondition): to learn from
+    tried: set = field(default_factory=set)
+    concept_tried: bool = False
+    clause: int = 0  # the next clause of the goal's concept to decompose with
+    # concept chaining
+    concept: Concept | None = None
+    subgoals: list[Literal] = field(default_factory=list)
+    binding: BindingSet | None = None
+    alternatives: list[BindingSet] = field(default_factory=list)
+    initially_true: list[Literal] = field(default_factory=list)
+    held_at_start: BeliefIndex | None = None
+    failed_sub: set = field(default_factory=set)
+    achieved: list[tuple[Literal, tuple[Literal, ...]]] = field(default_factory=list)
+    pre: list[Literal] = field(default_factory=list)  # starts of skills first run for it
+    protected: frozenset = frozenset()
+    tried_bindings: set = field(default_factory=set)
+    pushes: dict = field(default_factory=dict)  # subgoal -> times pushed
+    why: str = ""  # why decomposition found no bindings, for the failure reason
+    unprotected: bool = False  # its binding retried without keeping objects in place
+    solved: bool = False  # problem solving worked on this frame
+
+
+class ConceptChaining:
+    """The concept-chaining half of :class:`icarus.solver.ProblemSolver` (a mixin: it uses
+    the solver's stack, executor, concepts, variant, memo and failure handling)."""
+
+    def _unmet_parts(self, lit: Literal, bi) -> int:
+        """How far an unmet literal is from holding: the fewest unmet relations of a clause
+        of its definition (1 for a literal with no relations to count)."""
+        best = None
+        for c in self.concepts.get(lit.pred, ()):
+            b = unify_head(c.head, lit) if c.relations and not lit.negated else None
+            if b is not None:
+                n = sum(1 for r in c.relations if not holds(substitute(r, b), bi))
+                best = n if best is None else min(best, n)
+        return max(best or 1, 1)
+
+    def _concept_chain(self, top: Frame, pi, bi, events) -> bool:
+        """Decompose the goal with the next clause of its concept that has bindings (the
+        clauses of a disjunctive concept in order, from ``top.clause``)."""
+        clauses = self.concepts.get(top.goal.pred, ())
+        while top.clause < len(clauses):
+            c = clauses[top.clause]
+            top.clause += 1
+            rels = [r for r in c.relations if not r.negated]
+            negs = [r for r in c.relations if r.negated]
+            if not rels and not negs:
+                continue
+            initial = unify_head(c.head, top.goal)
+            if initial is None:
+                continue
+            if rels:
+                selection = self._select(c, initial, top.goal, pi, bi)
+            else:  # only negated relations: the head binds what they need
+                selection = Selection(BindingSet(_sorted_items(initial), (), ()), ())
+            ev = {"kind": "decompose", "goal": literal_text(top.goal), "variant": self.variant,
+                  "subgoals": [literal_text(r) for r in rels], "counts": _pred_counts(rels)}
+            if negs:
+                ev["negated"] = [literal_text(r) for r in negs]
+            if top.clause > 1:
+                ev["clause"] = top.clause - 1
+            events.append(ev)
+            if selection.chosen is None:
+                top.why = selection.reason
+                events.append({"kind": "no-bindings", "goal": literal_text(top.goal),
+                               "reason": selection.reason})
+                continue
+            top.kind, top.concept, top.solved = "concept", c, True
+            top.alternatives = list(selection.rivals)
+            top.held_at_start = bi
+            self._instantiate(top, selection.chosen, bi, events, selection)
+            return True
+        return False
+
+    def _select(self, c: Concept, initial, goal: Literal, pi, bi,
+                exclude: frozenset = frozenset()) -> Selection:
+        ground = not any(isinstance(a, Var) for a in goal.args)
+        free = _free_order(pi, bi)
+        if ground and all(v in initial for r in c.relations for v in r.vars()):
+            b = _sorted_items(initial)
+            rels = [r for r in c.relations if not r.negated]
+            sat = tuple(i for i, r in enumerate(rels) if holds(substitute(r, initial), bi))
+            left = tuple(i for i in range(len(rels)) if i not in sat)
+            return Selection(BindingSet(b, sat, left), ())
+        if self.variant == "optimal" and shape(c) is not None:  # else: no placement to count
+            return select_optimal(c, initial, pi, self.tol, free, exclude)
+        return select_extended(c, initial, pi, bi, free, self.tol, exclude)
+
+    def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
+        b = chosen.as_dict()
+        rels = [r for r in top.concept.relations if not r.negated]
+        top.binding = chosen
+        top.protected = frozenset(chosen.anchors)
+        top.subgoals = [substitute(r, b) for r in rels]
+        univ = universal_vars(top.concept)  # stay universal: no instance may hold
+        bn = {v: x for v, x in b.items() if v not in univ}
+        top.subgoals += [substitute(r, bn) for r in top.concept.relations if r.negated]
+        top.initially_true = [sg for sg in top.subgoals if holds(sg, bi)]
+        top.failed_sub = set()
+        ev = {
+            "kind": "bindings", "goal": literal_text(top.goal), "chosen": chosen.to_json(),
+            "satisfied": [literal_text(top.subgoals[i]) for i in chosen.satisfied],
+            "satisfied_counts": _pred_counts([rels[i] for i in chosen.satisfied]),
+            "left_out": [literal_text(top.subgoals[i]) for i in chosen.left_out],
+            "rivals": [r.to_json() for r in top.alternatives[:MAX_RIVALS_SHOWN]],
+            "rival_count": len(top.alternatives),
+        }
+        events.append(ev)
+        bound_by_beliefs = {v for i in chosen.satisfied for v in rels[i].vars()}
+        inst = {f"?{v.name}": o for v, o in chosen.bindings if v not in bound_by_beliefs}
+        if inst:
+            events.append({"kind": "instantiate", "goal": literal_text(top.goal),
+                           "free_objects": inst})
+
+    def _next_binding(self, f: Frame, pi, bi) -> BindingSet | None:
+        """Another binding set, chosen afresh in the current state, not tried before."""
+        f.tried_bindings.add(f.binding.bindings)
+        if all(r.negated for r in f.concept.relations):
+            return None  # the head's bindings were the only ones
+        initial = unify_head(f.concept.head, f.goal) or {}
+        sel = self._select(f.concept, initial, f.goal, pi, bi, frozenset(f.tried_bindings))
+        for bs in ((sel.chosen,) if sel.chosen else ()) + sel.rivals:
+            if bs.bindings not in f.tried_bindings:
+                f.alternatives = [r for r in sel.rivals if r.bindings not in f.tried_bindings]
+                return bs
+        return None
+
+    def _next_subgoal(self, top: Frame, pi, bi, events) -> str:
+        for sg, n in top.pushes.items():
+            if n >= MAX_PUSHES and sg not in top.failed_sub:
+                top.failed_sub.add(sg)
+                events.append({"kind": "failed", "goal": literal_text(sg),
+                               "reason": f"worked on {n} times without holding"})
+        unsat = [
+            (i, sg) for i, sg in enumerate(top.subgoals)
+            if not holds(sg, bi) and sg not in top.failed_sub and not self._on_stack(sg)
+            and sg not in self.memo
+        ]
+        if len(top.achieved) > 4 * len(top.subgoals) + 4:
+            return self._fail(top, "its subgoals keep undoing each other", pi, bi, events)
+        if not unsat:
+            if any(not holds(sg, bi) for sg in top.subgoals):
+                return self._fail(top, "every remaining subgoal failed", pi, bi, events)
+            return self._fail(top, "all subgoals hold but the goal does not", pi, bi, events)
+        if self.variant != "original":
+            # work outward from what stays in place: a subgoal joining an anchored object
+            # to a free one first; one with no anchored object only when none is left
+            # (a relation that holds outside the chosen consistent part is in the wrong
+            # place: its objects are not anchors, it will be broken and redone)
+            anch = set(top.protected)
+
+            def category(sg):
+                n = sum(1 for a in sg.args if a in anch)
+                return 0 if n == 1 else (1 if n == 0 else 2)
+
+            best = min(category(sg) for _, sg in unsat)
+            unsat = [(i, sg) for i, sg in unsat if category(sg) == best]
+        choice = unsat[0]
+        now = False
+        for i, sg in unsat:
+            if self.ex.find_path(sg, pi, bi, (), frozenset(self.banned), self._protected(),
+                                 self.depth_limit):
+                choice, now = (i, sg), True
+                break
+        top.pushes[choice[1]] = top.pushes.get(choice[1], 0) + 1
+        events.append({"kind": "subgoal", "goal": self.frame_text(top),
+                       "subgoal": literal_text(choice[1]), "achievable_now": now,
+                       "candidates": [literal_text(sg) for _, sg in unsat]})
+        self._push(choice[1], top, events)
+        return ""
+
+    def _unprotect(self, f: Frame, reason: str, events) -> bool:
+        """The last binding set failed while objects were kept in place: try it once more
+        letting achieved subgoals be undone and redone (goal interactions such as the
+        Sussman anomaly need a built relation taken apart)."""
+        if f.unprotected or not f.protected or f.binding is None:
+            return False
+        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
+                       "next": "the same bindings, objects no longer kept in place"})
+        self.memo.difference_update(f.failed_sub)
+        f.unprotected, f.protected = True, frozenset()
+        f.achieved, f.pushes, f.failed_sub = [], {}, set()
+        return True
+
+    def _next_clause(self, f: Frame, reason: str, pi, bi, events) -> bool:
+        """Decompose a failed concept frame with the next clause of its concept."""
+        if f.clause >= len(self.concepts.get(f.goal.pred, ())):
+            return False
+        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
+                       "next_clause": f.clause})
+        f.kind, f.binding, f.alternatives, f.tried_bindings = "new", None, [], set()
+        f.achieved, f.pushes, f.failed_sub = [], {}, set()
+        if self._concept_chain(f, pi, bi, events):
+            return True
+        f.kind = "concept"
+        return False
+
+    def _backtrack(self, f: Frame, nxt: BindingSet, reason: str, bi, events) -> None:
+        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
+                       "next": nxt.to_json()})
+        self._instantiate(f, nxt, bi, events)
+        f.achieved = []
+        f.pushes = {}
+
+def _pred_counts(lits) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for r in lits:
+        out[r.pred] = out.get(r.pred, 0) + 1
+    return out
+
+
+def _free_order(pi: PerceptIndex, bi: BeliefIndex) -> list[str]:
+    """Objects for instantiation: free ones (in no relation) first, then by name; blocks
+    out of the robot's reach (no ``in-reach`` belief) after all the others."""
+    names = sorted({p.name for p in pi.percepts if p.type == "block"})
+    free = {a[0] for a in bi.facts.get("free", ())}
+    reach = {a[0] for a in bi.facts.get("in-reach", ())}
+    return sorted(names, key=lambda n: (n not in reach, n not in free))
+
+
+def _sorted_items(b: dict) -> tuple:
+    return tuple(sorted(b.items(), key=lambda kv: kv[0].name))
+
+
+def _has_vars(lit: Literal) -> bool:
+    return any(isinstance(a, Var) for a in lit.args)
