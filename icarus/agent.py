@@ -323,17 +323,13 @@ class Agent:
         if not self.config.learning:
             return
         objects = {p.name: p.type for p in pi.percepts}
-        if f.kind == "skill" and f.chain:
-            i, bt, pre = f.chain
-            s = self.executor.skills[i]
-            b = dict(bt)
-            goal = substitute(s.head, b)
-            pats = [_subst_pattern(p, b) for p in s.percepts]
-            names = {o: v.name for v, o in bt if isinstance(o, str)}
-            held = _LiteralSet(f.held_at_start)
-            others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
-            new = learning.from_skill_chain(goal, pre, pats, objects, names, others)
-        elif f.kind == "concept" and f.binding is not None:
+        if f.kind == "skill" and (f.chain or f.chains):
+            # one skill per chaining step whose precondition came true, the last one last
+            chains = [c for c in f.chains if c != f.chain] + ([f.chain] if f.chain else [])
+            for chain in chains:
+                self._add_learned(self._from_chain(f, chain, objects), events)
+            return
+        if f.kind == "concept" and f.binding is not None:
             b = f.binding.as_dict()
             goal = substitute(f.concept.head, b)
             names = {o: v.name for v, o in f.binding.bindings if isinstance(o, str)}
@@ -341,8 +337,20 @@ class Agent:
             new = learning.from_concept_chain(
                 goal, f.achieved, _LiteralSet(held), f.initially_true, objects, names
             )
-        else:
-            return
+            self._add_learned(new, events)
+
+    def _from_chain(self, f: Frame, chain: tuple, objects: dict) -> Skill:
+        i, bt, pre = chain
+        s = self.executor.skills[i]
+        b = dict(bt)
+        goal = substitute(s.head, b)
+        pats = [_subst_pattern(p, b) for p in s.percepts]
+        names = {o: v.name for v, o in bt if isinstance(o, str)}
+        held = _LiteralSet(f.held_at_start)
+        others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
+        return learning.from_skill_chain(goal, pre, pats, objects, names, others)
+
+    def _add_learned(self, new: Skill, events: list[dict]) -> None:
         if not new.subgoals or learning.is_known(new, self.executor.skills):
             return
         self.executor.add(new)

@@ -31,6 +31,7 @@ class Frame:
     kind: str = "new"  # new | skill | concept | goals (the root of several goals)
     # skill chaining
     chain: tuple | None = None  # (skill index, bindings tuple, precondition): to learn from
+    chains: list = field(default_factory=list)  # earlier chains whose precondition came true
     tried: set = field(default_factory=set)
     concept_tried: bool = False
     clause: int = 0  # the next clause of the goal's concept to decompose with

@@ -119,7 +119,7 @@ def parse_skill(form: SExpr) -> Skill:
     requires = tuple(
         parse_literal(x, "a required condition", allow_not=True) for x in _items(f, ":requires")
     )
-    subgoals = tuple(parse_literal(x, "a subgoal") for x in _items(f, ":subgoals"))
+    subgoals = tuple(parse_literal(x, "a subgoal", allow_not=True) for x in _items(f, ":subgoals"))
     actions = tuple(_parse_action(a) for a in _items(f, ":actions"))
     if subgoals and actions:
         raise KnowledgeError("a skill has either :subgoals or :actions, not both", form.pos)

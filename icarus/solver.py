@@ -24,14 +24,14 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .concept_chaining import ConceptChaining, Frame, _has_vars
+from .concept_chaining import ConceptChaining, Frame, _free_order, _has_vars
 from .execute import Executor, Path, holds
 from .goals import excluders, goals_text
 from .match import BeliefIndex, PerceptIndex, substitute
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
-__all__ = ["VARIANTS", "Frame", "Outcome", "ProblemSolver"]
+__all__ = ["VARIANTS", "Frame", "Outcome", "ProblemSolver", "_free_order"]
 
 VARIANTS = ("original", "extended", "optimal")
 MAX_DECISIONS = 200  # per cycle, before the solver yields
@@ -191,6 +191,9 @@ class ProblemSolver(ConceptChaining):
                     parent.protected = parent.protected | {
                         a for a in f.goal.args if isinstance(a, str)}
             parent.pre.extend(p for p in f.pre if p not in parent.pre)
+            if parent.kind == "skill" and parent.chain and parent.chain[2] == f.goal \
+                    and parent.chain not in parent.chains:
+                parent.chains.append(parent.chain)
 
     # -- one problem-solving step on the top frame ----------------------------------------
 
