@@ -98,10 +98,13 @@ class ConceptChaining:
                 events.append({"kind": "no-bindings", "goal": literal_text(top.goal),
                                "reason": selection.reason})
                 continue
+            outer = self._protected()  # (top is not a concept frame yet)
             top.kind, top.concept, top.solved = "concept", c, True
             top.alternatives = list(selection.rivals)
             top.held_at_start = bi
             self._instantiate(top, selection.chosen, bi, events, selection)
+            if not rels:  # no anchors of its own: what the enclosing goal keeps stays kept
+                top.protected = outer
             return True
         return False
 
@@ -206,7 +209,8 @@ class ConceptChaining:
         """The last binding set failed while objects were kept in place: try it once more
         letting achieved subgoals be undone and redone (goal interactions such as the
         Sussman anomaly need a built relation taken apart)."""
-        if f.unprotected or not f.protected or f.binding is None:
+        if f.unprotected or not f.protected or f.binding is None \
+                or all(r.negated for r in f.concept.relations):  # kept by the enclosing goal
             return False
         events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
                        "next": "the same bindings, objects no longer kept in place"})
