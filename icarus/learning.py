@@ -6,7 +6,8 @@
   ``(G :start (P) :subgoals (A C B))`` with P = P_A u (P_C - A) u (P_B - A - C) as in the
   paper's footnote. We read "- A" as "minus what achieving A made true": a precondition of a
   later subgoal enters P only if it already held when work on G began. Subgoals of G that
-  held from the start also enter P (the learned ordering relies on them).
+  held from the start also enter P (the learned ordering relies on them). A subgoal
+  achieved more than once is ordered by its last achievement.
 Object constants become variables; a skill equal to a known one up to variable renaming
 is not added twice.
 """
@@ -91,7 +92,10 @@ def from_concept_chain(
     objects: Mapping[str, str],
     names: Mapping[object, str] | None = None,
 ) -> Skill:
-    """``achieved``: (subgoal, preconditions of the skill that achieved it), in order."""
+    """``achieved``: (subgoal, preconditions of the skill that achieved it), in order. A
+    subgoal achieved again (another undid it) takes the place of its last achievement: the
+    order in which the subgoals finally came to hold (with the first, a teleoreactive skill
+    would redo it before the subgoal that undoes it, forever)."""
     start: list[Literal] = list(initially_true_subgoals)
     done: set[Literal] = set()
     for sg, pre in achieved:
@@ -99,7 +103,9 @@ def from_concept_chain(
             if p not in done and p in held_at_start:
                 start.append(p)
         done.add(sg)
-    return generalize(goal, (), start, [sg for sg, _ in achieved], objects, names)
+    order = [sg for sg, _ in achieved]
+    order = [sg for k, sg in enumerate(order) if sg not in order[k + 1:]]
+    return generalize(goal, (), start, order, objects, names)
 
 
 def canonical(s: Skill) -> Skill:
