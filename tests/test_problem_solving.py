@@ -200,3 +200,21 @@ def test_one_literal_and_a_one_goal_list_run_the_same():
     assert a.success and b.success and ra == rb
     assert a.goals == b.goals == (goal("(board-done)"),)
     assert isinstance(a.goal, Literal)
+
+
+
+def test_a_subgoal_undone_and_redone_is_learned_in_its_final_place(tmp_path):
+    """original grounded by name on partial_L undoes and redoes y relations: the learned
+    letter skill orders each subgoal by its last achievement, so the rerun needs no problem
+    solving (with the first achievements kept it looped: 10 problem-solving cycles)."""
+    from tests.core_helpers import episode, layout
+
+    first, _, _ = episode(layout("partial_L"), variant="original", grounding="name")
+    (t,) = [s for s in first.learned_skills if s.head.pred == "letter-t"]
+    assert len(t.subgoals) == len(set(t.subgoals)) == 6
+    path = tmp_path / "learned.lisp"
+    path.write_text(first.learned_skills_text())
+    again, _, _ = episode(layout("partial_L"), variant="original", grounding="name",
+                          extra=[path])
+    assert again.success and again.problem_solving_cycles == 0
+    assert again.moves <= first.moves
