@@ -335,7 +335,7 @@ class Agent:
             names = {o: v.name for v, o in f.binding.bindings if isinstance(o, str)}
             held = f.held_at_start
             new = learning.from_concept_chain(
-                goal, f.achieved, _LiteralSet(held), f.initially_true, objects, names
+                goal, f.achieved, learning.Snapshot(held), f.initially_true, objects, names
             )
             self._add_learned(new, events)
 
@@ -344,9 +344,9 @@ class Agent:
         s = self.executor.skills[i]
         b = dict(bt)
         goal = substitute(s.head, b)
-        pats = [_subst_pattern(p, b) for p in s.percepts]
+        pats = [learning.object_pattern(p, b) for p in s.percepts]
         names = {o: v.name for v, o in bt if isinstance(o, str)}
-        held = _LiteralSet(f.held_at_start)
+        held = learning.Snapshot(f.held_at_start)
         others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
         return learning.from_skill_chain(goal, pre, pats, objects, names, others)
 
@@ -361,25 +361,6 @@ class Agent:
         if not self.learned_skills:
             return ";; no skills learned\n"
         return "(create-skills\n " + "\n\n ".join(skill_text(s) for s in self.learned_skills) + ")\n"
-
-
-class _LiteralSet:
-    """Membership of ground literals in a belief snapshot."""
-
-    def __init__(self, bi: BeliefIndex | None):
-        self.bi = bi
-
-    def __contains__(self, lit: Literal) -> bool:
-        return self.bi is not None and holds(lit, self.bi)
-
-
-def _subst_pattern(p, b):
-    """The object of a percept pattern, instantiated; attributes dropped (a learned skill
-    names objects, not their coordinates)."""
-    from .terms import PerceptPattern
-
-    name = b.get(p.name, p.name) if isinstance(p.name, Var) else p.name
-    return PerceptPattern(p.type, name)
 
 
 def _attrs(percepts) -> dict:

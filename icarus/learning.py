@@ -16,7 +16,26 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 
+from .execute import holds
+from .match import BeliefIndex
 from .terms import Literal, PerceptPattern, Skill, Var
+
+
+class Snapshot:
+    """Membership of ground literals in a belief snapshot (what held when work began)."""
+
+    def __init__(self, bi: BeliefIndex | None):
+        self.bi = bi
+
+    def __contains__(self, lit: Literal) -> bool:
+        return self.bi is not None and holds(lit, self.bi)
+
+
+def object_pattern(p: PerceptPattern, b: Mapping) -> PerceptPattern:
+    """The object of a percept pattern, instantiated; attributes dropped (a learned skill
+    names objects, not their coordinates)."""
+    name = b.get(p.name, p.name) if isinstance(p.name, Var) else p.name
+    return PerceptPattern(p.type, name)
 
 
 def generalize(
