@@ -2,7 +2,9 @@
 
 Each :meth:`Agent.step`: perceive -> infer beliefs -> (if no action is under way) select a
 skill path top-down from the current goal, or problem-solve at an impasse -> put the
-path's actions in the motor buffer and start them. Returns an immutable
+path's actions in the motor buffer and start them. The goal is a conjunction of literals,
+positive or negated (one literal is a one-goal conjunction); :attr:`Agent.goal_status`
+reports each goal's text and whether it holds. Returns an immutable
 :class:`~icarus.record.CycleRecord`; performs no I/O and reads no clock.
 """
 
@@ -16,6 +18,7 @@ from .bindings import clause_objects
 from .budget import DEFAULT_BUDGET, Budget
 from .env import Action, Environment, Status
 from .execute import Executor, Path, holds
+from .goals import as_goals
 from .infer import Inference
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
@@ -87,10 +90,16 @@ class AgentConfig:
 
 
 class Agent:
-    def __init__(self, knowledge: Knowledge, goal: Literal, config: AgentConfig = AgentConfig()):
+    def __init__(self, knowledge: Knowledge, goal: Literal | tuple[Literal, ...] | None = None,
+                 config: AgentConfig = AgentConfig()):
+        """``goal``: one literal, a sequence of literals (a conjunction), or None for the
+        knowledge's ``create-goals``."""
         self.knowledge = knowledge
         self.config = config
-        self.goal = goal
+        self.goals: tuple[Literal, ...] = as_goals(goal, knowledge.goals)
+        self.goal = self.goals[0]  # the first goal (the only one, as most runs have)
+        # (goal text, holds) per goal, in the last cycle's state
+        self.goal_status: tuple[tuple[str, bool], ...] = ()
         self.inference = Inference(knowledge.concepts, config.tolerance, config.inference_budget)
         self.executor = Executor(knowledge, config.tolerance)
         self.solver = ProblemSolver(
@@ -147,11 +156,12 @@ class Agent:
                 waiting = True
         if not self._started:
             self._start(pi, bi, events)
+        self.goal_status = tuple((literal_text(g), holds(g, bi)) for g in self.goals)
         if self.done:
             pass
         elif waiting:
             pass
-        elif holds(self.goal, bi):
+        elif all(ok for _, ok in self.goal_status):
             self.solver.decide(pi, bi, self._path, events)  # pops frames, learns
             self._finish(True, "")
         else:
@@ -187,7 +197,7 @@ class Agent:
             sim_time=env.sim_time,
             percepts=tuple((p.type, p.name, p.attrs) for p in percepts),
             beliefs=tuple(_belief_text(p, a) for p, a in bi.sorted_items()),
-            goal_stack=tuple(literal_text(f.goal) for f in self.solver.stack),
+            goal_stack=tuple(self.solver.frame_text(f) for f in self.solver.stack),
             skill_path=tuple(self._path_json(self._path)),
             impasse=impasse,
             actions=tuple(a.to_sexpr() for a in actions),
@@ -253,21 +263,26 @@ class Agent:
         return True
 
     def _start(self, pi: PerceptIndex, bi: BeliefIndex, events: list[dict]) -> None:
+        """Ground or constantize the positive goals' variables as the solver config says
+        (a negated goal's variables are universal and stay)."""
         self._started = True
-        goal = self.goal
         sc = self.config.solver
-        if goal.vars() and sc.grounding != "none":
-            goal = self._ground(goal, pi, bi, sc, events)
-        elif goal.vars() and sc.variant == "original":
-            consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
-            self._constants = tuple(str(v) for v in dict.fromkeys(goal.vars()))
-            events.append({
-                "kind": "variables-as-constants", "goal": literal_text(goal),
-                "note": "the original solver treats goal variables as constants",
-            })
-            goal = Literal(goal.pred, consts)
-        self.goal = goal
-        self.solver.stack = [Frame(goal, 0)]
+        goals = []
+        for goal in self.goals:
+            if goal.vars() and not goal.negated and sc.grounding != "none":
+                goal = self._ground(goal, pi, bi, sc, events)
+            elif goal.vars() and not goal.negated and sc.variant == "original":
+                consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
+                self._constants += tuple(str(v) for v in dict.fromkeys(goal.vars()))
+                events.append({
+                    "kind": "variables-as-constants", "goal": literal_text(goal),
+                    "note": "the original solver treats goal variables as constants",
+                })
+                goal = Literal(goal.pred, consts)
+            goals.append(goal)
+        self.goals = tuple(goals)
+        self.goal = self.goals[0]
+        self.solver.reset(self.goals)
 
     def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
                 events) -> Literal:
@@ -317,26 +332,34 @@ class Agent:
         if not self.config.learning:
             return
         objects = {p.name: p.type for p in pi.percepts}
-        if f.kind == "skill" and f.chain:
-            i, bt, pre = f.chain
-            s = self.executor.skills[i]
-            b = dict(bt)
-            goal = substitute(s.head, b)
-            pats = [_subst_pattern(p, b) for p in s.percepts]
-            names = {o: v.name for v, o in bt if isinstance(o, str)}
-            held = _LiteralSet(f.held_at_start)
-            others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
-            new = learning.from_skill_chain(goal, pre, pats, objects, names, others)
-        elif f.kind == "concept" and f.binding is not None:
+        if f.kind == "skill" and (f.chain or f.chains):
+            # one skill per chaining step whose precondition came true, the last one last
+            chains = [c for c in f.chains if c != f.chain] + ([f.chain] if f.chain else [])
+            for chain in chains:
+                self._add_learned(self._from_chain(f, chain, objects), events)
+            return
+        if f.kind == "concept" and f.binding is not None:
             b = f.binding.as_dict()
             goal = substitute(f.concept.head, b)
             names = {o: v.name for v, o in f.binding.bindings if isinstance(o, str)}
             held = f.held_at_start
             new = learning.from_concept_chain(
-                goal, f.achieved, _LiteralSet(held), f.initially_true, objects, names
+                goal, f.achieved, learning.Snapshot(held), f.initially_true, objects, names
             )
-        else:
-            return
+            self._add_learned(new, events)
+
+    def _from_chain(self, f: Frame, chain: tuple, objects: dict) -> Skill:
+        i, bt, pre = chain
+        s = self.executor.skills[i]
+        b = dict(bt)
+        goal = substitute(s.head, b)
+        pats = [learning.object_pattern(p, b) for p in s.percepts]
+        names = {o: v.name for v, o in bt if isinstance(o, str)}
+        held = learning.Snapshot(f.held_at_start)
+        others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
+        return learning.from_skill_chain(goal, pre, pats, objects, names, others)
+
+    def _add_learned(self, new: Skill, events: list[dict]) -> None:
         if not new.subgoals or learning.is_known(new, self.executor.skills):
             return
         self.executor.add(new)
@@ -347,25 +370,6 @@ class Agent:
         if not self.learned_skills:
             return ";; no skills learned\n"
         return "(create-skills\n " + "\n\n ".join(skill_text(s) for s in self.learned_skills) + ")\n"
-
-
-class _LiteralSet:
-    """Membership of ground literals in a belief snapshot."""
-
-    def __init__(self, bi: BeliefIndex | None):
-        self.bi = bi
-
-    def __contains__(self, lit: Literal) -> bool:
-        return self.bi is not None and holds(lit, self.bi)
-
-
-def _subst_pattern(p, b):
-    """The object of a percept pattern, instantiated; attributes dropped (a learned skill
-    names objects, not their coordinates)."""
-    from .terms import PerceptPattern
-
-    name = b.get(p.name, p.name) if isinstance(p.name, Var) else p.name
-    return PerceptPattern(p.type, name)
 
 
 def _attrs(percepts) -> dict:
