@@ -125,6 +125,39 @@ def refuse_job(cfg: DictConfig, problems: list[str]) -> dict | None:
     return {"complete": False, "failure_reason": problems[0]}
 
 
+def hydra_error_line(exc: BaseException) -> str:
+    """Hydra's own error (an option that does not exist, an override it cannot parse) as one
+    line: its first line, and the options it lists, comma-separated."""
+    lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+    first = lines[0] if lines else type(exc).__name__
+    options, listing = [], False
+    for ln in lines[1:]:
+        if ln.startswith("Available options"):
+            listing = True
+        elif ln.startswith("Config search path"):
+            listing = False
+        elif listing:
+            options.append(ln)
+    return first + (f" (available: {', '.join(options)})" if options else "")
+
+
+def run_main() -> None:
+    """Hydra's composition errors are raised to here (HYDRA_FULL_ERROR) and printed as one
+    ``error:`` line; a user who set HYDRA_FULL_ERROR gets Hydra's traceback as asked."""
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    asked = "HYDRA_FULL_ERROR" in os.environ
+    os.environ.setdefault("HYDRA_FULL_ERROR", "1")
+    try:
+        main()
+    except (HydraException, OmegaConfBaseException) as exc:
+        if asked:
+            raise
+        print(f"error: {hydra_error_line(exc)}", file=sys.stderr)
+        sys.exit(1)
+
+
 if __name__ == "__main__":
     try:
         sys.argv[1:] = cliguard.check_argv(
@@ -133,4 +166,4 @@ if __name__ == "__main__":
         for p in exc.problems:
             print(f"error: {p}", file=sys.stderr)
         sys.exit(1)
-    main()
+    run_main()

@@ -16,7 +16,7 @@ import pytest
 
 from experiments import cliguard, schemacheck, userfiles
 from tests.core_helpers import ROOT
-from tests.exp_helpers import compose_cfg, run_clis
+from tests.exp_helpers import compose_cfg, run_cli, run_clis
 
 OPEN_W = "{_target_: builtins.open, file: VICTIM, mode: w}"
 
@@ -374,3 +374,17 @@ def test_refusals_are_one_line_and_nothing_is_written(tmp_path):
     assert not rec.exists()
     assert (sorted(stage.iterdir()) if stage.is_dir() else []) == staged
     assert math.isfinite(userfiles.MAX_BYTES)
+
+
+@pytest.mark.parametrize("arg,needle", [
+    ("solver=nonexistent", "Could not find 'solver/nonexistent' (available: extended, "),
+    ("layout=nope", "Could not find 'layout/nope' (available: complete_T, partial_L"),
+])
+def test_hydra_composition_errors_are_one_line(arg, needle, tmp_path):
+    """An option Hydra cannot find: one error line listing the options, not Hydra's
+    multi-line report; nothing written."""
+    r = run_cli("experiments/run.py", "sim=kinematic", f"output_root={tmp_path / 'o'}", arg)
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    assert r.returncode == 1 and len(lines) == 1, r.stderr
+    assert lines[0].startswith("error: ") and needle in lines[0], lines[0]
+    assert not (tmp_path / "o").exists()
