@@ -10,6 +10,10 @@ the first constrained by a bound object), then tried largest first, so neither t
 bindings nor the 2^n subsets of subgoals are enumerated. The remaining variables are then
 instantiated against the free objects. The objects bound by satisfied subgoals are the
 *anchors*: the solver does not move them while it works on the goal.
+
+The search is bounded like inference (:mod:`icarus.budget`): every belief it tries costs a
+row, every binding set it holds :data:`~icarus.budget.SOLUTION_COST`, charged to the cycle's
+budget; running out is an :class:`~icarus.budget.InferenceBudgetError` naming the concept.
 """
 
 from __future__ import annotations
@@ -17,9 +21,11 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .geometry import Placement, Scene, shape
+from .budget import SOLUTION_COST, Budget, OverBudget, budget_error
+from .geometry import Placement, Scene, charge, shape
 from .match import BeliefIndex, PerceptIndex
 from .terms import Concept, Literal, Var
+from .unparse import literal_text
 
 MAX_RIVALS = 200  # consistent binding sets kept as alternatives
 MAX_ORIGINS = 20  # placements tried as alternatives when nothing holds yet
@@ -60,6 +66,17 @@ def subgoals_of(concept: Concept) -> list[Literal]:
     return [r for r in concept.relations if not r.negated]
 
 
+def bounded(search, concept: Concept, budget: Budget | None, *args) -> Selection:
+    """Run a binding search ``search(concept, *args, budget)`` within ``budget`` (the cycle's;
+    a fresh default one if None): running out raises the error naming the concept."""
+    budget = Budget() if budget is None else budget
+    try:
+        return search(concept, *args, budget)
+    except OverBudget:
+        raise budget_error(f"binding sets for concept {literal_text(concept.head)}",
+                           concept.pos, budget) from None
+
+
 def select_extended(
     concept: Concept,
     initial: dict[Var, object],
@@ -68,9 +85,15 @@ def select_extended(
     free_order: Sequence[str],
     tol: float,
     exclude: frozenset = frozenset(),
+    budget: Budget | None = None,
 ) -> Selection:
     """``exclude``: binding tuples already tried (backtracking); the search then finds the
-    best of the rest, leaving out more subgoals if it must."""
+    best of the rest, leaving out more subgoals if it must. ``budget``: the cycle's work
+    budget (see the module's note)."""
+    return bounded(_select_extended, concept, budget, initial, pi, bi, free_order, tol, exclude)
+
+
+def _select_extended(concept, initial, pi, bi, free_order, tol, exclude, budget) -> Selection:
     subgoals = subgoals_of(concept)
     types = clause_objects(concept)
     cells = shape(concept)
@@ -102,6 +125,7 @@ def select_extended(
             ]
         out = []
         for v0, o0, ox, oy in origins:
+            charge(budget, len(cells))
             fx = dict(fixed)
             fx[v0] = o0
             p = scene.evaluate(cells, ox, oy, fx)
@@ -114,11 +138,12 @@ def select_extended(
                     break
         return out
 
-    leaves = _connected_matches(subgoals, initial, bi, pi, types)
+    leaves = _connected_matches(subgoals, initial, bi, pi, types, budget)
     for size in sorted({len(sat) for sat, _, _ in leaves}, reverse=True):
         group = [x for x in leaves if len(x[0]) == size]
-        group.sort(key=lambda x: _dfs_key(subgoals, initial, bi, x[2]))
+        group.sort(key=lambda x: _dfs_key(subgoals, initial, bi, x[2], budget))
         for sat, b, _ in group:
+            charge(budget)
             found.extend(x for x in accept(b, sat) if x.bindings not in exclude)
             if len(found) >= MAX_RIVALS:
                 break
@@ -131,13 +156,15 @@ def select_extended(
     return Selection(found[0], tuple(found[1:]))
 
 
-def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptIndex, types: dict):
+def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptIndex, types: dict,
+                       budget: Budget):
     """Every connected set of subgoals (sharing variables) that holds together under one
     binding of its variables (distinct objects of the right type, ``initial`` kept), as
     ``(satisfied indices, bindings, subgoal -> fact)``. Grown outward from each set's lowest
     subgoal through subgoals that share a variable with it, so every look-up after the
     first is constrained by a bound variable and disconnected combinations are never
-    built (searching all subsets and filtering is exponential in the letter's size)."""
+    built (searching all subsets and filtering is exponential in the letter's size). Each
+    belief tried costs a row of ``budget``, each match kept a solution's worth."""
     n = len(subgoals)
     var_sets = [set(g.vars()) for g in subgoals]
     adj = [{j for j in range(n) if j != i and var_sets[i] & var_sets[j]} for i in range(n)]
@@ -167,10 +194,12 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
     def grow(sat: list[int], excluded: set, b: dict, used: set, chosen: dict) -> None:
         frontier = sorted({j for i in sat for j in adj[i]} - set(sat) - excluded)
         if not frontier:
+            charge(budget, SOLUTION_COST)
             out.append((tuple(sorted(sat)), dict(b), dict(chosen)))
             return
         v = frontier[0]
         for fact in _facts(subgoals[v], b, bi):
+            charge(budget)
             added = bind(v, fact, b, used)
             if added is None:
                 continue
@@ -188,6 +217,7 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
     b0, used0 = dict(initial), set(initial.values())
     for s in range(n):
         for fact in _facts(subgoals[s], b0, bi):
+            charge(budget)
             added = bind(s, fact, b0, used0)
             if added is None:
                 continue
@@ -203,13 +233,16 @@ def _facts(lit: Literal, b: dict, bi: BeliefIndex):
     return bi.lookup(lit.pred, mask, tuple(b.get(lit.args[i], lit.args[i]) for i in mask))
 
 
-def _dfs_key(subgoals, initial: dict, bi: BeliefIndex, chosen: dict[int, tuple]) -> tuple:
+def _dfs_key(subgoals, initial: dict, bi: BeliefIndex, chosen: dict[int, tuple],
+             budget: Budget) -> tuple:
     """Orders matches as a depth-first search over the subgoals in clause order (facts in
     look-up order before leaving a subgoal out) would meet them."""
     b, key = dict(initial), []
     for k, lit in enumerate(subgoals):
         if k in chosen:
-            key.append((0, list(_facts(lit, b, bi)).index(chosen[k])))
+            facts = list(_facts(lit, b, bi))
+            charge(budget, len(facts))
+            key.append((0, facts.index(chosen[k])))
             for a, v in zip(lit.args, chosen[k], strict=True):
                 if isinstance(a, Var):
                     b[a] = v
@@ -222,9 +255,11 @@ def bind_placement(
     concept: Concept, fixed: dict, p: Placement, free_order: Sequence[str],
     sat: tuple[int, ...] | None = None, pi: PerceptIndex | None = None,
 ) -> BindingSet | None:
-    """Bindings for a placement: blocks in place keep their cells, the rest are free."""
+    """Bindings for a placement: blocks in place keep their cells, strays go into the cells
+    the placement gave them, the rest are free objects."""
     b: dict[Var, object] = dict(fixed)
     b.update(dict(p.in_place))
+    b.update(dict(p.movers))
     anchors = sorted(o for _, o in p.in_place)
     types = clause_objects(concept)
     full = _fill(concept, b, types, pi, free_order)

@@ -5,7 +5,8 @@ variables (``next-on-x-axis ?a ?b``: ``a`` one width to +x of ``b``). A *placeme
 every variable's cell at a point of the table. It is feasible when every cell is on the
 table and within the robot's reach (as the worlds' put-downs define them) and no block
 covers part of a cell without sitting in it (a block sitting in a cell, within the
-tolerance, is *in place*).
+tolerance, is *in place*). The ``optimal`` solver also accepts such *strays*: each must move
+anyway, so it is moved into one of the empty cells (:func:`stray_order`).
 """
 
 from __future__ import annotations
@@ -13,12 +14,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from .budget import Budget, OverBudget
 from .layout import Reach, Table, off_table, out_of_reach
 from .match import PerceptIndex
 from .terms import Concept, Var
 
 # relation -> (dx, dy) of its first argument from its second, in block widths
 OFFSETS: Mapping[str, tuple[int, int]] = {"next-on-x-axis": (1, 0), "next-on-y-axis": (0, 1)}
+MAX_ORDER_STEPS = 2000  # search steps for an order of moving strays (stray_order)
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,6 +29,9 @@ class Placement:
     moves: int
     cells: tuple[tuple[Var, float, float], ...]  # variable -> target centre [m]
     in_place: tuple[tuple[Var, str], ...]  # variable -> block already there
+    # variable -> stray block moved into its cell, in an order that keeps each cell clear
+    movers: tuple[tuple[Var, str], ...] = ()
+    ordered: bool = False  # the strays must be moved in the order of ``movers``
 
 
 def shape(concept: Concept, offsets: Mapping[str, tuple[int, int]] = OFFSETS):
@@ -97,37 +103,150 @@ class Scene:
     def evaluate(
         self, cells: Mapping[Var, tuple[int, int]], ox: float, oy: float,
         fixed: Mapping[Var, object] | None = None,
+        strays: Mapping[Var, set[Var]] | None = None, budget: Budget | None = None,
     ) -> Placement | None:
         """The placement with origin (ox, oy) [m], or None if infeasible. ``fixed`` binds
-        some variables to blocks: another block may not sit in their cells."""
+        some variables to blocks: another block may not sit in their cells. A block covering
+        part of a cell without sitting in it (a *stray*) makes the placement infeasible,
+        unless ``strays`` (the shape's :func:`links`) is given: then each stray is bound to an
+        empty cell it is moved into (:func:`stray_order`, its steps charged to ``budget``), if
+        there is an order that works."""
         fixed = fixed or {}
-        w, tol = self.w, self.tol
         in_place: dict[Var, str] = {}
+        covers: dict[Var, set[str]] = {}
         targets = []
         for v, (cx, cy) in sorted(cells.items(), key=lambda kv: kv[0].name):
-            x, y = ox + cx * w, oy + cy * w
+            x, y = ox + cx * self.w, oy + cy * self.w
             if not self.inside(x, y):
                 return None
             targets.append((v, round(x, 6), round(y, 6)))
-            for n in self.near(x, y):
-                bx, by = self.pos[n]
-                dx, dy = abs(bx - x), abs(by - y)
-                if dx <= tol and dy <= tol:
-                    in_place[v] = n
-                elif dx < w - tol and dy < w - tol:
-                    return None  # partly covered by a block that is not in the cell
+            sitting, partial = self._cell(x, y)
+            if partial and strays is None:
+                return None  # partly covered by a block that is not in the cell
+            if sitting is not None:
+                if partial:
+                    return None  # a stray over a cell that is already filled
+                in_place[v] = sitting
+            elif partial:
+                covers[v] = partial
             if v in fixed and v in in_place and in_place[v] != fixed[v]:
                 return None
         placed = list(in_place.values())
         if len(set(placed)) != len(placed):
             return None
-        for v, o in fixed.items():
-            if any(u != v and n == o for u, n in in_place.items()):
+        if any(u != v and n == o for v, o in fixed.items() for u, n in in_place.items()):
+            return None
+        movers: tuple[tuple[Var, str], ...] = ()
+        ordered = False
+        if covers:
+            empty = [v for v, _, _ in targets if v not in in_place]
+            movers = stray_order(in_place, empty, covers, strays, fixed, budget=budget,
+                                 any_order=True)
+            if movers is None:
+                ordered = True
+                movers = stray_order(in_place, empty, covers, strays, fixed, budget=budget)
+            if movers is None:
                 return None
         return Placement(
             len(cells) - len(in_place), tuple(targets),
-            tuple(sorted(in_place.items(), key=lambda kv: kv[0].name)),
+            tuple(sorted(in_place.items(), key=lambda kv: kv[0].name)), movers, ordered,
         )
+
+    def _cell(self, x: float, y: float) -> tuple[str | None, set[str]]:
+        """The block sitting in the cell centred at (x, y) (within the tolerance), and the
+        blocks covering part of it (by more than the tolerance) without sitting in it."""
+        w, tol = self.w, self.tol
+        sitting, partial = None, set()
+        for n in self.near(x, y):
+            bx, by = self.pos[n]
+            dx, dy = abs(bx - x), abs(by - y)
+            if dx <= tol and dy <= tol:
+                sitting = n
+            elif dx < w - tol and dy < w - tol:
+                partial.add(n)
+        return sitting, partial
+
+
+def links(concept: Concept, offsets: Mapping[str, tuple[int, int]] = OFFSETS) -> dict[Var, set[Var]]:
+    """Variable -> the variables it shares a spatial relation with: a block is put down
+    next to one it is related to, so a cell can be filled once a linked cell is."""
+    out: dict[Var, set[Var]] = {}
+    for r in concept.relations:
+        if not r.negated and r.pred in offsets and r.arity == 2:
+            a, b = r.args
+            out.setdefault(a, set()).add(b)
+            out.setdefault(b, set()).add(a)
+    return out
+
+
+def stray_order(
+    in_place: Mapping[Var, str], empty: list[Var], covers: Mapping[Var, set[str]],
+    linked: Mapping[Var, set[Var]], fixed: Mapping[Var, object], limit: int = MAX_ORDER_STEPS,
+    budget: Budget | None = None, any_order: bool = False,
+) -> tuple[tuple[Var, str], ...] | None:
+    """Each stray (a block covering part of an empty cell) bound to an empty cell it is moved
+    into, such that the empty cells can be filled one at a time, each next to a filled cell
+    it is ``linked`` to (as the letter's skills put blocks down) and clear when filled (no
+    stray but its own block still covers it): ``((variable, stray), ...)`` in fill order, or
+    None if there is no such order within ``limit`` search steps. A stray must move anyway;
+    filling an empty cell is the only move the letter's skills make, so a placement with more
+    strays than empty cells, or whose strays block each other's cells, is not built (it would
+    need a move that parks a block elsewhere). ``fixed`` strays go to their own variable's
+    cell. ``any_order``: every cell is clear as soon as its own block is lifted, so the
+    cells can be filled in any order outward (the solver chooses the order of its subgoals).
+    Depth-first, in name order; states already refuted are not revisited. Each step costs
+    a row of ``budget`` (:class:`~icarus.budget.OverBudget` when it runs out)."""
+    strays = sorted(set().union(*covers.values()))
+    spare = len(empty) - len(strays)  # cells filled by free blocks, not strays
+    owner = {o: v for v, o in fixed.items() if o in strays}
+    if spare < 0 or any(v not in empty for v in owner.values()):
+        return None
+    steps = [0]
+    refuted: set[tuple[frozenset, frozenset]] = set()
+
+    def options(v: Var, left: frozenset) -> list[str | None]:
+        block = covers.get(v, set()) if any_order else covers.get(v, set()) & left
+        if v in fixed:
+            cand = [fixed[v]] if fixed[v] in left or fixed[v] not in strays else []
+        else:
+            cand = [s for s in sorted(left) if owner.get(s, v) == v]
+            cand += [None]  # a free block
+        return [c for c in cand if block <= ({c} if c in strays else set())]
+
+    def search(left: frozenset, filled: frozenset) -> list | None:
+        if len(filled) == len(in_place) + len(empty):
+            return []
+        if (left, filled) in refuted or steps[0] >= limit:
+            return None
+        steps[0] += 1
+        if budget is not None:
+            charge(budget)
+        used_free = len(filled) - len(in_place) - (len(strays) - len(left))
+        for v in sorted(set(empty) - filled, key=lambda u: u.name):
+            if not linked.get(v, set()) & filled:
+                continue
+            for c in options(v, left):
+                if c is None or c not in strays:
+                    if used_free >= spare:
+                        continue
+                    rest = search(left, filled | {v})
+                else:
+                    rest = search(left - {c}, filled | {v})
+                if rest is not None:
+                    return [(v, c), *rest] if c in strays else rest
+        refuted.add((left, filled))
+        return None
+
+    out = search(frozenset(strays), frozenset(in_place))
+    return None if out is None else tuple(out)
+
+
+def charge(budget: Budget, rows: int = 1) -> None:
+    """Spend ``rows`` of ``budget`` (a binding search's work, :mod:`icarus.bindings`):
+    :class:`~icarus.budget.OverBudget` once it is exceeded."""
+    budget.spent += rows
+    if budget.spent > budget.limit:
+        raise OverBudget(f"join budget of {budget.limit} rows per cycle exhausted")
 
 
 def _first(pi: PerceptIndex, ptype: str):

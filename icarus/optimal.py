@@ -1,17 +1,26 @@
 """The ``optimal`` instantiation (beyond the paper): the fewest moves.
 
 For every placement of the letter's shape anchored on an existing block (each block in
-each cell), count the cells that already hold a block; that placement needs
-``cells - in_place`` moves. Infeasible placements (see :mod:`icarus.geometry`) are
-skipped. The best placement gives the bindings; the other placements are the rivals.
+each cell), count the cells that already hold a block (*in place*). Every empty cell needs a
+block put into it (E moves); every *stray*, a block that covers part of a cell without
+sitting in it, must be moved off it (S moves); one move can do both, by putting the stray
+into an empty cell. So a placement costs ``max(E, S)`` moves. The letter's skills put blocks
+only into its own cells, so a stray can only leave by filling an empty cell: placements
+with ``S > E``, or whose strays block each other's cells with no order that clears them
+(:func:`icarus.geometry.stray_order`), are skipped, and the rest cost ``E = cells -
+in_place``. Infeasible placements (see :mod:`icarus.geometry`) are skipped. The best
+placement gives the bindings (strays bound to the cells they fill, the other empty cells
+to free blocks); of equally short ones, one whose cells can be filled in any order (the
+solver picks the order of its subgoals) goes first. The other placements are the rivals.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from .bindings import BindingSet, Selection, bind_placement
-from .geometry import Placement, Scene, shape
+from .bindings import BindingSet, Selection, bind_placement, bounded
+from .budget import Budget
+from .geometry import Placement, Scene, charge, links, shape
 from .match import PerceptIndex
 from .terms import Concept, Var
 
@@ -19,9 +28,13 @@ MAX_ALTERNATIVES = 50
 
 
 def placements(
-    concept: Concept, initial: Mapping[Var, object], pi: PerceptIndex, tol: float
+    concept: Concept, initial: Mapping[Var, object], pi: PerceptIndex, tol: float,
+    budget: Budget | None = None,
 ) -> list[Placement]:
-    """Every feasible placement anchored on an existing block, fewest moves first."""
+    """Every feasible placement anchored on an existing block, fewest moves first. Each
+    placement tried costs a row of ``budget`` per cell, and its search for an order of moving
+    strays a row per step (see :mod:`icarus.bindings`)."""
+    budget = Budget() if budget is None else budget
     cells = shape(concept)
     if cells is None:
         return []
@@ -29,6 +42,7 @@ def placements(
     if len(scene.pos) < len(cells):
         return []
     fixed = {v: o for v, o in initial.items() if v in cells}
+    linked = links(concept)
     seen: set[tuple[float, float]] = set()
     out: list[Placement] = []
     for anchor in sorted(scene.pos):
@@ -39,10 +53,11 @@ def placements(
             if key in seen:
                 continue
             seen.add(key)
-            p = scene.evaluate(cells, ox, oy, fixed)
+            charge(budget, len(cells))
+            p = scene.evaluate(cells, ox, oy, fixed, strays=linked, budget=budget)
             if p is not None:
                 out.append(p)
-    out.sort(key=lambda p: (p.moves, _spread(p), p.cells))
+    out.sort(key=lambda p: (p.moves, p.ordered, _spread(p), p.cells))
     return out
 
 
@@ -52,9 +67,15 @@ def _spread(p: Placement) -> float:
 
 def select_optimal(
     concept: Concept, initial: dict[Var, object], pi: PerceptIndex, tol: float,
-    free_order: Sequence[str], exclude: frozenset = frozenset(),
+    free_order: Sequence[str], exclude: frozenset = frozenset(), budget: Budget | None = None,
 ) -> Selection:
-    pls = placements(concept, initial, pi, tol)
+    """The fewest-moves placement's bindings, the next placements' as rivals; within
+    ``budget``, else the error naming the concept."""
+    return bounded(_select_optimal, concept, budget, initial, pi, tol, free_order, exclude)
+
+
+def _select_optimal(concept, initial, pi, tol, free_order, exclude, budget) -> Selection:
+    pls = placements(concept, initial, pi, tol, budget)
     if not pls:
         return Selection(None, (), "no feasible placement of the letter on the table")
     sets: list[BindingSet] = []

@@ -294,8 +294,8 @@ class ProblemSolver:
             left = tuple(i for i in range(len(rels)) if i not in sat)
             return Selection(BindingSet(b, sat, left), ())
         if self.variant == "optimal":
-            return select_optimal(c, initial, pi, self.tol, free, exclude)
-        return select_extended(c, initial, pi, bi, free, self.tol, exclude)
+            return select_optimal(c, initial, pi, self.tol, free, exclude, self.ex.budget)
+        return select_extended(c, initial, pi, bi, free, self.tol, exclude, self.ex.budget)
 
     def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
         b = chosen.as_dict()

@@ -110,14 +110,19 @@ def test_letter_that_would_leave_the_table_is_placed_elsewhere(variant):
 
 @pytest.mark.parametrize("variant", ["extended", "optimal"])
 def test_occupied_spot_is_not_a_place_to_put_a_block(variant):
-    """A block partly covering the T's +x bar cell: the solvers build elsewhere, never on it."""
+    """A block partly covering the T's +x bar cell: no block is put down on it. ``extended``
+    builds elsewhere; ``optimal`` moves the stray into that cell (it must move anyway), so
+    the L needs 3 moves, as it would without the stray."""
     lay = blocks((-0.05, 0.10), (0.0, 0.10), (0.0, 0.05), (0.0, 0.0), (0.3, -0.15), (-0.3, -0.15),
                  (0.35, 0.15), (0.065, 0.13))
     agent, recs, world = episode(lay, variant=variant)
     assert agent.success and not failed_actions(recs)
-    assert agent.moves > 3
     pos = world.block_positions()
-    assert pos["b8"][:2] == (0.065, 0.13) or agent.moves >= 4
+    if variant == "optimal":
+        assert agent.moves == 3 and pos["b8"][:2] == (0.05, 0.10)
+    else:
+        assert agent.moves > 3
+        assert pos["b8"][:2] == (0.065, 0.13) or agent.moves >= 4
     names = sorted(pos)
     for a, b in itertools.combinations(names, 2):
         (ax, ay, _), (bx, by, _) = pos[a], pos[b]
