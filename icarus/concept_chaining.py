@@ -119,8 +119,8 @@ class ConceptChaining:
             left = tuple(i for i in range(len(rels)) if i not in sat)
             return Selection(BindingSet(b, sat, left), ())
         if self.variant == "optimal" and shape(c) is not None:  # else: no placement to count
-            return select_optimal(c, initial, pi, self.tol, free, exclude)
-        return select_extended(c, initial, pi, bi, free, self.tol, exclude)
+            return select_optimal(c, initial, pi, self.tol, free, exclude, self.ex.budget)
+        return select_extended(c, initial, pi, bi, free, self.tol, exclude, self.ex.budget)
 
     def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
         b = chosen.as_dict()
