@@ -266,8 +266,9 @@ def _checked(o: Override, options: _Options) -> str | None:
         raise ArgvError([f"override {o.input_line!r}: {exc}"]) from None
     if isinstance(o.value(), Glob):
         raise ArgvError([f"override {o.input_line!r}: glob() selects group options only"])
-    if o.type == OverrideType.DEL:
-        return o.input_line
+    if o.type == OverrideType.DEL:  # every project key has a default or is required
+        raise ArgvError([f"override {o.input_line!r}: deleting a setting is not supported "
+                         f"(set {key}=VALUE instead)"])
     problems = [p for v in _values(o) for p in value_errors(key, v)]
     if problems:
         raise ArgvError([f"override {o.input_line!r}: {problems[0]}"])

@@ -129,6 +129,9 @@ def test_no_route_runs_code(tmp_path):
     ("solver@hydra.callbacks=extended", "'@package' is not allowed"),
     ("+layout=partial_L", "select a layout option with layout=OPTION"),
     ("~solver", "no +, ++, ~ or @package"),
+    ("~goal", "deleting a setting is not supported"),
+    ("~sim.timestep", "deleting a setting is not supported"),
+    ("~run_id", "deleting a setting is not supported"),
     ("+layout._target_=os.system", "key '_target_' is not allowed"),
     ("+sim.scene._args_=[1]", "key '_args_' is not allowed"),
     ("+layout.generator.x={a:{_target_:os.system}}", "layout.generator.x.a._target_"),
@@ -161,7 +164,7 @@ def test_argv_whitelist_allows(tmp_path):
             "goal='(letter-l ?a b1)'", "layout=scattered", "layout.generator.count=11",
             "sim.timestep=0.001,0.002", "sim.settle_time=0", "++tolerance=0.004",
             "+layout.table={xmin:-0.5}", "solver=optimal,extended",
-            f"hydra.searchpath=[file://{tmp_path}]", "~run_id"]
+            f"hydra.searchpath=[file://{tmp_path}]"]
     out = cliguard.check_argv(args)
     assert out == [a for a in args if not a.startswith("hydra.searchpath")]
     assert userfiles.search_dirs() == (str(tmp_path.resolve()),)
