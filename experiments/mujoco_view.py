@@ -1,96 +1,135 @@
-"""Robot geometry for the Rerun view, posed from recorded MuJoCo states.
+"""The robot in the Rerun view: the Talos URDF through Rerun's URDF support, moved by the
+joint values of the recorded MuJoCo states.
 
-Builds the MuJoCo world from the recording's own config (through ``robot.world``, so this
-module never imports mujoco), then for each recorded state: ``restore_state`` (mj_setState +
-mj_forward) and read the geoms' world poses. Robot geoms = visual geoms (group 1) of the
-body tree that holds the most bodies.
+Never builds a MuJoCo world (nor imports mujoco): the recorded ``/mujoco/state`` vectors are
+``mj_getState(mjSTATE_INTEGRATION)``, i.e. ``[time, qpos..., qvel..., ...]``, and the qpos
+layout of the scene (``robot/scene.py``) is known from the URDF and the layout alone: the
+robot's moving joints in the URDF tree's depth-first order (MuJoCo's body order), one value
+each, then one free joint per block, blocks sorted by name (position [m], quaternion wxyz).
+
+Entities (the URDF loader's, under ``world/<robot>``)::
+
+    world/talos/visual_geometries/<link>/visual_<i>   Asset3D (the link's mesh file, its
+                                                      URDF material colour), static
+    world/talos_tf_static                             the URDF's joint origins, static
+    world/talos/joints/<joint>                        Transform3D parent -> child link per tick
+    world/blocks/<name>                               Transform3D per tick
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import re
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rerun as rr
 
-MESH, BOX = 7, 6  # mjtGeom values
-ROBOT_COLOR = (190, 190, 200)
+PREFIX = "world"  # the URDF loader puts the robot at world/<robot name>
+WORLD_FRAME = "tf#/world"  # the implicit frame of the ``world`` entity
+MOVING = ("revolute", "continuous", "prismatic")
 
 
-@dataclass(frozen=True)
-class Geom:
-    index: int
-    name: str
-    kind: int
-    vertices: np.ndarray | None  # (n, 3) [m], geom frame
-    faces: np.ndarray | None  # (m, 3)
-    half_size: np.ndarray  # (3,) for boxes
-
-    def archetype(self) -> Any:
-        if self.kind == MESH and self.vertices is not None:
-            return rr.Mesh3D(vertex_positions=self.vertices, triangle_indices=self.faces,
-                             albedo_factor=ROBOT_COLOR)
-        return rr.Boxes3D(half_sizes=[self.half_size], colors=[ROBOT_COLOR], fill_mode="solid")
+class RobotViewError(ValueError):
+    """The recorded states cannot pose the robot (the view is drawn without it)."""
 
 
-class RobotPoser:
-    def __init__(self, world: Any):
-        self.world = world
-        m = world.model
-        roots = np.asarray(m.body_rootid)
-        counts = np.bincount(roots[1:]) if len(roots) > 1 else np.array([0])
-        robot_root = int(np.argmax(counts))
-        geoms = []
-        for i in range(m.ngeom):
-            if int(roots[m.geom_bodyid[i]]) != robot_root or int(m.geom_group[i]) != 1:
-                continue
-            kind = int(m.geom_type[i])
-            verts = faces = None
-            if kind == MESH:
-                mid = int(m.geom_dataid[i])
-                va, vn = int(m.mesh_vertadr[mid]), int(m.mesh_vertnum[mid])
-                fa, fn = int(m.mesh_faceadr[mid]), int(m.mesh_facenum[mid])
-                verts = np.array(m.mesh_vert[va:va + vn], dtype=np.float32)
-                faces = np.array(m.mesh_face[fa:fa + fn], dtype=np.uint32)
-            elif kind != BOX:
-                kind = BOX  # capsules/cylinders drawn as their bounding box
-            geoms.append(Geom(i, f"g{i:03d}", kind, verts, faces, np.array(m.geom_size[i])))
-        self.geoms = tuple(geoms)
-        # Blocks: one body per block, named like the block (robot/scene.py).
-        self.blocks = tuple(
-            (b.name, int(m.body(b.name).id)) for b in world.layout.blocks
-        )
+def view_urdf(text: str) -> str:
+    """The URDF text for the view: visual geometry only (collision meshes and the MuJoCo
+    compiler hints dropped)."""
+    text = re.sub(r"<collision\b.*?</collision>", "", text, flags=re.S)
+    return re.sub(r"<mujoco>.*?</mujoco>", "", text, flags=re.S)
+
+
+def moving_joints(text: str) -> tuple[str, tuple[str, ...]]:
+    """(root link, the 1-DoF joints in depth-first tree order, children in file order)."""
+    robot = ET.fromstring(text)
+    children: dict[str, list[tuple[str, str, str]]] = {}
+    child_links = set()
+    for j in robot.iter("joint"):
+        parent, child = j.find("parent"), j.find("child")
+        if parent is None or child is None:
+            continue
+        entry = (str(j.get("name")), str(j.get("type")), str(child.get("link")))
+        children.setdefault(str(parent.get("link")), []).append(entry)
+        child_links.add(entry[2])
+    roots = [str(k.get("name")) for k in robot.iter("link") if k.get("name") not in child_links]
+    if len(roots) != 1:
+        raise RobotViewError(f"the URDF has {len(roots)} root links, expected one")
+    order: list[str] = []
+    stack = list(reversed(children.get(roots[0], ())))  # pre-order: a joint, then its subtree
+    while stack:
+        name, kind, child = stack.pop()
+        if kind in MOVING:
+            order.append(name)
+        elif kind != "fixed":
+            raise RobotViewError(f"joint {name}: type {kind} has no one-value pose")
+        stack.extend(reversed(children.get(child, ())))
+    return roots[0], tuple(order)
+
+
+class RobotView:
+    """The URDF tree, its moving joints and the blocks, in qpos order."""
+
+    def __init__(self, urdf_text: str, blocks: list[str]):
+        self.urdf_text = view_urdf(urdf_text)
+        self.root, self.joints = moving_joints(self.urdf_text)
+        self.blocks = tuple(sorted(blocks))
+        self.nq = len(self.joints) + 7 * len(self.blocks)
+        self.nv = len(self.joints) + 6 * len(self.blocks)
 
     @classmethod
-    def from_recording(cls, rec: Any) -> RobotPoser | None:
+    def from_recording(cls, blocks: list[str]) -> RobotView | None:
+        """The Talos view for a run with these blocks, or ``None`` (a line on stderr says
+        why) when the robot description is not installed."""
+        from robot.assets import talos_urdf  # example-robot-data; no mujoco import
+
         try:
-            from . import pipeline
-            from .replay_verify import recorded_spec
-
-            spec = recorded_spec(rec)
-            world = pipeline.build_world(spec, pipeline.build_layout(spec))
+            return cls(talos_urdf(), blocks)
         except Exception as exc:  # noqa: BLE001 - the view is optional; say why it is missing
-            print(f"rrd: robot not drawn: {exc}")
+            print(f"rrd: robot not drawn: {exc}", file=sys.stderr)
             return None
-        return cls(world)
 
-    def poses(self, states: list[list[float]]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        """Entity path -> (translations (ticks, 3) [m], rotations (ticks, 3, 3)) for every
-        robot geom (``world/robot/<geom>``) and block (``world/blocks/<name>``)."""
-        idx = [g.index for g in self.geoms]
-        bid = [b for _, b in self.blocks]
-        n = len(states)
-        gpos, grot = np.empty((n, len(idx), 3)), np.empty((n, len(idx), 3, 3))
-        bpos, brot = np.empty((n, len(bid), 3)), np.empty((n, len(bid), 3, 3))
-        d = self.world.data
-        for t, s in enumerate(states):
-            self.world.restore_state(np.asarray(s, dtype=float))
-            gpos[t] = d.geom_xpos[idx]
-            grot[t] = d.geom_xmat[idx].reshape(-1, 3, 3)
-            bpos[t] = d.xpos[bid]
-            brot[t] = d.xmat[bid].reshape(-1, 3, 3)
-        out = {f"world/robot/{g.name}": (gpos[:, i], grot[:, i]) for i, g in enumerate(self.geoms)}
-        for j, (name, _) in enumerate(self.blocks):
-            out[f"world/blocks/{name}"] = (bpos[:, j], brot[:, j])
-        return out
+    def qpos(self, states: list[Any]) -> np.ndarray:
+        """(ticks, nq) joint and block coordinates from the recorded state vectors."""
+        need = 1 + self.nq + self.nv
+        rows = []
+        for k, s in enumerate(states):
+            if not isinstance(s, list) or len(s) < need:
+                size = len(s) if isinstance(s, list) else type(s).__name__
+                raise RobotViewError(f"/mujoco/state tick {k}: {size} values, expected at "
+                                     f"least {need} (time, qpos, qvel)")
+            rows.append(s[1:1 + self.nq])
+        q = np.asarray(rows, dtype=float).reshape(len(rows), self.nq)
+        bad = np.flatnonzero(~np.isfinite(q).all(axis=1))
+        if len(bad):
+            raise RobotViewError(f"/mujoco/state tick {int(bad[0])}: a value is not finite")
+        return q
+
+    def log(self, stream: rr.RecordingStream, q: np.ndarray, indexes: list[Any]) -> None:
+        """The URDF (static), then each moving joint's and block's pose at every tick."""
+        with tempfile.TemporaryDirectory(prefix="icarus-urdf-") as tmp:
+            path = Path(tmp) / "robot.urdf"
+            path.write_text(self.urdf_text)
+            tree = rr.urdf.UrdfTree.from_file_path(
+                path, PREFIX, static_transform_entity_path=f"{PREFIX}/talos_tf_static")
+            tree.log_urdf_to_recording(stream)
+        base = f"{PREFIX}/{tree.name}"
+        stream.log(f"{base}/world_link",
+                   rr.Transform3D(parent_frame=WORLD_FRAME, child_frame=self.root), static=True)
+        for i, name in enumerate(self.joints):
+            joint = tree.get_joint_by_name(name)
+            if joint is None:
+                raise RobotViewError(f"joint {name} missing from the URDF tree")
+            stream.send_columns(f"{base}/joints/{name}", indexes=indexes,
+                                columns=joint.compute_transform_columns(q[:, i], clamp=False))
+        for k, name in enumerate(self.blocks):
+            adr = len(self.joints) + 7 * k
+            wxyz = q[:, adr + 3:adr + 7]
+            stream.send_columns(
+                f"world/blocks/{name}", indexes=indexes,
+                columns=rr.Transform3D.columns(translation=q[:, adr:adr + 3],
+                                               quaternion=wxyz[:, [1, 2, 3, 0]]))

@@ -3,16 +3,18 @@
 Entities::
 
     world/table                 Boxes3D (static)
-    world/blocks/<name>         Boxes3D (static size) + Transform3D per cycle (kinematic) or
-                                per control tick from the recorded MuJoCo state (MuJoCo)
-    world/robot/<geom>          Mesh3D / Boxes3D (static) + Transform3D per tick (MuJoCo runs)
-    panels/goal_stack           TextDocument per cycle
-    panels/beliefs              TextDocument per cycle
+    world/talos/...             the robot from its URDF, moved by joint transforms per tick
+                                (MuJoCo runs; see ``mujoco_view.py``)
+    world/blocks/<name>         Boxes3D (static size; colour and label by role, per cycle) +
+                                Transform3D per cycle (kinematic) or per control tick
+                                (MuJoCo, from the recorded state)
+    world/targets               the chosen binding's target cells on the table
+    mind/beliefs, mind/goal_stack[/g0/g1...], log/problem_solving, log/beliefs
+                                see ``rrd_mind.py``
+    log/actions                 TextLog: action starts DEBUG, ends INFO, failures WARN
     panels/learned_skills       TextDocument (markdown), whenever skills are learned
-    panels/run                  TextDocument (static): run id, config, versions
-    log/problem_solving         TextLog, one line per problem-solving event
-    log/actions                 TextLog, action starts and ends
-    metrics/moves, metrics/cycles, metrics/problem_solving_cycles   Scalars
+    panels/run                  TextDocument (static): run id, config, colours, versions
+    metrics/moves, metrics/problem_solving_cycles, metrics/cycles   Scalars, one plot each
 
 Timelines: ``cycle`` (sequence) and ``sim_t`` (duration, simulation time); per-tick data
 carries both (a tick belongs to the last cycle that started at or before it).
@@ -21,6 +23,7 @@ carries both (a tick belongs to the last cycle that started at or before it).
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -29,29 +32,38 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from . import mcapio, outfile
+from .mujoco_view import RobotView, RobotViewError
 from .recorder import blocks_and_table
+from .rrd_mind import ROLE_COLORS, TARGET_COLOR, MindLogger
 
 APP_ID = "icarus_mahru"
-BLOCK_COLOR = (217, 140, 51)
 TABLE_COLOR = (140, 115, 90)
 FLUSH_TIMEOUT = 600.0  # [s] encoding in memory; never waits on a disk
+EYE = ((1.5, -2.1, 1.9), (0.0, -0.2, 0.8))  # [m] camera position, look target
 
 
 def make_blueprint() -> rrb.Blueprint:
+    """Scene and plots on the left; the agent's mind and the event log on the right."""
+    scene = rrb.Spatial3DView(
+        name="scene", origin="world",
+        eye_controls=rrb.EyeControls3D(position=EYE[0], look_target=EYE[1], eye_up=(0, 0, 1)))
+    plots = rrb.Tabs(
+        rrb.TimeSeriesView(name="moves", origin="metrics/moves"),
+        rrb.TimeSeriesView(name="problem-solving cycles",
+                           origin="metrics/problem_solving_cycles"),
+        rrb.TimeSeriesView(name="cycles", origin="metrics/cycles"),
+    )
+    mind = rrb.Tabs(
+        rrb.TextDocumentView(name="goal stack", origin="mind/goal_stack"),
+        rrb.TextDocumentView(name="beliefs", origin="mind/beliefs"),
+        rrb.DataframeView(name="belief changes", origin="mind/beliefs"),
+        rrb.TextDocumentView(name="learned skills", origin="panels/learned_skills"),
+        rrb.TextDocumentView(name="run", origin="panels/run"),
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="scene", origin="world"),
-            rrb.Vertical(
-                rrb.Tabs(
-                    rrb.TextDocumentView(name="goal stack", origin="panels/goal_stack"),
-                    rrb.TextDocumentView(name="beliefs", origin="panels/beliefs"),
-                    rrb.TextDocumentView(name="learned skills", origin="panels/learned_skills"),
-                    rrb.TextDocumentView(name="run", origin="panels/run"),
-                ),
-                rrb.TextLogView(name="problem solving", origin="log"),
-                rrb.TimeSeriesView(name="moves and cycles", origin="metrics"),
-                row_shares=[2, 2, 1],
-            ),
+            rrb.Vertical(scene, plots, row_shares=[3, 1]),
+            rrb.Vertical(mind, rrb.TextLogView(name="events", origin="log"), row_shares=[3, 2]),
             column_shares=[3, 2],
         ),
         rrb.TimePanel(timeline="cycle"),
@@ -60,10 +72,7 @@ def make_blueprint() -> rrb.Blueprint:
 
 
 def _text(value: Any) -> str:
-    """A goal stack / belief list entry as a line of text."""
-    if isinstance(value, str):
-        return value
-    return json.dumps(value, sort_keys=True)
+    return value if isinstance(value, str) else json.dumps(value, sort_keys=True)
 
 
 def _lines(items: Any) -> str:
@@ -72,14 +81,6 @@ def _lines(items: Any) -> str:
     if isinstance(items, (list, tuple)):
         return "\n".join(_text(x) for x in items)
     return _text(items)
-
-
-def _event_line(ev: Any) -> str:
-    if isinstance(ev, dict):
-        kind = ev.get("kind", "event")
-        rest = {k: v for k, v in ev.items() if k != "kind"}
-        return f"{kind}: {json.dumps(rest, sort_keys=True)}"
-    return _text(ev)
 
 
 def _set_time(stream: rr.RecordingStream, cycle: int, t_ns: int) -> None:
@@ -118,15 +119,34 @@ def _log_recording(stream: rr.RecordingStream, rec: mcapio.Recording) -> None:
         static=True,
     )
     stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    poser = None
-    if rec.topic("/mujoco/state"):
-        from .mujoco_view import RobotPoser
-
-        poser = RobotPoser.from_recording(rec)
+    states = rec.topic("/mujoco/state")
+    view = RobotView.from_recording(_block_names(rec)) if states else None
+    q = None
+    if view is not None:
+        try:
+            q = view.qpos([m.json().get("state") for m in states])
+        except (RobotViewError, ValueError, AttributeError) as exc:
+            print(f"rrd: robot not drawn: {exc}", file=sys.stderr)
     # With the MuJoCo state at hand, blocks are posed every tick (below), not per cycle.
-    _log_cycles(stream, rec, block_transforms=poser is None)
-    if poser is not None:
-        _log_ticks(stream, rec, poser)
+    _log_cycles(stream, rec, block_transforms=q is None)
+    if view is not None and q is not None:
+        times = np.array([m.log_time for m in states], dtype=np.int64)
+        view.log(stream, q, [rr.TimeColumn("sim_t", duration=times * 1e-9),
+                             rr.TimeColumn("cycle", sequence=tick_cycles(rec, times))])
+
+
+def _block_names(rec: mcapio.Recording) -> list[str]:
+    """The scene's blocks: the layout metadata's names, else the first cycle's percepts."""
+    try:
+        names = [str(b["name"]) for b in json.loads(rec.metadata["icarus.layout"]["blocks"])]
+        if names:
+            return names
+    except (KeyError, ValueError, TypeError):
+        pass
+    for m in rec.topic("/icarus/cycle"):
+        blocks, _ = blocks_and_table(m.json().get("percepts") or ())
+        return [b["name"] for b in blocks]
+    return []
 
 
 def _run_text(rec: mcapio.Recording) -> str:
@@ -138,6 +158,8 @@ def _run_text(rec: mcapio.Recording) -> str:
     result = rec.metadata.get("icarus.result")
     if result:
         lines += ["", "## result", ""] + [f"- **{k}**: `{v}`" for k, v in sorted(result.items())]
+    lines += ["", "## colours", ""] + [f"- {role}: rgb{c}" for role, c in ROLE_COLORS.items()]
+    lines.append(f"- target cell: rgb{TARGET_COLOR[:3]}")
     versions = rec.metadata.get("icarus.versions", {})
     lines += ["", "## versions", ""] + [f"- {k} {v}" for k, v in sorted(versions.items())]
     return "\n".join(lines)
@@ -147,6 +169,7 @@ def _log_cycles(
     stream: rr.RecordingStream, rec: mcapio.Recording, block_transforms: bool = True
 ) -> None:
     static_done: set[str] = set()
+    mind = MindLogger(stream)
     learned: list[str] = []
     ps_cycles = 0
     for m in rec.messages:
@@ -163,16 +186,11 @@ def _log_cycles(
                 if path not in static_done:
                     static_done.add(path)
                     half = b["width"] / 2
-                    stream.log(
-                        path,
-                        rr.Boxes3D(half_sizes=[[half, half, half]], colors=[BLOCK_COLOR],
-                                   labels=[b["name"]], fill_mode="solid"),
-                        static=True,
-                    )
+                    stream.log(path, rr.Boxes3D.from_fields(half_sizes=[[half, half, half]],
+                                                            fill_mode="solid"), static=True)
                 if block_transforms:
                     stream.log(path, rr.Transform3D(translation=[b["x"], b["y"], b["z"]]))
-            stream.log("panels/goal_stack", rr.TextDocument(_lines(c.get("goal_stack"))))
-            stream.log("panels/beliefs", rr.TextDocument(_lines(c.get("beliefs"))))
+            mind.cycle(c, blocks, table)
             if c.get("events") or c.get("impasse"):
                 ps_cycles += 1
             stream.log("metrics/moves", rr.Scalars(float(c.get("moves", 0))))
@@ -188,17 +206,21 @@ def _log_cycles(
         elif m.topic == "/icarus/events":
             e = m.json()
             _set_time(stream, int(e.get("cycle", 0)), m.log_time)
-            stream.log("log/problem_solving", rr.TextLog(_event_line(e.get("event")), level="INFO"))
+            mind.event(e.get("event"))
         elif m.topic in ("/icarus/action/start", "/icarus/action/end"):
-            a = m.json()
-            _set_time(stream, int(a.get("cycle", 0)), m.log_time)
-            what = "start" if m.topic.endswith("start") else f"end ({a.get('status')})"
-            level = "WARN" if a.get("status") == "failed" else "DEBUG"
-            reason = f" - {a['reason']}" if a.get("reason") else ""
-            stream.log("log/actions", rr.TextLog(f"{what} {_text(a.get('action'))}{reason}",
-                                                 level=level))
+            _log_action(stream, m)
     if not learned:
         stream.log("panels/learned_skills", rr.TextDocument("(no skills learned)"), static=True)
+
+
+def _log_action(stream: rr.RecordingStream, m: mcapio.Msg) -> None:
+    a = m.json()
+    _set_time(stream, int(a.get("cycle", 0)), m.log_time)
+    start = m.topic.endswith("start")
+    what = "start" if start else f"end ({a.get('status')})"
+    level = "WARN" if a.get("status") == "failed" else "DEBUG" if start else "INFO"
+    reason = f" - {a['reason']}" if a.get("reason") else ""
+    stream.log("log/actions", rr.TextLog(f"{what} {_text(a.get('action'))}{reason}", level=level))
 
 
 def _log_table(stream: rr.RecordingStream, t: dict) -> None:
@@ -216,7 +238,6 @@ def _log_table(stream: rr.RecordingStream, t: dict) -> None:
     )
 
 
-# -- MuJoCo robot and blocks, every control tick ----------------------------------------
 def tick_cycles(rec: mcapio.Recording, times: np.ndarray) -> np.ndarray:
     """For each tick time [ns], the cycle it belongs to (the last cycle started at or before
     it; ticks before the first cycle get the first cycle's number)."""
@@ -227,22 +248,3 @@ def tick_cycles(rec: mcapio.Recording, times: np.ndarray) -> np.ndarray:
     numbers = np.array([n for _, n in cyc], dtype=np.int64)
     idx = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(cyc) - 1)
     return numbers[idx]
-
-
-def _log_ticks(stream: rr.RecordingStream, rec: mcapio.Recording, poser: Any) -> None:
-    """Robot geoms static once; robot geoms and blocks posed at every recorded tick from the
-    restored MuJoCo state (translation + rotation), on both timelines."""
-    for geom in poser.geoms:
-        stream.log(f"world/robot/{geom.name}", geom.archetype(), static=True)
-    states = rec.topic("/mujoco/state")
-    times = np.array([m.log_time for m in states], dtype=np.int64)
-    indexes = [
-        rr.TimeColumn("sim_t", duration=times * 1e-9),
-        rr.TimeColumn("cycle", sequence=tick_cycles(rec, times)),
-    ]
-    poses = poser.poses([m.json()["state"] for m in states])
-    for path, (pos, rot) in poses.items():
-        stream.send_columns(
-            path, indexes=indexes,
-            columns=rr.Transform3D.columns(translation=pos, mat3x3=rot),
-        )

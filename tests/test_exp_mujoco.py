@@ -110,8 +110,8 @@ def test_restore_cycle_state_and_render(mujoco_runs, mujoco_rec, tmp_path, reque
 
 
 def test_rrd_robot_and_blocks_every_tick(mujoco_runs, mujoco_rec, tmp_path):
-    """run.rrd: robot meshes static + posed every tick, blocks posed every tick, both
-    timelines; rerun's own verifier and MCAP importer accept the files."""
+    """run.rrd: robot link meshes static, its joints moved every tick, blocks posed every
+    tick, both timelines; rerun's own verifier and MCAP importer accept the files."""
     from rerun.chunk import RrdReader
 
     rrd = mujoco_runs[0] / "run.rrd"
@@ -122,13 +122,15 @@ def test_rrd_robot_and_blocks_every_tick(mujoco_runs, mujoco_rec, tmp_path):
     for c in chunks:
         if c.is_static:
             static.add(c.entity_path)
-        elif {"sim_t", "cycle"} <= set(c.timeline_names):
-            rows[c.entity_path] = rows.get(c.entity_path, 0) + c.num_rows
-    robot = [e for e in static if e.startswith("/world/robot/")]
+        elif {"sim_t", "cycle"} <= set(c.timeline_names) and any(
+                f.name.startswith("Transform3D:") for f in c.to_record_batch().schema):
+            rows[c.entity_path] = rows.get(c.entity_path, 0) + c.num_rows  # poses
+    robot = [e for e in static if e.startswith("/world/talos/visual_geometries/")]
     assert len(robot) > 10
-    assert all(rows.get(e) == ticks for e in robot)
+    joints = [e for e in rows if e.startswith("/world/talos/joints/")]
+    assert len(joints) == 13 and all(rows[e] == ticks for e in joints)
     for b in ("b1", "b6", "b7"):
         assert f"/world/blocks/{b}" in static and rows[f"/world/blocks/{b}"] == ticks
-    assert {"/panels/goal_stack", "/panels/beliefs", "/log/problem_solving",
+    assert {"/mind/goal_stack", "/mind/beliefs", "/log/problem_solving",
             "/metrics/moves"} <= {c.entity_path for c in chunks}
     rerun_cli_accepts(rrd, mujoco_runs[0] / "run.mcap", tmp_path)

@@ -255,7 +255,7 @@ def test_rrd_readback_and_cli(runs, tmp_path):
     chunks = RrdReader(rrd).stream().to_chunks()
     entities = {c.entity_path for c in chunks}
     timelines = {t for c in chunks for t in c.timeline_names}
-    for e in ("/world/blocks/b1", "/panels/goal_stack", "/panels/beliefs",
+    for e in ("/world/blocks/b1", "/mind/goal_stack", "/mind/beliefs",
               "/log/problem_solving", "/metrics/moves", "/world/table"):
         assert e in entities, (e, sorted(entities))
     assert timelines == {"cycle", "sim_t"}  # no wall-clock log_time timeline
