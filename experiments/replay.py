@@ -1,5 +1,8 @@
-"""Work with a recorded run: verify it, inspect a cycle, render a cycle, rebuild the .rrd.
+"""Work with a recorded run: verify it, inspect a cycle, render a cycle, rebuild the .rrd,
+look at it in Rerun. RUN is a run folder (its ``run.mcap``) or a recording file.
 
+    python experiments/replay.py RUN --spawn               # the Rerun viewer on RUN's .rrd
+    python experiments/replay.py RUN --serve-web           # the same in a browser (headless host)
     python experiments/replay.py RUN.mcap --verify         # check, re-execute, compare: exit 0/1
     python experiments/replay.py RUN.mcap --cycle K        # percepts, beliefs, goals, skill path
     python experiments/replay.py RUN.mcap --render K OUT.png   # MuJoCo state of cycle K, offscreen
@@ -9,7 +12,9 @@
 A truncated or damaged recording: one ``error:`` line saying what is wrong and where (byte,
 record, cycle); what is readable is shown or compared, and ``--verify`` exits 1. Outputs
 (``--rrd``, ``--render``) are never the recording itself (same inode) and are replaced in one
-step (a temporary file renamed), so a failure leaves no half file.
+step (a temporary file renamed), so a failure leaves no half file. ``--spawn`` and
+``--serve-web`` derive the .rrd beside the recording (``run.rrd`` in a run folder) when it is
+missing or older than the recording, then run the ``rerun`` program of this environment.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from experiments import mcapio, outfile, pipeline  # noqa: E402
+from experiments import mcapio, outfile, pipeline, viewing  # noqa: E402
 from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: E402, F401 - compared channels
 from experiments.replay_verify import diff, recorded_spec, verify  # noqa: E402, F401
 from icarus.errors import IcarusError  # noqa: E402
@@ -153,12 +158,20 @@ def render(rec: mcapio.Recording, k: int, out: Path, width: int, height: int,
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Verify, inspect or convert a recorded run.")
-    ap.add_argument("mcap", type=Path)
+    ap.add_argument("mcap", type=Path, metavar="RUN",
+                    help="a run folder (its run.mcap is used) or a recording file")
     g = ap.add_mutually_exclusive_group()  # none: what the recording holds
     g.add_argument("--verify", action="store_true", help="check the file, re-execute, compare")
     g.add_argument("--cycle", type=int, metavar="K", help="print cycle K")
     g.add_argument("--render", nargs=2, metavar=("K", "OUT.png"), help="render cycle K")
     g.add_argument("--rrd", type=Path, metavar="OUT.rrd", help="write the Rerun recording")
+    g.add_argument("--spawn", action="store_true", help="open the Rerun viewer on the run")
+    g.add_argument("--serve-web", action="store_true",
+                   help="serve the run to a browser (a web viewer and a gRPC port); Ctrl-C stops")
+    ap.add_argument("--web-port", type=int, default=9090, help="--serve-web: HTTP port")
+    ap.add_argument("--grpc-port", type=int, default=9876, help="--serve-web: gRPC port")
+    ap.add_argument("--bind", default="127.0.0.1",
+                    help="--serve-web: address to listen on (default loopback: use an SSH tunnel)")
     ap.add_argument("--size", nargs=2, type=int, default=(640, 480), metavar=("W", "H"))
     args = ap.parse_args(argv)
     if args.render:
@@ -167,6 +180,9 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError:
             ap.error(f"--render K OUT.png: K must be a cycle number, got {args.render[0]!r}")
     try:
+        args.mcap = viewing.recording_path(args.mcap)
+        if args.spawn or args.serve_web:
+            return viewing.view(args)
         return _run(args)
     except IcarusError as exc:
         print(f"error: {exc}", file=sys.stderr)
