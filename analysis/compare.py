@@ -24,13 +24,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
+import pandas as pd
 
-import pandas as pd  # noqa: E402
-
-from analysis.runs import COLUMNS, MCAP, SUMMARY, load, load_run, typed  # noqa: E402, F401
+from analysis.runs import COLUMNS, MCAP, SUMMARY, load, load_run, typed  # noqa: F401
 
 OPTIMAL = "optimal"
 RANDOM = "random"

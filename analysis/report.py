@@ -34,10 +34,9 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
 from analysis import compare, learning  # noqa: E402
+from experiments.paths import recordings_dir  # noqa: E402
 
 CONF = ROOT / "conf"
 SOLVERS: list[tuple[str, list[str]]] = [
@@ -334,7 +333,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(description="Run the standard sweep and the learning "
                                  "experiment, and write the report.")
-    ap.add_argument("--out", type=Path, default=ROOT / "recordings" / "report")
+    ap.add_argument("--out", type=Path, default=recordings_dir() / "report")
     ap.add_argument("--random", type=int, default=50, help="random layouts (default 50)")
     ap.add_argument("--min-blocks", type=int, default=7)
     ap.add_argument("--max-blocks", type=int, default=12)

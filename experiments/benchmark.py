@@ -34,9 +34,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
+from experiments.paths import recordings_dir  # noqa: E402
 from icarus.agent import Agent, AgentConfig, SolverConfig  # noqa: E402
 from icarus.bindings import select_extended  # noqa: E402
 from icarus.blocksworld import KinematicWorld  # noqa: E402
@@ -49,7 +48,7 @@ from icarus.runner import run_episode  # noqa: E402
 from icarus.solver import _free_order  # noqa: E402
 
 K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
-DEFAULT_OUT = ROOT / "recordings" / "benchmark"
+DEFAULT_OUT = recordings_dir() / "benchmark"
 TOL = 0.005  # [m] the interpreter's default numeric tolerance
 
 # Sizes, repeats and pairs: (full, quick).

@@ -13,12 +13,8 @@ import argparse
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from experiments.mcapio import recover  # noqa: E402
-from icarus.errors import IcarusError  # noqa: E402
+from experiments.mcapio import recover
+from icarus.errors import IcarusError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,14 +25,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from experiments import mcapio, outfile, pipeline, viewing  # noqa: E402
-from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: E402, F401 - compared channels
-from experiments.replay_verify import diff, recorded_spec, verify  # noqa: E402, F401
-from icarus.errors import IcarusError  # noqa: E402
+from experiments import mcapio, outfile, pipeline, viewing
+from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: F401 - compared channels
+from experiments.replay_verify import diff, recorded_spec, verify  # noqa: F401
+from icarus.errors import IcarusError
 
 MAX_SIZE = 4096  # [px] largest --size side (MuJoCo's offscreen buffer is sized to fit)
 

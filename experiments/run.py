@@ -13,20 +13,14 @@ import re
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-# Launcher subprocesses (joblib, submitit) unpickle `experiments.*`: they need the root too.
-os.environ["PYTHONPATH"] = os.pathsep.join(
-    p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p
-)
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig, OmegaConf
 
-import hydra  # noqa: E402
-from hydra.core.hydra_config import HydraConfig  # noqa: E402
-from hydra.types import RunMode  # noqa: E402
-from omegaconf import DictConfig, OmegaConf  # noqa: E402
-
-from experiments import cliguard, entry, schema, schemacheck, spec  # noqa: E402
+# Absolute imports: launcher subprocesses (joblib, submitit, ray) import this file again by
+# name; they find the project as every process does, installed (``pip install -e .``, `make`).
+from experiments import cliguard, entry, schema, schemacheck, spec
 
 schema.register()
 
@@ -80,8 +74,9 @@ def quote_group_literals(argv: list[str]) -> list[str]:
     return out
 
 
-@hydra.main(version_base="1.3", config_path="../conf", config_name="config")
-def main(cfg: DictConfig) -> dict | None:
+# conf/ as found by spec (the checkout or the installed package), for Hydra as for the rest.
+@hydra.main(version_base="1.3", config_path=str(spec.CONF_DIR), config_name="config")
+def job(cfg: DictConfig) -> dict | None:
     problems = composed_errors(cfg)
     if problems:
         return refuse_job(cfg, problems)
@@ -150,7 +145,7 @@ def run_main() -> None:
     asked = "HYDRA_FULL_ERROR" in os.environ
     os.environ.setdefault("HYDRA_FULL_ERROR", "1")
     try:
-        main()
+        job()
     except (HydraException, OmegaConfBaseException) as exc:
         if asked:
             raise
@@ -158,7 +153,9 @@ def run_main() -> None:
         sys.exit(1)
 
 
-if __name__ == "__main__":
+def main() -> None:
+    """The command line (``icarus-run``, ``python experiments/run.py``): argv checked and
+    quoted, then Hydra."""
     try:
         sys.argv[1:] = cliguard.check_argv(
             quote_group_literals(quote_goal_overrides(sys.argv[1:])))
@@ -167,3 +164,7 @@ if __name__ == "__main__":
             print(f"error: {p}", file=sys.stderr)
         sys.exit(1)
     run_main()
+
+
+if __name__ == "__main__":
+    main()
