@@ -13,6 +13,10 @@ placeholder summary it left), else the summary as it is.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import hashlib
 import json
 import math

@@ -11,6 +11,10 @@ callbacks, a launcher or a ``_target_`` into the composition.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import os
 import re
 from pathlib import Path

@@ -14,6 +14,10 @@ and its imports (dependencies first, each once), and messages are serialized wit
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from typing import Any
 
 from foxglove_schemas_protobuf.Color_pb2 import Color

@@ -7,6 +7,10 @@ content; integers little-endian, strings and byte arrays length-prefixed.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from dataclasses import dataclass
 
 MAGIC = b"\x89MCAP0\r\n"

@@ -6,6 +6,10 @@ chunk, a missing summary and footer) ends the stream instead of raising.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import json
 from collections.abc import Iterator
 from dataclasses import dataclass, field

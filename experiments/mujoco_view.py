@@ -18,6 +18,10 @@ Entities (the URDF loader's, under ``world/<robot>``)::
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import re
 import sys
 import tempfile

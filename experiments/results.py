@@ -3,6 +3,10 @@ the atomic JSON writer of ``summary.json`` and ``run.mcap`` as a run writes it."
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import contextlib
 import hashlib
 import json

@@ -8,6 +8,10 @@ every derived field defaults to ``None`` = "the MujocoConfig default".
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import dataclasses
 import enum
 import importlib

@@ -6,6 +6,10 @@ Every message starts with the dotted key and says what was expected.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import dataclasses
 import difflib
 import enum

@@ -7,6 +7,10 @@ so it holds no machine-specific values (no output folder, no wall clock).
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import dataclasses
 import hashlib
 import json

@@ -11,6 +11,10 @@ the group schema's keys. Nothing is written anywhere.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import errno
 import hashlib
 import json

@@ -8,6 +8,9 @@ Exit status 1 if any file has an error, 2 for a bad command line, 0 otherwise.
 
 from __future__ import annotations
 
+if __name__ == "__main__" and not __package__:  # run as a file: relative imports fail
+    raise SystemExit("error: run this as `icarus ...` or `python -m icarus ...`")
+
 import argparse
 import sys
 

@@ -10,6 +10,10 @@ reports each goal's text and whether it holds. Returns an immutable
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import random
 from dataclasses import dataclass, field
 

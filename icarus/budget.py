@@ -11,6 +11,10 @@ holding at most 1e6 solutions.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from .errors import IcarusError
 
 DEFAULT_BUDGET = 10_000_000  # join rows per cycle

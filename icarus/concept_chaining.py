@@ -9,6 +9,10 @@ else in the clause stay universal (no instance may hold).
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from dataclasses import dataclass, field
 
 from .bindings import BindingSet, Selection, select_extended

@@ -8,6 +8,10 @@ by achieving a concept whose definition excludes it (:func:`excluders`).
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from collections.abc import Iterable, Mapping, Sequence
 
 from .match import substitute

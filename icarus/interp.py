@@ -11,6 +11,10 @@ and rejects blocks 1 cm off.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from collections.abc import Callable, Mapping
 
 from .errors import EvalError

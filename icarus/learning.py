@@ -14,6 +14,10 @@ is not added twice.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from collections.abc import Iterable, Mapping, Sequence
 
 from .execute import holds

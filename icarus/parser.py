@@ -6,6 +6,10 @@ Layers: :mod:`icarus.sexpr` (syntax, :class:`ParseError`) -> this module (meanin
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from collections.abc import Iterable
 
 from .errors import KnowledgeError, Pos

@@ -21,6 +21,10 @@ Every decision is an event (a plain dict with ``kind``); the solver never does I
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from collections.abc import Callable
 from dataclasses import dataclass
 

@@ -5,6 +5,10 @@ Each skill prints in its own dialect (Stanford or v3.1); ``t`` and ``nil`` are s
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from .sexpr import atom_value
 from .terms import V31, Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Var
 

@@ -16,6 +16,9 @@ cognitive cycle (``Agent.step``: perceive, infer, decide, start actions) and the
 
 from __future__ import annotations
 
+if __name__ == "__main__" and not __package__:  # run as a file: relative imports fail
+    raise SystemExit("error: run this as `python -m robot.benchmark --help`")
+
 import statistics
 import sys
 import time

@@ -7,6 +7,10 @@ Reading the state goes through :class:`robot.joints.JointMap`; nothing here inde
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 import math
 import time
 

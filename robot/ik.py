@@ -8,6 +8,10 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from dataclasses import dataclass
 
 import numpy as np

@@ -14,6 +14,10 @@ as a MuJoCo site of the same name, both placed from the Pinocchio model.
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from dataclasses import dataclass
 
 import mujoco

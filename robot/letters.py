@@ -15,6 +15,7 @@ anchor) in the final binding, read from the last cycle's beliefs.
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import time
@@ -248,5 +249,20 @@ def main(argv: list[str]) -> int:
     return 1 if bad else 0
 
 
+def cli(argv: list[str] | None = None) -> int:
+    """``python -m robot.letters [LETTER ...]``: the letters checked against the shipped ones
+    (an unknown one is a usage error, not a traceback)."""
+    ap = argparse.ArgumentParser(prog="python -m robot.letters", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("letters", nargs="*", metavar="LETTER",
+                    help="a letter concept suffix (t, i, l, ...); default: every shipped letter")
+    letters = ap.parse_args(argv).letters
+    shipped = shipped_letters(knowledge())
+    unknown = [x for x in letters if x not in shipped]
+    if unknown:
+        ap.error(f"no letter {', '.join(unknown)}; shipped: {', '.join(shipped)}")
+    return main(letters)
+
+
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    sys.exit(cli())

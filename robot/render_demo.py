@@ -10,6 +10,9 @@ MuJoCo, then the final scene is rendered; exit 1 if the letter was not built. Ex
 
 from __future__ import annotations
 
+if __name__ == "__main__" and not __package__:  # run as a file: relative imports fail
+    raise SystemExit("error: run this as `python -m robot.render_demo --help`")
+
 import argparse
 import sys
 

@@ -3,6 +3,10 @@
 Knowledge: ``stacking.lisp`` (Stanford ICARUS dialect). World: :class:`StackingWorld`.
 """
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
 from pathlib import Path
 
 from .world import StackingWorld, parse_stacks
