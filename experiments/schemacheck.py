@@ -181,6 +181,7 @@ def config_errors(data: dict[str, Any]) -> list[str]:
     """Every problem of a composed config (plain data, no ``hydra`` key): keys, values and
     the cross-field limits that need effective values (the settle time in control ticks)."""
     out = value_errors("", {k: v for k, v in data.items() if k != "hydra"})
+    out += solver_errors(data.get("solver"))
     sim = data.get("sim") or {}
     cls = mujoco_config_class()
     if not out and str(sim.get("kind")) == "mujoco" and cls is not None:
@@ -193,3 +194,22 @@ def config_errors(data: dict[str, Any]) -> list[str]:
             out.append(f"sim.settle_time: {settle:g} s is {settle / dt:.0f} control ticks of "
                        f"{dt:g} s; at most {MAX_SETTLE_TICKS} (lower it or raise the timestep)")
     return out
+
+
+GROUNDED_VARIANTS = ("original",)  # the variants that take goal bindings chosen up front
+
+
+def solver_errors(solver: Any) -> list[str]:
+    """Solver settings that are valid alone but meaningless together: grounding the goal up
+    front (``name``, ``random``) is a baseline for the ``original`` solver, which cannot bind
+    goal variables; ``extended`` and ``optimal`` exist to choose those bindings, and given a
+    grounded goal they have nothing to choose and fail on it."""
+    if not isinstance(solver, dict):
+        return []
+    variant, grounding = str(solver.get("variant")), str(solver.get("grounding", "none"))
+    if grounding in ("none", "None") or variant in GROUNDED_VARIANTS:
+        return []
+    return [f"solver.grounding: {grounding!r} is only for solver.variant original (the "
+            f"{variant} solver chooses the goal's bindings itself; grounded up front it has "
+            f"nothing to choose and fails); use solver=original_grounded or "
+            f"solver=original_random, or solver.grounding=none"]

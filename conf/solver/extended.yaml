@@ -1,4 +1,5 @@
-# Solver variant 'extended' (see DESIGN.md, "Solver variants").
+# "extended": the paper's Section III-B, the solver chooses the goal's bindings itself
+# (icarus/bindings.py). Grounding up front would remove that choice: refused.
 variant: extended
-grounding: none   # none | name | random (bind goal variables up front)
+grounding: none   # only none with this variant
 depth_limit: 12
