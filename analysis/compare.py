@@ -1,20 +1,23 @@
-"""Compare runs: move counts per layout x solver, optimality gaps, problem-solving cycles.
+"""Compare runs: the layout x solver table, optimality gaps, problem-solving cycles, figures.
 
-    python analysis/compare.py recordings/                 # every run below this folder
-    python analysis/compare.py recordings/sweeps/NAME      # one sweep
+    python analysis/compare.py recordings/sweeps/NAME      # the table, as Markdown
+    python analysis/compare.py DIR --latex                 # ... as a LaTeX table
+    python analysis/compare.py DIR --csv                   # ... its numbers as CSV
+    python analysis/compare.py DIR --runs                  # ... and one line per run before it
     python analysis/compare.py recordings/RUN/run.mcap     # one recording (e.g. a broken one)
-    python analysis/compare.py DIR --out OUT               # outputs to OUT (default DIR/analysis)
+    python analysis/compare.py DIR --out OUT               # files to OUT (default DIR/analysis)
 
 Reads only what runs left behind (:mod:`analysis.runs`: ``summary.json``, ``run.mcap``
 through ``experiments.mcapio``, a sweep's ``jobs.json``); never imports ``robot`` nor runs
 anything. A broken run (damaged, contradictory or incomplete files: see ``analysis.runs``)
-stays in the table (``status`` broken, ``problem`` says why) with what could be salvaged;
-broken runs are counted (column ``broken``) but their moves and successes are not used.
+is counted (``broken``) but its moves and successes are not used.
 
-Writes to OUT: ``runs.csv`` (one row per run), ``moves.md``/``moves.csv`` (per layout x
-solver: runs, broken, successes, success rate, mean/min/max moves of the successful runs),
-``gaps.md``/``gaps.csv`` (moves minus the ``optimal`` solver's on the same layout, goal and
-sim), and the plots ``moves.png``, ``gap_random.png``, ``ps_cycles.png``.
+Stdout: the table only (rows layouts, columns solvers, :data:`tables.CELL_NOTE`); warnings
+and the files written go to stderr. Writes to OUT: ``runs.csv`` (one row per run),
+``comparison.{md,tex,csv}`` (the table), ``moves.{md,csv}`` (per layout x solver, long form),
+``gaps.{md,csv}`` (moves minus ``optimal``'s on the same layout, goal and sim),
+``gap_random.{md,csv}``, ``gap_pairs.csv``, ``ps_cycles.{md,csv}``, and the figures
+``moves`` and ``gap_random`` as PDF and PNG (:mod:`analysis.figures`).
 """
 
 from __future__ import annotations
@@ -30,208 +33,46 @@ if str(ROOT) not in sys.path:
 
 import pandas as pd  # noqa: E402
 
+from analysis import figures, tables  # noqa: E402
 from analysis.runs import COLUMNS, MCAP, SUMMARY, load, load_run, typed  # noqa: E402, F401
+from analysis.tables import (  # noqa: E402, F401
+    OPTIMAL,
+    RANDOM,
+    SOLVER_ORDER,
+    comparison,
+    gap_distribution,
+    gap_table,
+    gaps,
+    label,
+    moves_csv,
+    moves_table,
+    ps_table,
+    to_latex,
+    to_markdown,
+)
 
-OPTIMAL = "optimal"
-RANDOM = "random"
-SOLVER_ORDER = ["extended", "optimal", "original-name", "original-random", "original"]
-
-
-def _keys(df: pd.DataFrame) -> list[str]:
-    """Group by layout and solver, and by fault condition when some run has faults."""
-    has = "faults" in df.columns and (df["faults"].fillna("none") != "none").any()
-    return ["layout", "faults", "solver"] if has else ["layout", "solver"]
-
-
-
-# -- tables ------------------------------------------------------------------------------------
-def _good(df: pd.DataFrame) -> pd.DataFrame:
-    ok = df[df["status"] == "ok"].copy()
-    ok["success"] = ok["success"].fillna(False).astype(bool)
-    return ok
-
-
-def _order(table: pd.DataFrame) -> pd.DataFrame:
-    """Shipped layouts by name, then random; solvers in SOLVER_ORDER, then by name."""
-    rank = {s: i for i, s in enumerate(SOLVER_ORDER)}
-    t = table.assign(_l=[(x == RANDOM, str(x)) for x in table["layout"]],
-                     _s=[(rank.get(x, len(rank)), str(x)) for x in table["solver"]])
-    return t.sort_values(["_l", "_s"]).drop(columns=["_l", "_s"]).reset_index(drop=True)
+_order = tables.order
+FORMATS = ("markdown", "latex", "csv")
 
 
-def moves_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Per layout x solver: runs, broken, successes, success rate, moves of successful runs."""
-    if df.empty:
-        return pd.DataFrame()
-    d = df.assign(layout=df["layout"].fillna("?"), solver=df["solver"].fillna("?"))
-    if "faults" in d.columns:
-        d = d.assign(faults=d["faults"].fillna("none"))
-    keys = _keys(d)
-    t = d.groupby(keys).agg(runs=("run", "size"),
-                            broken=("status", lambda s: int((s != "ok").sum())))
-    ok = _good(d)
-    t = t.join(ok.groupby(keys).agg(successes=("success", "sum")))
-    won = ok[ok["success"]]
-    t = t.join(won.groupby(keys)["moves"].agg(mean_moves="mean", min_moves="min",
-                                              max_moves="max"))
-    t["successes"] = t["successes"].fillna(0).astype(int)
-    t["success_rate"] = t["successes"] / t["runs"]
-    cols = ["runs", "broken", "successes", "success_rate", "mean_moves", "min_moves", "max_moves"]
-    return _order(t[cols].reset_index())
+def table_text(moves: pd.DataFrame, fmt: str = "markdown") -> str:
+    """The layout x solver table as the command prints it."""
+    if fmt == "csv":
+        return moves_csv(moves).to_csv(index=False)
+    wide = comparison(moves)
+    if fmt == "latex":
+        return to_latex(wide, "Moves per layout and solver. " + tables.CELL_NOTE.replace("`", ""))
+    return to_markdown(wide) + "\n" + tables.CELL_NOTE + "\n"
 
 
-def gaps(df: pd.DataFrame) -> pd.DataFrame:
-    """One row per (non-optimal run, optimal run) pair on the same layout, goal and sim, both
-    succeeded: ``gap`` = moves - optimal moves."""
-    ok = _good(df)
-    opt = ok[(ok["solver"] == OPTIMAL) & ok["success"]].groupby("layout_key")["moves"].min()
-    other = ok[(ok["solver"] != OPTIMAL) & ok["layout_key"].isin(opt.index)].copy()
-    cols = ["run", "layout", "blocks", "faults", "solver", "seed", "success", "moves",
-            "optimal_moves", "gap"]
-    if other.empty:
-        return pd.DataFrame(columns=cols)
-    other["optimal_moves"] = other["layout_key"].map(opt.to_dict()).astype("Int64")
-    other["gap"] = (other["moves"] - other["optimal_moves"]).where(other["success"])
-    return other[cols].reset_index(drop=True)
-
-
-def gap_table(pairs: pd.DataFrame) -> pd.DataFrame:
-    """Per layout x solver: layouts compared, failures (optimal succeeded), mean/max gap,
-    how many runs matched optimal."""
-    if pairs.empty:
-        return pd.DataFrame()
-    keys = _keys(pairs)
-    g = pairs.groupby(keys)
-    t = g.agg(compared=("run", "size"), failed=("success", lambda s: int((~s).sum())))
-    won = pairs[pairs["success"]]
-    t = t.join(won.groupby(keys)["gap"].agg(
-        mean_gap="mean", min_gap="min", max_gap="max",
-        at_optimal=lambda s: int((s == 0).sum())))
-    return _order(t.reset_index())
-
-
-def gap_distribution(pairs: pd.DataFrame) -> pd.DataFrame:
-    """Over random layouts: for each solver, how many layouts had gap 0, 1, 2, ... (and failed)."""
-    r = pairs[pairs["layout"] == RANDOM]
-    if r.empty:
-        return pd.DataFrame()
-    val = r["gap"].map(lambda g: "failed" if pd.isna(g) else str(int(g)))
-    t = pd.crosstab(r["solver"], val)
-    cols = sorted([c for c in t.columns if c != "failed"], key=int) + (
-        ["failed"] if "failed" in t.columns else [])
-    t = t[cols]
-    t.columns = [f"gap {c}" if c != "failed" else c for c in cols]
-    return t.reset_index()
-
-
-def ps_table(df: pd.DataFrame) -> pd.DataFrame:
-    """Problem-solving cycles per task (layout, goal, sim), with and without previously learned
-    skills loaded (``extra_knowledge`` > 0): mean over the ok runs of each kind."""
-    ok = _good(df)
-    if ok.empty or not (ok["extra_knowledge"] > 0).any():
-        return pd.DataFrame()
-    ok["task"] = ok["letter"].astype(str) + " " + ok["layout"].astype(str) + "/" + \
-        ok["blocks"].astype("Int64").astype(str) + " s" + ok["seed"].astype(str)
-    ok["skills"] = ok["extra_knowledge"].map(lambda n: "with learned" if n else "without")
-    t = ok.pivot_table(index="task", columns="skills", values="problem_solving_cycles",
-                       aggfunc="mean")
-    return t[[c for c in ("without", "with learned") if c in t.columns]].reset_index()
-
-
-def to_markdown(t: pd.DataFrame) -> str:
-    """A GitHub Markdown table (no tabulate dependency); floats with 2 decimals."""
-    if t.empty:
-        return "(none)\n"
-
-    def cell(v: Any) -> str:
-        if v is None or (not isinstance(v, str) and pd.isna(v)):
-            return "–"
-        if isinstance(v, float):
-            return f"{v:.0f}" if v == int(v) else f"{v:.2f}"
-        return str(v).replace("|", "\\|")
-
-    lines = ["| " + " | ".join(map(str, t.columns)) + " |",
-             "|" + "---|" * len(t.columns)]
-    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in t.itertuples(index=False)]
-    return "\n".join(lines) + "\n"
-
-
-# -- plots -------------------------------------------------------------------------------------
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def plot_moves(table: pd.DataFrame, out: Path) -> Path | None:
-    if table.empty or table["mean_moves"].isna().all():
-        return None
-    plt = _plt()
-    wide = table.pivot(index="layout", columns="solver", values="mean_moves")
-    lo = wide - table.pivot(index="layout", columns="solver", values="min_moves")
-    hi = table.pivot(index="layout", columns="solver", values="max_moves") - wide
-    cols = [s for s in SOLVER_ORDER if s in wide.columns] + [
-        s for s in wide.columns if s not in SOLVER_ORDER]
-    wide, lo, hi = wide[cols], lo[cols], hi[cols]
-    err = [[lo[c].fillna(0).values, hi[c].fillna(0).values] for c in cols]
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    wide.plot.bar(ax=ax, rot=0, yerr=err, capsize=3)
-    bar_sets = [b for b in ax.containers if hasattr(b, "datavalues")]
-    for c, bars in zip(cols, bar_sets, strict=False):
-        labels = ["fail" if pd.isna(v) else f"{v:.3g}" for v in wide[c].values]
-        ax.bar_label(bars, labels=labels, fontsize=7, rotation=90 if len(wide) > 6 else 0)
-    ax.set_ylabel("moves (successful runs; bar = mean, whiskers = min..max)")
-    ax.set_title('Moves per solver per layout ("fail": no successful run)')
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
-
-
-def plot_gaps(pairs: pd.DataFrame, out: Path) -> Path | None:
-    r = pairs[(pairs["layout"] == RANDOM) & pairs["success"]]
-    if r.empty:
-        return None
-    plt = _plt()
-    solvers = [s for s in SOLVER_ORDER if s in set(r["solver"])] + sorted(
-        set(r["solver"]) - set(SOLVER_ORDER))
-    top = int(r["gap"].max())
-    bins = [b - 0.5 for b in range(top + 2)]
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.hist([r.loc[r["solver"] == s, "gap"].astype(float) for s in solvers], bins=bins,
-            label=solvers)
-    ax.set_xticks(range(top + 1))
-    ax.set_xlabel("moves above optimal (successful runs)")
-    ax.set_ylabel("random layouts")
-    n = r["run"].nunique()
-    ax.set_title(f"Optimality gap over random layouts ({n} successful runs)")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
-
-
-def plot_ps(table: pd.DataFrame, out: Path) -> Path | None:
-    if table.empty:
-        return None
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(max(6, 0.9 * len(table) + 2), 4))
-    table.set_index("task").plot.bar(ax=ax, rot=30)
-    ax.set_ylabel("problem-solving cycles (mean)")
-    ax.set_title("Problem solving with and without previously learned skills")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+def comparison_of(root: Path, fmt: str = "markdown") -> str:
+    """The table for every run below ``root`` (e.g. for a sweep's end)."""
+    return table_text(moves_table(load(Path(root))), fmt)
 
 
 # -- the whole analysis --------------------------------------------------------------------------
 def analyse(df: pd.DataFrame, out: Path) -> dict[str, Any]:
-    """Write every table and plot into ``out``; returns the tables and the files written."""
+    """Write every table and figure into ``out``; returns the tables and the files written."""
     out.mkdir(parents=True, exist_ok=True)
     moves = moves_table(df)
     pairs = gaps(df)
@@ -242,30 +83,48 @@ def analyse(df: pd.DataFrame, out: Path) -> dict[str, Any]:
         t.to_csv(out / f"{name}.csv", index=False)
         (out / f"{name}.md").write_text(to_markdown(t))
         files += [out / f"{name}.csv", out / f"{name}.md"]
+    for fmt, ext in (("markdown", "md"), ("latex", "tex"), ("csv", "csv")):
+        (out / f"comparison.{ext}").write_text(table_text(moves, fmt))
+        files.append(out / f"comparison.{ext}")
     pairs.to_csv(out / "gap_pairs.csv", index=False)
-    plots = {}
-    for name, fn, t in (("moves", plot_moves, moves), ("gap_random", plot_gaps, pairs),
-                        ("ps_cycles", plot_ps, ps)):
-        (out / f"{name}.png").unlink(missing_ok=True)  # no stale plot when there is no data
-        p = fn(t, out / f"{name}.png")
-        plots[name] = p
-        files += [p] if p else []
-    return {"moves": moves, "gaps": gtab, "gap_random": dist, "ps_cycles": ps,
-            "pairs": pairs, "plots": plots, "files": files}
+    files.append(out / "gap_pairs.csv")
+    figures.remove(out / "ps_cycles")  # no longer drawn: the learning figure shows each step
+    plots = {"moves": figures.plot_moves(moves, out / "moves"),
+             "gap_random": figures.plot_gaps(pairs, out / "gap_random")}
+    files += [p for ps_ in plots.values() for p in ps_]
+    return {"moves": moves, "comparison": comparison(moves), "gaps": gtab, "gap_random": dist,
+            "ps_cycles": ps, "pairs": pairs, "plots": plots, "files": files}
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Compare runs: moves, optimality gaps, problem "
-                                 "solving (reads recordings only).")
+    ap = argparse.ArgumentParser(description="Compare runs: the layout x solver table, "
+                                 "optimality gaps, figures (reads recordings only).")
     ap.add_argument("root", type=Path, help="a recordings folder, a sweep folder or a run.mcap")
     ap.add_argument("--out", type=Path, default=None,
                     help="output folder (default: ROOT/analysis, or beside a run.mcap)")
+    fmt = ap.add_mutually_exclusive_group()
+    fmt.add_argument("--latex", dest="fmt", action="store_const", const="latex",
+                     help="print the table as LaTeX (booktabs)")
+    fmt.add_argument("--csv", dest="fmt", action="store_const", const="csv",
+                     help="print the table's numbers as CSV")
+    ap.add_argument("--runs", action="store_true", help="print one line per run first")
     args = ap.parse_args(argv)
     try:
         return _main(args)
     except OSError as exc:  # an output folder that cannot be written, a vanishing file
         print(f"error: {exc.filename or args.root}: {exc.strerror or exc}", file=sys.stderr)
         return 1
+
+
+RUN_COLUMNS = ["run", "status", "layout", "blocks", "solver", "seed", "success", "moves",
+               "cycles", "problem_solving_cycles", "learned_skill_count"]
+
+
+def _runs_text(df: pd.DataFrame) -> str:
+    with pd.option_context("display.width", 200, "display.max_columns", 30,
+                           "display.max_colwidth", 40):
+        return df[RUN_COLUMNS].astype(object).where(df[RUN_COLUMNS].notna(), "–").to_string(
+            index=False)
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -281,25 +140,20 @@ def _main(args: argparse.Namespace) -> int:
     for r in broken.itertuples():
         print(f"warning: {root / r.run if root.is_dir() else r.run}: broken run: {r.problem}"
               f" (salvaged from: {r.source})", file=sys.stderr)
-    with pd.option_context("display.width", 200, "display.max_columns", 30,
-                           "display.max_colwidth", 40):
-        cols = ["run", "status", "layout", "blocks", "solver", "seed", "success", "moves",
-                "cycles", "problem_solving_cycles", "learned_skill_count"]
-        print(df[cols].to_string(index=False))
-        if root.is_file():
-            if not broken.empty:
-                print(f"error: {root}: {broken.iloc[0]['problem']}; salvaged above "
-                      f"(from {broken.iloc[0]['source']})", file=sys.stderr)
-                return 1
-            return 0
-        res = analyse(df, args.out or root / "analysis")
-        print("\nmoves per layout x solver:\n" + res["moves"].to_string(index=False))
-        if not res["gaps"].empty:
-            print("\ngap to optimal:\n" + res["gaps"].to_string(index=False))
-        if not res["gap_random"].empty:
-            print("\ngap distribution, random layouts:\n" + res["gap_random"].to_string(index=False))
-    print(f"\n{len(df)} runs, {len(broken)} broken; wrote {len(res['files'])} files to "
-          f"{args.out or root / 'analysis'}")
+    if root.is_file():
+        print(_runs_text(df))
+        if not broken.empty:
+            print(f"error: {root}: {broken.iloc[0]['problem']}; salvaged above "
+                  f"(from {broken.iloc[0]['source']})", file=sys.stderr)
+            return 1
+        return 0
+    out = args.out or root / "analysis"
+    res = analyse(df, out)
+    if args.runs:
+        print(_runs_text(df) + "\n")
+    print(table_text(res["moves"], args.fmt or "markdown"), end="")
+    print(f"{len(df)} runs, {len(broken)} broken; wrote {len(res['files'])} files to {out}",
+          file=sys.stderr)
     return 0
 
 

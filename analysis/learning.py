@@ -3,7 +3,7 @@
 ``analysis/report.py`` runs a sequence of tasks twice: *fresh* (each task with the shipped
 knowledge only) and *carry* (each task with every skill learned earlier in the sequence), and
 writes ``sequence.json``: one entry per task with its overrides and the two run folders.
-This module reads that file and the runs' summaries (through :func:`compare.load_run`, so a
+This module reads that file and the runs' summaries (through :func:`runs.load_run`, so a
 broken run shows as broken) into one row per task.
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from . import compare
+from . import figures, runs
 
 SEQUENCE = "sequence.json"
 MODES = ("fresh", "carry")
@@ -37,7 +37,7 @@ def learning_table(path: Path) -> pd.DataFrame:
     for i, t in enumerate(load_sequence(path)):
         row = {"step": i + 1, "task": t["task"]}
         for mode in MODES:
-            r = compare.load_run(base / t[mode], t[mode])
+            r = runs.load_run(base / t[mode], t[mode])
             ok = r["status"] == "ok"
             row[f"ps_{mode}"] = r["problem_solving_cycles"] if ok else None
             row[f"moves_{mode}"] = r["moves"] if ok else None
@@ -48,23 +48,6 @@ def learning_table(path: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def plot_learning(table: pd.DataFrame, out: Path) -> Path | None:
-    if table.empty:
-        return None
-    plt = compare._plt()
-    fig, ax = plt.subplots(figsize=(max(6, 0.8 * len(table) + 2), 4))
-    x = range(len(table))
-    ax.bar([i - 0.2 for i in x], table["ps_fresh"].astype(float), 0.4,
-           label="fresh (shipped knowledge)")
-    ax.bar([i + 0.2 for i in x], table["ps_carry"].astype(float), 0.4,
-           label="carry (skills learned so far)")
-    ax.set_xticks(list(x))
-    ax.set_xticklabels([f"{s}. {t}" for s, t in zip(table["step"], table["task"], strict=True)],
-                       rotation=30, ha="right")
-    ax.set_ylabel("problem-solving cycles")
-    ax.set_title("Learning: problem solving per task, with and without carried skills")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+def plot_learning(table: pd.DataFrame, stem: Path) -> list[Path]:
+    """``learning.pdf`` and ``learning.png`` (:func:`analysis.figures.plot_learning`)."""
+    return figures.plot_learning(table, Path(stem).with_suffix(""))

@@ -11,22 +11,24 @@ recordings. A run already complete for the same config is skipped, so a rerun on
 what is missing (``--force`` reruns everything).
 
 The sweep: every shipped layout (``conf/layout/*.yaml`` except ``random``) and ``--random``
-random layouts (seed k, ``7 + k mod 6`` blocks by default), each with the solvers ``original``,
-``original`` grounded by name, ``extended`` and ``optimal``, on the letter-T goal. The learning
-experiment: a sequence of tasks run twice, *fresh* (shipped knowledge) and *carry* (with every
-skill learned so far in the sequence loaded as an extra knowledge file).
+random layouts (seed k, ``7 + k mod 6`` blocks by default), each with the solver presets
+``original``, ``original_grounded`` (by name), ``extended`` and ``optimal``, on the letter-T
+goal. The learning experiment: a sequence of tasks run twice, *fresh* (shipped knowledge) and
+*carry* (with every skill learned so far in the sequence loaded as an extra knowledge file).
 
 Output (``--out``, default ``recordings/report``): ``report.md`` (what was run: commit,
-versions, config; the tables; the plots), the tables as Markdown and CSV, the PNG plots,
-``runs/`` (the sweep's recordings), ``learning/`` (the learning runs and ``sequence.json``).
+versions, config; the tables; the figures), the tables as Markdown and CSV (the layout x
+solver table also as LaTeX), the figures as PDF and PNG (:mod:`analysis.figures`), ``runs/``
+(the sweep's recordings), ``learning/`` (the learning runs and ``sequence.json``).
+``--results FILE`` also writes the results alone (command, commit, the tables) to FILE, and
+``--readme FILE`` puts them between FILE's ``<!-- results -->`` and ``<!-- /results -->``
+lines (``make report`` does both: ``docs/results.md`` and ``README.md``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import platform
-import subprocess
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -37,12 +39,12 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-from analysis import compare, learning  # noqa: E402
+from analysis import compare, learning, writeup  # noqa: E402
 
 CONF = ROOT / "conf"
 SOLVERS: list[tuple[str, list[str]]] = [
     ("original", ["solver=original"]),
-    ("original-name", ["solver=original", "solver.grounding=name"]),
+    ("original-name", ["solver=original_grounded"]),
     ("extended", ["solver=extended"]),
     ("optimal", ["solver=optimal"]),
 ]
@@ -186,150 +188,6 @@ def run_learning(out: Path, tasks: list[tuple[str, list[str], str]], rounds: int
     return path
 
 
-# -- the report ----------------------------------------------------------------------------------
-def _git(*args: str) -> str:
-    try:
-        return subprocess.run(["git", *args], cwd=ROOT, capture_output=True, text=True,
-                              timeout=30).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return ""
-
-
-def versions(runs: Path) -> dict[str, str]:
-    """Library versions as recorded in a run's MCAP (``icarus.versions``), plus the analysis'."""
-    import matplotlib
-    import pandas as pd
-
-    from experiments.mcapio import read
-
-    v = {"python": platform.python_version()}
-    for mcap in sorted(runs.rglob(compare.MCAP))[:1]:
-        try:
-            v.update(read(mcap).metadata.get("icarus.versions", {}))
-        except Exception:  # noqa: BLE001 - a broken first recording: versions from the next
-            continue
-    v.update({"pandas": pd.__version__, "matplotlib": matplotlib.__version__})
-    return v
-
-
-def _findings(df, moves) -> list[str]:
-    out = []
-    ok = df[df["status"] == "ok"]
-    for layout in compare._order(moves)["layout"].unique():
-        for solver in ("extended", "original", "original-name", "optimal"):
-            r = moves[(moves["layout"] == layout) & (moves["solver"] == solver)]
-            if r.empty:
-                continue
-            r = r.iloc[0]
-            text = f"`{solver}` on `{layout}`: {r['successes']}/{r['runs']} succeeded"
-            if r["successes"]:
-                lo, hi = int(r["min_moves"]), int(r["max_moves"])
-                text += f", {lo} moves" if lo == hi else f", {lo}–{hi} moves (mean {r['mean_moves']:.2f})"
-            fails = ok[(ok["layout"] == layout) & (ok["solver"] == solver) & ~ok["success"]]
-            if not fails.empty:
-                reason = str(fails["failure_reason"].iloc[0])
-                text += f"; failure: \"{reason[:200]}{'…' if len(reason) > 200 else ''}\""
-            out.append(text)
-    return out
-
-
-def _image(out: Path, line: str) -> list[str]:
-    """The Markdown image line if its PNG was written (no data, no plot)."""
-    name = line.rsplit("(", 1)[1].rstrip(")")
-    return [line] if (out / name).is_file() else ["(no plot: no data)"]
-
-
-def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[str]],
-                 res: dict, df, learn_table, elapsed: dict[str, float]) -> Path:
-    commit = _git("rev-parse", "HEAD") or "unknown"
-    dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
-    vers = versions(out / "runs")
-    example = next((p for p in sorted((out / "runs").rglob(compare.SUMMARY))), None)
-    resolved = {}
-    if example is not None:
-        try:
-            resolved = json.loads(example.read_text()).get("config", {})
-        except ValueError:
-            resolved = {}
-    (out / "config.json").write_text(json.dumps(
-        {"argv": argv, "base_overrides": base, "jobs": jobs,
-         "learning_sequence": str(out / "learning" / learning.SEQUENCE)}, indent=1) + "\n")
-    broken = df[df["status"] != "ok"]
-    md = [
-        "# icarus-mahru: moves, optimality gaps and learning",
-        "",
-        "## What was run",
-        "",
-        f"- command: `{' '.join(['python analysis/report.py', *argv])}` (from the repository root)",
-        f"- commit: `{commit}`" + (" (with uncommitted changes to tracked files)" if dirty else ""),
-        f"- runs: {len(jobs)} sweep jobs ({len(shipped_layouts())} shipped layouts "
-        f"{', '.join(shipped_layouts())} and {sum(1 for j in jobs if 'layout=random' in j) // len(SOLVERS)} "
-        f"random layouts, × solvers {', '.join(s for s, _ in SOLVERS)}), "
-        f"{len(learn_table)} learning tasks × 2 conditions",
-        f"- overrides given to every run: `{' '.join(base)}`; each job's overrides are listed in "
-        "`config.json`; every run's resolved config is in its `summary.json` and `run.mcap`",
-        f"- time: sweep {elapsed['sweep']:.1f} s, learning {elapsed['learning']:.1f} s, "
-        f"analysis {elapsed['analysis']:.1f} s",
-        f"- broken runs: {len(broken)}" + ("" if broken.empty else " — " + "; ".join(
-            f"`{r.run}`: {r.problem}" for r in broken.itertuples())),
-        "",
-        "Reproduce: `git checkout " + commit[:12] + " && make report"
-        + (f" ARGS=\"{' '.join(argv)}\"" if argv else "") + "`.",
-        "",
-        "Versions (from the runs' `icarus.versions` metadata, plus the analysis libraries):",
-        "",
-        "| library | version |",
-        "|---|---|",
-        *[f"| {k} | {v} |" for k, v in sorted(vers.items())],
-        "",
-        "Resolved config of one run (`" + (str(example.parent.relative_to(out)) if example else "-")
-        + "`; the others differ by layout, solver and seed):",
-        "",
-        "```json",
-        json.dumps(resolved, indent=1, sort_keys=True),
-        "```",
-        "",
-        "## Move counts per layout × solver",
-        "",
-        "Successful runs' moves; `broken` runs are counted but not used; success rate = successes / runs.",
-        "",
-        compare.to_markdown(res["moves"]),
-        *[f"- {f}" for f in _findings(df, res["moves"])],
-        "",
-        *_image(out, "![moves per solver per layout](moves.png)"),
-        "",
-        "## Optimality gap against `optimal`",
-        "",
-        "Moves above the `optimal` solver's on the same layout and goal (successful runs of both); "
-        "`failed`: the solver failed where `optimal` succeeded. The `random` rows aggregate over "
-        "all random layouts.",
-        "",
-        compare.to_markdown(res["gaps"]),
-        "Gap distribution over the random layouts (number of layouts):",
-        "",
-        compare.to_markdown(res["gap_random"]),
-        *_image(out, "![gap distribution over random layouts](gap_random.png)"),
-        "",
-        "## Learning: skills carried from task to task",
-        "",
-        "Each task runs twice: *fresh* (shipped knowledge) and *carry* (plus every skill learned "
-        "earlier in the carry sequence, `learning/carried/before-NN.lisp`). Problem-solving cycles "
-        "(`ps_*`), moves and success per task:",
-        "",
-        compare.to_markdown(learn_table),
-        *_image(out, "![problem-solving cycles per task, fresh and carry](learning.png)"),
-        "",
-        "Per task, mean problem-solving cycles without and with previously learned skills:",
-        "",
-        compare.to_markdown(res["ps_cycles"]),
-        *_image(out, "![problem solving with and without learned skills](ps_cycles.png)"),
-        "",
-    ]
-    path = out / "report.md"
-    path.write_text("\n".join(md))
-    return path
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     ap = argparse.ArgumentParser(description="Run the standard sweep and the learning "
@@ -345,6 +203,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--learning-tasks", type=int, default=len(TASKS),
                     help=f"use the first N tasks of the learning sequence (default {len(TASKS)})")
     ap.add_argument("--force", action="store_true", help="rerun complete runs too")
+    ap.add_argument("--results", type=Path, default=None,
+                    help="also write the results (command, commit, tables) to this file")
+    ap.add_argument("--readme", type=Path, default=None,
+                    help="put the results table between this file's <!-- results --> and "
+                    "<!-- /results --> lines")
     ap.add_argument("overrides", nargs="*", help="Hydra overrides for every run")
     args = ap.parse_args(argv)
     try:
@@ -391,16 +254,19 @@ def main(argv: list[str] | None = None) -> int:
     res["ps_cycles"] = ps
     ps.to_csv(out / "ps_cycles.csv", index=False)
     (out / "ps_cycles.md").write_text(compare.to_markdown(ps))
-    for png in ("ps_cycles.png", "learning.png"):
-        (out / png).unlink(missing_ok=True)
-    compare.plot_ps(ps, out / "ps_cycles.png")
     lt = learning.learning_table(seq)
     lt.to_csv(out / "learning.csv", index=False)
     (out / "learning.md").write_text(compare.to_markdown(lt))
-    learning.plot_learning(lt, out / "learning.png")
+    learning.plot_learning(lt, out / "learning")
     elapsed["analysis"] = time.perf_counter() - t0
-    report = write_report(out, argv, base, jobs, res, df, lt, elapsed)
-    print(compare.to_markdown(res["moves"]))
+    report = writeup.write_report(out, argv, base, jobs, res, df, lt, elapsed,
+                                  shipped_layouts(), [s for s, _ in SOLVERS])
+    try:
+        writeup.publish(args.results, args.readme, argv, res, lt)
+    except (OSError, writeup.PublishError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(compare.table_text(res["moves"]))
     print(compare.to_markdown(res["gaps"]))
     print(compare.to_markdown(lt))
     print(f"report: {report} ({len(df)} runs, {int((df['status'] != 'ok').sum())} broken, "

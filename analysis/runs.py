@@ -16,10 +16,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY, MCAP, JOBS = "summary.json", "run.mcap", "jobs.json"
@@ -31,6 +33,8 @@ COLUMNS = ["run", "status", "problem", "source", "layout", "blocks", "solver", "
            "faults", "layout_key"]
 MAX_COUNT = 10**9  # a move or cycle count above this is damage, not a result
 MAX_SUMMARY = 1 << 26  # [byte] a summary.json larger than this is not read
+MAX_PRESET = 1 << 16  # [characters] read of a solver preset file
+_NAME = re.compile(r"[A-Za-z0-9_]{1,64}")
 COUNTS = ("moves", "cycles", "problem_solving_cycles", "learned_skill_count")
 # Summary fields and what they must be (None allowed for the optional ones).
 TYPES = {"layout": str, "solver": str, "goal": str, "sim": str, "seed": int, "success": bool,
@@ -296,12 +300,29 @@ def load_run(run_dir: Path, name: str | None = None, mcap: Path | None = None) -
     return _row(name, salvaged, "broken" if problems else "ok", "; ".join(problems), source)
 
 
+def _preset(name: str) -> dict:
+    """A shipped solver preset's ``variant`` and ``grounding`` (``{}`` if there is none)."""
+    path = ROOT / "conf" / "solver" / f"{name}.yaml"
+    if not _NAME.fullmatch(name) or not path.is_file():
+        return {}
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")[:MAX_PRESET])
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return {}
+    return {k: str(data[k]) for k in ("variant", "grounding") if k in data} \
+        if isinstance(data, dict) else {}
+
+
 def _from_job_name(job: str) -> dict:
-    """Layout, solver and seed from a sweep job's ``override_dirname`` (``k=v,k=v``)."""
+    """Layout, solver and seed from a sweep job's ``override_dirname`` (``k=v,k=v``); a solver
+    preset (``solver=original_grounded``) named by its variant and grounding, as runs are."""
     kv = dict(p.split("=", 1) for p in job.split(",") if "=" in p)
     solver = kv.get("solver")
-    if solver and kv.get("solver.grounding", "none") != "none":
-        solver = f"{solver}-{kv['solver.grounding']}"
+    preset = _preset(solver) if solver else {}
+    variant = kv.get("solver.variant", preset.get("variant", solver))
+    grounding = kv.get("solver.grounding", preset.get("grounding", "none"))
+    if variant:
+        solver = variant if grounding == "none" else f"{variant}-{grounding}"
     return {"layout": kv.get("layout"), "solver": solver, "seed": kv.get("seed")}
 
 

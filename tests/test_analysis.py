@@ -177,7 +177,9 @@ def test_learning_carry_over_fewer_problem_solving_cycles(tmp_path):
     assert t["skills_carried"][0] == 0 and (t["skills_carried"][1:] > 0).all()
     ps = compare.ps_table(compare.load(tmp_path))
     assert set(ps.columns) == {"task", "with learned", "without"}
-    assert compare.plot_ps(ps, tmp_path / "ps.png").stat().st_size > 5000
+    # the per-task figure averaged 4 and 0 into 2: dropped, the learning figure shows each step
+    assert [p.stat().st_size > 5000 for p in learning.plot_learning(t, tmp_path / "l")] == [
+        True, True]
 
 
 def test_report_command_reduced(tmp_path):
@@ -195,9 +197,10 @@ def test_report_command_reduced(tmp_path):
     assert "--random 2" in md and '"sim": {' in md
     assert "| partial_L | extended | 1 | 0 | 1 | 1 | 3 | 3 | 3 |" in md
     assert "`original` on `partial_L`: 0/1 succeeded; failure: \"goal unsatisfiable" in md
-    for png in ("moves", "gap_random", "learning", "ps_cycles"):
+    for png in ("moves", "gap_random", "learning"):
         assert (out / f"{png}.png").stat().st_size > 5000, png
-        assert f"({png}.png)" in md
+        assert f"({png}.png)" in md and f"({png}.pdf)" in md
+    assert not (out / "ps_cycles.png").exists()  # dropped: it averaged 4 and 0 into 2
     moves = pd.read_csv(out / "moves.csv")
     assert _row(moves, "random", "optimal")["runs"] == 2
     lt = pd.read_csv(out / "learning.csv")
