@@ -36,10 +36,11 @@ bench: $(STAMP)
 	$(BIN)/python experiments/benchmark.py $(ARGS)
 
 # The standard sweep (shipped layouts x solvers + 50 random layouts), the learning experiment
-# and the analysis -> recordings/report/report.md. SIM=mujoco for MuJoCo; ARGS="--random 3".
+# and the analysis -> recordings/report/report.md, docs/results.md and the README's results
+# block. SIM=mujoco for MuJoCo; ARGS="--random 3".
 SIM ?= kinematic
 report: $(STAMP)
-	$(BIN)/python analysis/report.py --sim $(SIM) $(ARGS)
+	$(BIN)/python analysis/report.py --sim $(SIM) --results docs/results.md --readme README.md $(ARGS)
 
 clean:
 	rm -rf $(VENV)
