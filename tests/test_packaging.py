@@ -48,7 +48,9 @@ def _assert_help_or_one_error_line(f: Path, cmd: list[str], r: subprocess.Comple
     if r.returncode == 0:
         assert out.strip() or not _has_imports(f), f"{what}: exit 0 and no usage"
     else:
-        lines = r.stderr.strip().splitlines()
+        # -m of a module its package's __init__ imports: runpy warns (Python's line, not ours)
+        lines = [ln for ln in r.stderr.strip().splitlines()
+                 if not ln.startswith("<frozen runpy>") or "RuntimeWarning" not in ln]
         assert len(lines) == 1 and lines[0].startswith("error: "), f"{what}: {r.returncode}\n{out}"
         assert not r.stdout, what
 
@@ -129,15 +131,22 @@ def _copy_sources(dest: Path) -> None:
             shutil.copytree(d, dest / d.name, ignore=shutil.ignore_patterns("__pycache__"))
 
 
+def _clean_env() -> dict[str, str]:
+    """No PYTHONPATH: what the installed project sees, not the checkout."""
+    return {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+
+
 def _venv_with_wheel(tmp: Path) -> Path:
     """A venv holding only the project's wheel; the dependencies are this interpreter's
-    (a ``.pth`` naming its site-packages, and cmeel's for pinocchio), so nothing is fetched."""
+    (a ``.pth`` naming its site-packages, and cmeel's for pinocchio): only the build backend
+    is fetched."""
     src, wheels, venv = tmp / "src", tmp / "wheels", tmp / "venv"
     src.mkdir()
     _copy_sources(src)
     pip = [PY, "-m", "pip", "--disable-pip-version-check", "-q"]
-    r = _run([*pip, "wheel", "--no-deps", "--no-build-isolation", str(src), "-w", str(wheels)],
-             tmp, timeout=300)
+    # the build backend pinned in pyproject.toml, from the package index (pip caches it)
+    r = _run([*pip, "wheel", "--no-deps", str(src), "-w", str(wheels)], tmp, _clean_env(),
+             timeout=300)
     assert r.returncode == 0, r.stderr
     (wheel,) = wheels.glob("icarus_mahru-*.whl")
     r = _run([PY, "-m", "venv", "--without-pip", str(venv)], tmp)
@@ -146,8 +155,9 @@ def _venv_with_wheel(tmp: Path) -> Path:
     deps = sysconfig.get_paths()["purelib"]
     cmeel = "import cmeel_pth\n" if (Path(deps) / "cmeel.pth").is_file() else ""
     (Path(purelib) / "zz_deps.pth").write_text(f"{deps}\n{cmeel}")
+    # forced: the dependencies' folder may list an icarus-mahru (an editable install) too
     r = _run([*pip, "--python", str(venv / "bin" / "python"), "install", "--no-deps",
-              "--no-index", str(wheel)], tmp, timeout=300)
+              "--no-index", "--force-reinstall", str(wheel)], tmp, _clean_env(), timeout=300)
     assert r.returncode == 0, r.stderr
     return venv
 
@@ -162,7 +172,7 @@ def test_wheel_installed_outside_the_checkout(tmp_path):
     bin_ = venv / "bin"
     work = tmp_path / "elsewhere"
     work.mkdir()
-    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env = _clean_env()
     r = _run([str(bin_ / "python"), "-c", "import experiments.spec as s; print(s.CONF_DIR)"],
              work, env)
     conf = Path(r.stdout.strip())
