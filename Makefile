@@ -3,11 +3,12 @@ PY ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+CLUSTER_STAMP := $(VENV)/.installed-cluster
 
 # No MUJOCO_GL here: nothing but a render needs OpenGL, and a render picks EGL or OSMesa itself.
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: venv run test lint bench report clean
+.PHONY: venv cluster run test lint bench report clean
 
 # One line per step; pip itself quiet (-qq: only errors).
 $(STAMP): requirements.lock pyproject.toml
@@ -23,12 +24,20 @@ $(STAMP): requirements.lock pyproject.toml
 	@$(BIN)/python -m pip install -qq --disable-pip-version-check --no-deps -e .
 	@touch $(STAMP)
 
+# The cluster extra (hydra/launcher=ray, docs/cluster.md): both locks in one resolve.
+$(CLUSTER_STAMP): $(STAMP) requirements-cluster.lock
+	@echo "[cluster] installing $$(grep -cE '^[A-Za-z0-9].*==' requirements-cluster.lock) pinned cluster packages from requirements-cluster.lock (Ray; about 390 MB, under a minute)"
+	@$(BIN)/python -m pip install -qq --disable-pip-version-check -r requirements.lock -r requirements-cluster.lock
+	@touch $(CLUSTER_STAMP)
+
 venv: $(STAMP)
+
+cluster: $(CLUSTER_STAMP)
 
 run: $(STAMP)
 	$(BIN)/python experiments/run.py layout=partial_L $(ARGS)
 
-test: $(STAMP)
+test: $(CLUSTER_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q $(ARGS)
 
