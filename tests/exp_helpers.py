@@ -34,9 +34,11 @@ def cli_env() -> dict[str, str]:
     return dict(os.environ, PYTHONPATH=str(ROOT))
 
 
-def run_cli(*args: str, cwd: Path | None = None, timeout: int = 240) -> subprocess.CompletedProcess:
-    return subprocess.run([PY, *args], cwd=cwd or ROOT, env=cli_env(), capture_output=True,
-                          text=True, timeout=timeout)
+def run_cli(*args: str, cwd: Path | None = None, timeout: int = 240,
+            env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """``env``: variables added to :func:`cli_env`'s."""
+    return subprocess.run([PY, *args], cwd=cwd or ROOT, env=dict(cli_env(), **(env or {})),
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def run_clis(arg_lists: list[list[str]], timeout: int = 240) -> list[subprocess.CompletedProcess]:
