@@ -4,7 +4,10 @@ Each :meth:`Agent.step`: perceive -> infer beliefs -> (if no action is under way
 skill path top-down from the current goal, or problem-solve at an impasse -> put the
 path's actions in the motor buffer and start them. The goal is a conjunction of literals,
 positive or negated (one literal is a one-goal conjunction); :attr:`Agent.goal_status`
-reports each goal's text and whether it holds. Returns an immutable
+reports each goal's text and whether it holds. Without a goal the knowledge gives them:
+its ``create-goals`` (one conjunction), else its ``create-problems`` solved in order, as
+the v3.1 interpreter selects its active problem (a problem that holds when its turn comes is
+passed over; the run succeeds when the last one holds). Returns an immutable
 :class:`~icarus.record.CycleRecord`; performs no I/O and reads no clock.
 """
 
@@ -17,8 +20,8 @@ from . import learning
 from .bindings import clause_objects
 from .budget import DEFAULT_BUDGET, Budget
 from .env import Action, Environment, Status
-from .execute import Executor, Path, holds
-from .goals import as_goals
+from .execute import Executor, Path, achieved, holds
+from .goals import as_goals, goals_text
 from .infer import Inference
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
@@ -93,10 +96,16 @@ class Agent:
     def __init__(self, knowledge: Knowledge, goal: Literal | tuple[Literal, ...] | None = None,
                  config: AgentConfig = AgentConfig()):
         """``goal``: one literal, a sequence of literals (a conjunction), or None for the
-        knowledge's ``create-goals``."""
+        knowledge's ``create-goals`` or else its ``create-problems`` (in order)."""
         self.knowledge = knowledge
         self.config = config
-        self.goals: tuple[Literal, ...] = as_goals(goal, knowledge.goals)
+        if goal is None and not knowledge.goals and knowledge.problems:
+            self.problems = tuple(as_goals(p) for p in knowledge.problems)
+        else:
+            self.problems = (as_goals(goal, knowledge.goals),)
+        self.problem = 0  # the problem worked on
+        self._finished_goals: tuple[Literal, ...] = ()  # of the problems before it
+        self.goals: tuple[Literal, ...] = self.problems[0]
         self.goal = self.goals[0]  # the first goal (the only one, as most runs have)
         # (goal text, holds) per goal, in the last cycle's state
         self.goal_status: tuple[tuple[str, bool], ...] = ()
@@ -156,14 +165,17 @@ class Agent:
                 waiting = True
         if not self._started:
             self._start(pi, bi, events)
-        self.goal_status = tuple((literal_text(g), holds(g, bi)) for g in self.goals)
+        later = tuple(g for p in self.problems[self.problem + 1:] for g in p)
+        self.goal_status = tuple(dict.fromkeys(
+            (literal_text(g), holds(g, bi)) for g in self._finished_goals + self.goals + later))
         if self.done:
             pass
         elif waiting:
             pass
-        elif all(ok for _, ok in self.goal_status):
+        elif all(holds(g, bi) for g in self.goals):
             self.solver.decide(pi, bi, self._path, events)  # pops frames, learns
-            self._finish(True, "")
+            if not self._next_problem(events):
+                self._finish(True, "")
         else:
             n_before = len(events)
             outcome = self.solver.decide(pi, bi, self._path, events)
@@ -176,7 +188,7 @@ class Agent:
                         f"have those names ({reason})"
                     )
                 self._finish(False, reason)
-            elif outcome.done:
+            elif outcome.done and not self._next_problem(events):
                 self._finish(True, "")
             elif outcome.path and self._looping(percepts, outcome.path[-1], events):
                 self._path = ()
@@ -284,6 +296,19 @@ class Agent:
         self.goal = self.goals[0]
         self.solver.reset(self.goals)
 
+    def _next_problem(self, events: list[dict]) -> bool:
+        """The current problem holds: start on the next one (next cycle), if any."""
+        if self.problem + 1 >= len(self.problems):
+            return False
+        self.problem += 1
+        self._finished_goals += self.goals
+        self.goals = self.problems[self.problem]
+        self.goal = self.goals[0]
+        self._started, self._path = False, ()
+        events.append({"kind": "problem", "index": self.problem,
+                       "goals": goals_text(self.goals)})
+        return True
+
     def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
                 events) -> Literal:
         """Bind the goal's variables up front: objects of each type in name order (or a seeded
@@ -352,7 +377,7 @@ class Agent:
         i, bt, pre = chain
         s = self.executor.skills[i]
         b = dict(bt)
-        goal = substitute(s.head, b)
+        goal = achieved(s, b, f.goal)  # a v3.1 skill: the effect chained on, not its name
         pats = [learning.object_pattern(p, b) for p in s.percepts]
         names = {o: v.name for v, o in bt if isinstance(o, str)}
         held = learning.Snapshot(f.held_at_start)

@@ -4,17 +4,32 @@ Start conditions are checked when a skill instance is first selected; ``:require
 throughout. Satisfied subgoals are skipped; the current path is preferred while it still
 applies. Goals may hold variables; matching binds them against beliefs.
 
-A skill is retrieved for a positive goal by its head; for a negated goal ``(not P)`` by an
-effect ``(not P')`` that unifies with it (a skill with an ``effects`` view, as the v3.1
-dialect states them), or else through a concept whose definition excludes it (a path for
+A skill is retrieved for a positive goal by its head (Stanford) or by a positive effect
+(v3.1) that unifies with it; for a negated goal ``(not P)`` by an effect ``(not P')`` that
+unifies with it, or else through a concept whose definition excludes it (a path for
 ``(clear a)`` serves ``(not (on ?any a))``). No instance of a negated goal's variables may
 hold (universal).
+
+v3.1 skills (:mod:`icarus.terms`, ``dialect == V31``) execute as the v3.1 interpreter runs an
+intention: ``:conditions`` are checked when the skill instance is first selected (as a
+Stanford ``:start``), ``:tests`` filter its bindings, ``:action`` is its one primitive
+call, and ``:subskills`` are an ordered list of calls, each resolved to the v3.1 skills of
+that name and arity (by head unification, then their conditions). The list is worked
+through with a pointer that never moves back while the instance stays on the path (the
+step is carried in :attr:`SkillInstance.step`): each cycle, from the pointer on, a call
+whose effects all hold already is passed over (a call of a skill with no effects once its
+one action has run), and the first other call is the one worked on; a call that has no
+executable path leaves the instance without one (an impasse). A macro whose calls are all
+done is complete when its effects hold. (Re-evaluating the list from its first call every
+cycle instead would undo recursive solutions: the Tower of Hanoi's third step takes apart
+the tower the first one built.) When the path is lost (an action failed), the next
+selection starts from the first call whose effects do not hold.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 from .budget import Budget, OverBudget, budget_error
 from .env import Action
@@ -22,7 +37,7 @@ from .errors import KnowledgeError, Pos
 from .goals import excluders
 from .interp import compile_expr
 from .match import BeliefIndex, PerceptIndex, located, plan, solve, substitute
-from .terms import Knowledge, Literal, Skill, Var
+from .terms import V31, Call, Knowledge, Literal, Skill, Var
 from .unparse import literal_text
 
 MAX_BINDINGS = 64  # binding sets tried per skill per goal before giving up on that skill
@@ -35,12 +50,28 @@ class SkillInstance:
     index: int  # position of the skill in the skill memory
     goal: Literal  # the head, instantiated
     bindings: tuple[tuple[Var, object], ...]
+    # the subskill call a v3.1 macro works on (its pointer into :subskills); not identity
+    step: int = field(default=0, compare=False, hash=False)
 
     def binding_dict(self) -> dict[Var, object]:
         return dict(self.bindings)
 
 
 Path = tuple[SkillInstance, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class _Search:
+    """What one path search reads: the state, the previous path (and each of its
+    instances' position in it), and the instances it may not use."""
+
+    pi: PerceptIndex
+    bi: BeliefIndex
+    previous: Path
+    prev: dict  # (index, bindings) -> position in previous
+    banned: frozenset
+    protected: frozenset
+    max_depth: int
 
 
 class Executor:
@@ -50,7 +81,9 @@ class Executor:
         self.tol = tol
         self.budget: Budget | None = None  # the cycle's join budget (set by the agent)
         self.skills: list[Skill] = []
-        self.by_pred: dict[str, list[int]] = {}
+        self.by_pred: dict[str, list[int]] = {}  # Stanford skills by the concept of their head
+        self.adders: dict[str, list[tuple[int, Literal]]] = {}  # pred -> (v3.1 skill, effect)
+        self.ops: dict[str, list[int]] = {}  # v3.1 skills by name, for :subskills calls
         self.deleters: dict[str, list[tuple[int, Literal]]] = {}  # pred -> (skill, P of (not P))
         self._plans: dict[tuple, tuple] = {}
         self.concepts: dict[str, list] = {}
@@ -64,18 +97,61 @@ class Executor:
     def add(self, skill: Skill) -> int:
         i = len(self.skills)
         self.skills.append(skill)
-        self.by_pred.setdefault(skill.head.pred, []).append(i)
-        for e in getattr(skill, "effects", ()):
-            if e.negated:
-                self.deleters.setdefault(e.pred, []).append((i, e.positive()))
+        if skill.dialect == V31:
+            self.ops.setdefault(skill.head.pred, []).append(i)
+        else:
+            self.by_pred.setdefault(skill.head.pred, []).append(i)
+        for e in skill.effects:
+            table = self.deleters if e.negated else self.adders
+            table.setdefault(e.pred, []).append((i, e.positive()))
         return i
 
     def retrieve(self, goal: Literal) -> list[tuple[int, Literal]]:
-        """The skills for ``goal``, each with the literal of it that unifies with the goal
-        (its head for a positive goal, the positive form of a deleting effect otherwise)."""
+        """The skills for ``goal``, in skill-memory order, each with the literal of it that
+        unifies with the goal: a Stanford skill's head or a v3.1 skill's positive effect
+        for a positive goal, the positive form of a deleting effect for a negated one."""
         if goal.negated:
             return list(self.deleters.get(goal.pred, ()))
-        return [(i, self.skills[i].head) for i in self.by_pred.get(goal.pred, ())]
+        out = [(i, self.skills[i].head) for i in self.by_pred.get(goal.pred, ())]
+        out += [(i, e) for i, e in self.adders.get(goal.pred, ()) if e.arity == goal.arity]
+        return sorted(out, key=lambda x: x[0])
+
+    def callees(self, call: Literal) -> list[tuple[int, Literal]]:
+        """The v3.1 skills a subskill call names (same name and arity), each with its head."""
+        return [(i, self.skills[i].head) for i in self.ops.get(call.pred, ())
+                if self.skills[i].head.arity == call.arity]
+
+    def call_done(self, call: Literal, bi: BeliefIndex) -> bool:
+        """Whether a subskill call has nothing left to do: the effects of a skill it names
+        (instantiated through the call) all hold. A skill with no effects is never done
+        this way (it is done once its action has run)."""
+        for i, head in self.callees(call):
+            b = unify_head(head, call)
+            effects = self.skills[i].effects
+            if b is not None and effects and all(holds(substitute(e, b), bi) for e in effects):
+                return True
+        return False
+
+    def pending(self, i: int, b: dict, bi: BeliefIndex) -> list[Literal]:
+        """The next goal a non-primitive skill instance works on, for the problem solver
+        to push when it has no path: a Stanford skill's first unsatisfied subgoal; for a
+        v3.1 skill, the first effect that does not hold of its first call not yet done."""
+        s = self.skills[i]
+        if s.dialect != V31:
+            return [g for g in (substitute(x, b) for x in s.subgoals) if not holds(g, bi)][:1]
+        for c in s.subskills:
+            call = substitute(c, b)
+            if self.call_done(call, bi):
+                continue
+            for j, head in self.callees(call):
+                hb = unify_head(head, call)
+                if hb is None:
+                    continue
+                unmet = [g for g in (substitute(e, hb) for e in self.skills[j].effects)
+                         if not holds(g, bi)]
+                if unmet:
+                    return unmet[:1]
+        return []
 
     # -- matching -----------------------------------------------------------------------
 
@@ -85,7 +161,10 @@ class Executor:
         if p is None:
             s = self.skills[i]
             lits = {"requires": s.requires, "percepts": ()}.get(which, s.start + s.requires)
-            p = plan(s.percepts, lits, (), bound, self.tol)
+            known = set(bound) | {v for x in s.percepts for v in x.vars()} | {
+                v for x in lits if not x.negated for v in x.vars()}
+            tests = tuple(t for t in s.tests if all(v in known for v, _ in _expr_vars(t)))
+            p = plan(s.percepts, lits, tests, bound, self.tol)
             self._plans[key] = p
         return p
 
@@ -131,59 +210,95 @@ class Executor:
         ``protected``: objects no primitive action may act on (its first argument)."""
         if holds(goal, bi):
             return ()
-        prev = {(p.index, p.bindings) for p in previous}
-        return self._find(goal, pi, bi, previous, prev, banned, protected, 0, (), max_depth)
+        ctx = _Search(pi, bi, previous, {(p.index, p.bindings): k for k, p in enumerate(previous)},
+                      banned, protected, max_depth)
+        return self._find(goal, ctx, 0, ())
 
-    def _find(self, goal, pi, bi, previous, prev, banned, protected, depth, on_path, max_depth):
-        if depth > max_depth:
+    def _find(self, goal: Literal, ctx: _Search, depth: int, on_path: tuple,
+              call: bool = False) -> Path | None:
+        """A path for ``goal`` (a concept goal), or for a v3.1 subskill ``call`` (then ()
+        when the called skill, one with no effects, has nothing left to do)."""
+        if depth > ctx.max_depth:
             return None
-        for i, via in self.retrieve(goal):
+        for i, via in (self.callees(goal) if call else self.retrieve(goal)):
             s = self.skills[i]
-            for b in self._candidates(i, goal, pi, bi, previous, prev, via):
+            for b, step in self._candidates(i, goal, ctx, via):
                 inst = _instance(i, s, b)
                 key = (inst.index, inst.bindings)
-                if key in banned or key in on_path:
+                if key in ctx.banned or key in on_path:
                     continue
                 if s.primitive:
-                    if protected and any(
-                        a.args and a.args[0] in protected for a in self.actions(inst)
+                    if ctx.protected and any(
+                        a.args and a.args[0] in ctx.protected for a in self.actions(inst)
                     ):
                         continue
                     return (inst,)
-                sub = None
-                for sg in s.subgoals:
-                    g = substitute(sg, b)
-                    if holds(g, bi):
-                        continue
-                    sub = self._find(g, pi, bi, previous, prev, banned, protected, depth + 1,
-                                     on_path + (key,), max_depth)
-                    break  # only the first unsatisfied subgoal is worked on
+                if s.dialect == V31:
+                    step, sub = self._calls(inst, s, b, step, ctx, depth, on_path + (key,))
+                    if sub == () and call and not s.effects:
+                        return ()  # a macro with no effects, all its calls done
+                    inst = replace(inst, step=step)
+                else:
+                    sub = self._subgoals(s, b, ctx, depth, on_path + (key,))
                 if sub:
                     return (inst,) + sub
-        if goal.negated:  # a path for a concept that excludes it
+        if goal.negated and not call:  # a path for a concept that excludes it
             if goal not in self._excluders:
                 self._excluders[goal] = excluders(goal, self.concepts)
             for lit in self._excluders[goal]:
-                if holds(lit, bi):
+                if holds(lit, ctx.bi):
                     continue
-                sub = self._find(lit, pi, bi, previous, prev, banned, protected, depth + 1,
-                                 on_path, max_depth)
+                sub = self._find(lit, ctx, depth + 1, on_path)
                 if sub:
                     return sub
         return None
 
-    def _candidates(self, i, goal, pi, bi, previous: Path, prev: set, via=None):
-        for p in previous:  # the current path first, checked on :requires only
-            if p.index == i and not goal.negated and _matches_goal(p.goal, goal):
-                b0 = p.binding_dict()
-                steps = self._plan(i, "requires", frozenset(b0))
-                if next(self._solve(i, steps, pi, bi, b0), None) is not None:
-                    yield b0
-        n = 0
-        for b in self.instances(i, goal, pi, bi, via=via):
-            if (i, tuple(sorted(b.items(), key=_key))) in prev:
+    def _subgoals(self, s: Skill, b: dict, ctx: _Search, depth: int, on_path) -> Path | None:
+        """A Stanford skill: only the first unsatisfied subgoal is worked on."""
+        for sg in s.subgoals:
+            g = substitute(sg, b)
+            if not holds(g, ctx.bi):
+                return self._find(g, ctx, depth + 1, on_path)
+        return None
+
+    def _calls(self, inst: SkillInstance, s: Skill, b: dict, step: int, ctx: _Search,
+               depth: int, on_path) -> tuple[int, Path | None]:
+        """A v3.1 macro: (the call worked on, its path); (n, ()) when every call is done."""
+        ran = self._ran_last(inst, step, ctx)
+        for k in range(step, len(s.subskills)):
+            c = substitute(s.subskills[k], b)
+            if (k == step and ran) or self.call_done(c, ctx.bi):
                 continue
-            yield b
+            sub = self._find(c, ctx, depth + 1, on_path, call=True)
+            if sub != ():
+                return k, sub
+        return len(s.subskills), ()
+
+    def _ran_last(self, inst: SkillInstance, step: int, ctx: _Search) -> bool:
+        """Whether the previous path had this instance work on call ``step`` through a
+        primitive skill with no effects (its one action has run: the call is done)."""
+        k = ctx.prev.get((inst.index, inst.bindings))
+        if k is None or k + 1 >= len(ctx.previous) or ctx.previous[k].step != step:
+            return False
+        nxt = self.skills[ctx.previous[k + 1].index]
+        return nxt.primitive and not nxt.effects and nxt.dialect == V31
+
+    def _candidates(self, i, goal, ctx: _Search, via=None):
+        """(bindings, subskill pointer) of skill ``i`` for ``goal``: the current path's
+        instance first, checked on :requires only, then new instances (start checked)."""
+        for p in ctx.previous:
+            if p.index != i or goal.negated:
+                continue
+            b0 = p.binding_dict()  # the literal retrieved by (a v3.1 skill: an effect)
+            if _matches_goal(substitute(via, b0) if via is not None else p.goal, goal):
+                steps = self._plan(i, "requires", frozenset(b0))
+                if next(self._solve(i, steps, ctx.pi, ctx.bi, b0), None) is not None:
+                    yield b0, p.step
+        n = 0
+        for b in self.instances(i, goal, ctx.pi, ctx.bi, via=via):
+            if (i, tuple(sorted(b.items(), key=_key))) in ctx.prev:
+                continue
+            yield b, 0
             n += 1
             if n >= MAX_BINDINGS:
                 return
@@ -260,6 +375,14 @@ def _matches_goal(head: Literal, goal: Literal) -> bool:
     )
 
 
+def _expr_vars(e):
+    if isinstance(e, Var):
+        yield e, None
+    elif isinstance(e, Call):
+        for a in e.args:
+            yield from _expr_vars(a)
+
+
 def _key(item):
     return (item[0].name, repr(item[1]))
 
@@ -267,3 +390,14 @@ def _key(item):
 def _instance(i: int, s: Skill, b: dict[Var, object]) -> SkillInstance:
     head = substitute(s.head, b)
     return SkillInstance(i, head, tuple(sorted(b.items(), key=_key)))
+
+
+def achieved(s: Skill, b: dict[Var, object], goal: Literal) -> Literal:
+    """What an instance of ``s`` (bindings ``b``) achieves of ``goal``: a Stanford skill's
+    head; a v3.1 skill's first positive effect that unifies with the goal."""
+    if s.dialect == V31:
+        for e in s.adds:
+            lit = substitute(e, b)
+            if lit.pred == goal.pred and unify_head(lit, goal) is not None:
+                return lit
+    return substitute(s.head, b)

@@ -293,9 +293,8 @@ class ProblemSolver(ConceptChaining):
                 unmet = [substitute(c, b) for c in s.start]
                 unmet = [c for c in unmet if not holds(c, bi)]
                 descend = not unmet and not s.primitive
-                if descend:
-                    unmet = [g for g in (substitute(x, b) for x in s.subgoals)
-                             if not holds(g, bi)][:1]
+                if descend:  # its next subgoal (a v3.1 skill: its next call's effect)
+                    unmet = self.ex.pending(i, b, bi)
                 for pre in unmet:
                     if self._on_stack(pre) or (i, bt, pre) in top.tried or pre in self.memo:
                         continue
