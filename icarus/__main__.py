@@ -1,4 +1,6 @@
 """``python -m icarus check [--max-bytes N] FILE...``: parse knowledge files; one line each.
+``python -m icarus run KNOWLEDGE.lisp... --world MODULE:CLASS ...``: run them in a world
+(:mod:`icarus.cli`).
 
 Each file is read and checked on its own (syntax, clause meaning); then all files that
 parsed are checked together (every referenced concept defined, one arity per name, no
@@ -11,13 +13,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .cli import add_run_parser
 from .errors import IcarusError, LocatedError
 from .knowledge import DEFAULT_MAX_BYTES, check_knowledge, parse_file
 from .terms import Knowledge
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command line: one subcommand per verb (``check`` today)."""
+    """The command line: one subcommand per verb (``check``, ``run``)."""
     top = argparse.ArgumentParser(
         prog="python -m icarus", description="The ICARUS cognitive architecture: tools."
     )
@@ -33,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"refuse files larger than N bytes (default {DEFAULT_MAX_BYTES})",
     )
     check.set_defaults(run=_check)
+    add_run_parser(verbs)
     return top
 
 
