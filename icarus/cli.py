@@ -117,15 +117,15 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if args.record:
         _check_record_dir(args.record)
     k = load_knowledge(args.files, args.max_bytes)
+    cls = world_class(args.world)
+    kwargs = world_args(args.world_arg)
     goals = _goals(args.goal, k) if args.goal is not None else None
     if goals is None and not (k.goals or k.problems):
         raise RunError("no goal: pass --goal, or state create-goals or create-problems in "
                        "the knowledge")
-    cls = world_class(args.world)
     if callable(getattr(cls, "action_names", None)):
         check_actions(k, _world_call(cls.action_names, args.world, "action_names()"),
                       args.world)
-    kwargs = world_args(args.world_arg)
     world = _world_call(lambda: cls(**kwargs), args.world, "building the world")
     if not isinstance(world, Environment):
         raise RunError(f"{args.world} does not implement icarus.env.Environment (percepts, "

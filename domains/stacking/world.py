@@ -17,8 +17,10 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
-from icarus.env import Action, ActionStatus, Percept, Status
+from icarus.env import Action, Percept
 from icarus.errors import ActionError
+
+from ..stepworld import StepWorld
 
 TABLE = "table1"
 HAND = "hand1"
@@ -53,7 +55,7 @@ def parse_stacks(stacks: str | Sequence[Sequence[str]]) -> list[list[str]]:
     return towers
 
 
-class StackingWorld:
+class StackingWorld(StepWorld):
     """Implements :class:`icarus.env.Environment`."""
 
     def __init__(self, stacks: str | Sequence[Sequence[str]] = "a c; b",
@@ -65,8 +67,6 @@ class StackingWorld:
         self.held: str | None = None
         self.moves = 0  # actions that succeeded
         self.cycle_time = float(cycle_time)
-        self._status = ActionStatus(None, Status.IDLE)
-        self._steps = 0
         self.actions = {"*pickup": self._pickup, "*unstack": self._unstack,
                         "*stack": self._stack, "*putdown": self._putdown}
 
@@ -84,20 +84,7 @@ class StackingWorld:
             raise ActionError(action.name, tuple(self.actions))
         reason = fn(*action.args) if len(action.args) == _ARITY[action.name] else (
             f"{action.name} takes {_ARITY[action.name]} argument(s), got {len(action.args)}")
-        if not reason:
-            self.moves += 1
-        self._status = ActionStatus(action, Status.FAILED if reason else Status.SUCCEEDED,
-                                    reason)
-
-    def status(self) -> ActionStatus:
-        return self._status
-
-    def advance(self) -> None:
-        self._steps += 1
-
-    @property
-    def sim_time(self) -> float:
-        return self._steps * self.cycle_time
+        self._finished(action, reason)
 
     def towers(self) -> list[list[str]]:
         """The towers on the table, bottom first, in name order of their bottom blocks."""
