@@ -222,22 +222,33 @@ def test_nesting_at_the_limit_reads_and_beyond_is_an_error():
 
 def test_core_never_evaluates_text():
     """Every module of icarus/ (recursively): no eval/exec/compile/__import__ (as a name or
-    an attribute), and no import of modules that run or load code."""
+    an attribute), and no import of modules that run or load code. The one exception is
+    by design: ``python -m icarus run --world MODULE:CLASS`` imports the user's own world
+    module by name, in icarus/cli.py's ``world_class`` alone (checked below)."""
     banned_calls = {"eval", "exec", "compile", "__import__", "execfile", "import_module"}
     banned_mods = {"importlib", "pickle", "marshal", "subprocess", "code", "codeop", "runpy",
                    "ctypes", "shelve"}
     files = sorted((ROOT / "icarus").rglob("*.py"))
     assert len(files) >= 20
     for path in files:
+        world_loader = path == ROOT / "icarus" / "cli.py"
         for node in ast.walk(ast.parse(path.read_text(), str(path))):
             if isinstance(node, ast.Call):
                 f = node.func
                 if isinstance(f, ast.Name):
                     assert f.id not in banned_calls, (path, node.lineno, f.id)
                 elif isinstance(f, ast.Attribute) and f.attr != "compile":  # re.compile is fine
+                    if world_loader and f.attr == "import_module":
+                        continue
                     assert f.attr not in banned_calls, (path, node.lineno, f.attr)
             elif isinstance(node, ast.Import):
                 for a in node.names:
+                    if world_loader and a.name == "importlib":
+                        continue
                     assert a.name.split(".")[0] not in banned_mods, (path, node.lineno, a.name)
             elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
                 assert node.module.split(".")[0] not in banned_mods, (path, node.lineno)
+    cli = ast.parse((ROOT / "icarus" / "cli.py").read_text())
+    loaders = [fn.name for fn in ast.walk(cli) if isinstance(fn, ast.FunctionDef)
+               for n in ast.walk(fn) if isinstance(n, ast.Attribute) and n.attr == "import_module"]
+    assert loaders == ["world_class"]
