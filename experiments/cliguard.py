@@ -35,7 +35,7 @@ CONF = Path(__file__).resolve().parents[1] / "conf"
 GROUPS = ("layout", "solver", "sim", "knowledge", "recording", "faults")
 FLAGS = ("-m", "--multirun", "-h", "--help", "--hydra-help", "--version", "--resolve")
 CFG_FLAGS = ("-c", "--cfg")  # followed by job | hydra | all
-LAUNCHERS = ("basic", "joblib", "submitit_local", "submitit_slurm", "ray")
+LAUNCHERS = ("basic", "joblib", "submitit_local", "submitit_slurm", "ray", "ray_cluster")
 LAUNCHER_KEYS = (  # scalar settings of the launchers above (no paths, no shell lines)
     "n_jobs", "backend", "prefer", "verbose", "timeout", "batch_size",  # joblib
     "timeout_min", "cpus_per_task", "gpus_per_node", "tasks_per_node", "mem_gb", "nodes",
@@ -43,12 +43,21 @@ LAUNCHER_KEYS = (  # scalar settings of the launchers above (no paths, no shell 
     "gpus_per_task", "mem_per_gpu", "mem_per_cpu", "account", "signal_delay_s",
     "max_num_timeout", "array_parallelism", "stderr_to_stdout",  # submitit
     "ray.init.num_cpus", "ray.init.num_gpus", "ray.remote.num_cpus", "ray.remote.num_gpus",
+    "ray.init.include_dashboard", "ray.init.object_store_memory",  # Ray (docs/cluster.md)
 )
 HYDRA_ALLOWED = ("hydra.searchpath=[file://DIR,...]", f"hydra/launcher={'|'.join(LAUNCHERS)}",
                  "hydra.launcher.KEY=VALUE (KEY: " + ", ".join(LAUNCHER_KEYS) + ")",
+                 "hydra.launcher.ray.init.address=auto|local|HOST:PORT|ray://HOST:PORT",
+                 "+hydra.launcher.ray.init._temp_dir=/ABS/DIR",
                  "hydra.verbose=true|false|LOGGER")
 _OPTION = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}")
 _SAFE_STR = re.compile(r"[A-Za-z0-9_.:,@%+\-\[\]|&]{0,200}")
+# Ray settings that take an address or a folder (docs/cluster.md); Ray's launcher config has
+# no such keys until set, so these may be added with "+"
+RAY_PATH_KEYS = {
+    "ray.init.address": re.compile(r"(auto|local|(ray://)?[A-Za-z0-9.\-]{1,253}:[0-9]{1,5})"),
+    "ray.init._temp_dir": re.compile(r"/[A-Za-z0-9_.\-/]{0,200}"),
+}
 
 
 class ArgvError(ValueError):
@@ -103,8 +112,18 @@ def _hydra_problem(o: Override) -> str | None:
     key, values = o.key_or_group, _values(o)
     refuse = (f"override {o.input_line!r}: not allowed; under hydra only these may be set: "
               + "; ".join(HYDRA_ALLOWED))
-    if o.type != OverrideType.CHANGE or o.is_sweep_override():
+    ray_key = key.startswith("hydra.launcher.ray.")
+    if o.is_sweep_override() or not (o.type == OverrideType.CHANGE
+                                     or (ray_key and o.type == OverrideType.ADD)):
         return refuse
+    sub = key[len("hydra.launcher."):]
+    if sub in RAY_PATH_KEYS:
+        v = values[0]
+        if isinstance(v, str) and RAY_PATH_KEYS[sub].fullmatch(v) and ".." not in v:
+            return None
+        return (f"override {o.input_line!r}: expected "
+                + ("auto, local, HOST:PORT or ray://HOST:PORT" if sub.endswith("address")
+                   else "an absolute folder path") + f", got {v!r:.80}")
     if key == "hydra/launcher":
         return None if values[0] in LAUNCHERS else refuse
     if key == "hydra.verbose":

@@ -59,6 +59,8 @@ def same_recordings(a: Path, b: Path) -> None:
     for x, y in zip(ja, jb, strict=True):
         sx, sy = (json.loads((p / "summary.json").read_text()) for p in (x, y))
         assert sx["complete"] and sy["complete"], (x, sx, sy)
+        for s in (sx, sy):  # run.rrd is not byte-stable (Rerun), so neither is its size
+            s.get("file_sizes", {}).pop("run.rrd", None)
         assert {k: v for k, v in sx.items() if k not in VOLATILE} == \
             {k: v for k, v in sy.items() if k not in VOLATILE}, x.name
         for f in ("run.mcap", "learned_skills.lisp"):
@@ -84,7 +86,7 @@ def test_ray_local_sweep_is_the_basic_sweep(tmp_path, basic, ray_tmp):
     took = time.monotonic() - t0
     out = r.stdout + r.stderr
     assert r.returncode == 0, out
-    assert "Ray Launcher is launching 3 jobs" in out and "Started a local Ray instance" in out
+    assert "Started a local Ray instance" in out  # (Hydra's own launcher lines are silenced)
     assert out.count("(_run_job pid=") >= 3  # the jobs' output came from Ray workers
     assert "sweep: 3 jobs" in r.stdout and "3 run, 0 skipped" in r.stdout
     same_recordings(basic, tmp_path / "ray")
