@@ -1,4 +1,6 @@
 # icarus-mahru: one run = layout x solver x sim x knowledge, recorded under recordings/<run-id>/.
+# Or a run of another domain (domain=subtraction|delivery|stacking, conf/domain/): its own
+# world and knowledge; layout, sim, faults and knowledge do not apply to it.
 # Schema (types, allowed keys): experiments/schema.py (structured configs in Hydra's ConfigStore).
 defaults:
   - icarus_schema
@@ -8,13 +10,16 @@ defaults:
   - knowledge: default
   - recording: default
   - faults: none
+  - domain: blocks  # another domain's file sets its goal (so config.yaml states none)
   - override hydra/job_logging: stdout
   - override hydra/hydra_logging: default
   - _self_
 
 seed: 0
-# A goal in the knowledge syntax; variables (?b1 ...) make it underspecified.
-goal: "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
+# goal: a goal in the knowledge syntax; variables (?b1 ...) make it underspecified. Its
+# default, "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)", is the schema's (experiments/schema.py);
+# another domain's conf/domain/<name>.yaml sets its own (a conjunction may be given:
+# goal='((on a b) (on b c))').
 max_cycles: 600  # MuJoCo needs 25-32 cycles per move (0.5 s cycles); the 11-block letters about 240
 # Agent settings.
 tolerance: 0.005  # [m] position tolerance of the percept tests

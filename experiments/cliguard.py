@@ -32,7 +32,7 @@ from .schema import SchemaError
 from .schemacheck import type_at, value_errors
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
-GROUPS = ("layout", "solver", "sim", "knowledge", "recording", "faults")
+GROUPS = ("layout", "solver", "sim", "knowledge", "recording", "faults", "domain")
 FLAGS = ("-m", "--multirun", "-h", "--help", "--hydra-help", "--version", "--resolve")
 CFG_FLAGS = ("-c", "--cfg")  # followed by job | hydra | all
 LAUNCHERS = ("basic", "joblib", "submitit_local", "submitit_slurm", "ray")

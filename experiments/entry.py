@@ -62,6 +62,8 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
             "problem_solving_cycles", "learned_skill_count", "sim_time", "complete", "end",
             "end_cause", "failure_reason", "faults_injected")
     short = {k: summary.get(k) for k in keys}
+    if "domain" in summary:  # a run of another domain than blocks: what its world reports
+        short.update(domain=summary["domain"], world=summary.get("world"))
     tag = "skipped (already complete)" if summary.get("skipped") else "recorded"
     print(f"{tag}: {out}")
     print(json.dumps(short, indent=2))

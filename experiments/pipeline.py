@@ -19,7 +19,7 @@ from icarus.errors import IcarusError, LocatedError
 from icarus.layout import Layout, check_goal_blocks, from_mapping
 from icarus.textfile import read_text_file
 
-from . import rundir
+from . import domain_registry, rundir
 from . import spec as spec_mod
 from .results import (  # noqa: F401 - final_state_hash, write_json re-exported
     McapFile,
@@ -96,8 +96,9 @@ def layout_source(spec: RunSpec) -> str:
     )
 
 
-def layout_blocks(layout: Layout) -> list[dict]:
-    return [{"name": b.name, "x": b.x, "y": b.y} for b in layout.blocks]
+def layout_blocks(layout: Layout | None) -> list[dict]:
+    """The layout's blocks as recorded ([] for a domain run, which has no layout)."""
+    return [{"name": b.name, "x": b.x, "y": b.y} for b in layout.blocks] if layout else []
 
 
 def _same_text(path: Path, sha256: str) -> bool:
@@ -131,7 +132,7 @@ def load_knowledge_files(spec: RunSpec):
 
 def build_agent(spec: RunSpec):
     from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.knowledge import parse_goal
+    from icarus.knowledge import parse_goal, parse_goals
 
     c = spec.config
     if int(c["max_cycles"]) < 1:
@@ -139,11 +140,13 @@ def build_agent(spec: RunSpec):
     if not 0 < float(c["tolerance"]) < 0.025:
         raise RunError(f"tolerance must be in (0, 0.025) m (under half a block), got {c['tolerance']}")
     knowledge = load_knowledge_files(spec)
-    try:
-        goal = parse_goal(str(c["goal"]), source="<config goal>")
+    try:  # a domain run's goal may be a conjunction, with negations (create-problems form)
+        goal = parse_goals(str(c["goal"]), source="<config goal>") if "domain" in c else \
+            parse_goal(str(c["goal"]), source="<config goal>")
     except IcarusError as exc:
         raise RunError(f"goal {c['goal']!r}: {exc}") from None
-    check_goal(goal, knowledge, str(c["goal"]))
+    for g in goal if isinstance(goal, tuple) else (goal,):
+        check_goal(g, knowledge, str(c["goal"]))
     s = c["solver"]
     try:
         solver = SolverConfig(
@@ -181,7 +184,9 @@ def mujoco_config(spec: RunSpec):
     return spec_mod.mujoco_config(spec.config["sim"])
 
 
-def build_world(spec: RunSpec, layout: Layout):
+def build_world(spec: RunSpec, layout: Layout | None):
+    if "domain" in spec.config:  # its registered world (no layout, no faults)
+        return domain_registry.build_world(spec.config["domain"])
     faults = fault_config(spec)
     names = [b.name for b in layout.blocks]
     if faults.kind == "push" and faults.block and faults.block not in names:
@@ -221,11 +226,16 @@ def check_world_actions(spec: RunSpec, knowledge) -> None:
             from icarus.blocksworld import KinematicWorld as world
         elif kind == "mujoco":
             from robot.world import MujocoWorld as world
+        elif "domain" in spec.config:
+            world = domain_registry.lookup(spec.config["domain"]).world
+            if not hasattr(world, "action_names"):  # optional (icarus.env.Environment)
+                return
         else:
             return
     except ImportError:
         return
-    check_actions(knowledge, world.action_names(), f"sim={kind}")
+    label = f"domain={spec.config['domain']['name']}" if "domain" in spec.config else f"sim={kind}"
+    check_actions(knowledge, world.action_names(), label)
 
 
 def build_plain_world(spec: RunSpec, layout: Layout):
@@ -274,10 +284,11 @@ def execute(
     """
     out = Path(out)
     t0 = time.perf_counter()
-    layout = build_layout(spec)
+    layout = None if "domain" in spec.config else build_layout(spec)
     agent = build_agent(spec)
-    check_goal_blocks(layout, agent.goal, agent.knowledge.concepts, layout_source(spec),
-                      str(spec.config["goal"]))
+    if layout is not None:
+        check_goal_blocks(layout, agent.goal, agent.knowledge.concepts, layout_source(spec),
+                          str(spec.config["goal"]))
     rec_cfg = spec.config["recording"]
     want_mcap = bool(rec_cfg["mcap"]) if record is None else record
     want_rrd = want_mcap and (bool(rec_cfg["rrd"]) if rrd is None else rrd)
@@ -289,7 +300,7 @@ def execute(
                        on_cycle, clock)
 
 
-def _record(spec: RunSpec, out: Path, layout: Layout, ep: Episode, want_mcap: bool,
+def _record(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, want_mcap: bool,
             want_rrd: bool, on_cycle, clock: dict) -> dict:
     """The claimed part of :func:`execute`: provisional summary, episode, files, summary."""
     # Until the run ends, summary.json says it is incomplete: a killed process (SIGKILL, power
@@ -332,7 +343,7 @@ def _record(spec: RunSpec, out: Path, layout: Layout, ep: Episode, want_mcap: bo
     return summary
 
 
-def _run_episode(spec: RunSpec, out: Path, layout: Layout, ep: Episode, want_mcap: bool,
+def _run_episode(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, want_mcap: bool,
                  on_cycle) -> tuple[McapFile | None, int, bool, str | None, BaseException | None]:
     """(run.mcap, cycles, complete, reason, error): the episode, recorded as it goes."""
     mcap, cycles = None, 0

@@ -16,7 +16,11 @@ from .spec import RunSpec, canonical_json
 
 
 def final_state_hash(world) -> str:
-    """sha256 of the sorted block positions rounded to 1e-4 m."""
+    """sha256 of the sorted block positions rounded to 1e-4 m; for a world without blocks
+    (another domain's), of its final percepts."""
+    if not hasattr(world, "block_positions"):
+        return hashlib.sha256(canonical_json([p.to_json() for p in world.percepts()])
+                              .encode()).hexdigest()
     pos = world.block_positions()
     rows = [[name, *(f"{round(float(v), 4) + 0.0:.4f}" for v in pos[name])] for name in sorted(pos)]
     return hashlib.sha256(canonical_json(rows).encode()).hexdigest()
@@ -49,7 +53,19 @@ def outcome(spec: RunSpec, agent, world, cycles: int, complete: bool, reason: st
         **end_fields(agent, complete, reason),
         "faults": str((c.get("faults") or {}).get("kind", "none")),
         "faults_injected": list(getattr(world, "injected", ())),
+        # another domain's world reports its outcome (the answer written, where things are)
+        **({"domain": c["domain"]["name"], "world": world_report(world)}
+           if "domain" in c else {}),
     }
+
+
+def world_report(world) -> dict | None:
+    """A domain world's ``report()``, or else its final percepts (JSON-native)."""
+    if world is None:
+        return None
+    if hasattr(world, "report"):
+        return world.report()
+    return {"percepts": [p.to_sexpr() for p in world.percepts()]}
 
 
 def end_fields(agent, complete: bool, reason: str | None) -> dict:

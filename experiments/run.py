@@ -48,11 +48,14 @@ def quote_goal_overrides(argv: list[str]) -> list[str]:
     """``goal=(letter-l ?a ...)`` (what the shell passes for ``goal='(letter-l ?a ...)'``) is
     not valid Hydra override syntax: wrap such a value in Hydra quotes (each goal of a sweep
     ``goal='(a ...),(b ...)'`` separately). A value that does not start with ``(`` (already
-    quoted, ``choice(...)``, an interpolation) is passed on unchanged."""
+    quoted, ``choice(...)``, an interpolation) is passed on unchanged. So is a world argument
+    of a domain with a ``;`` (``domain.stacks='c a; b'``: towers), which Hydra cannot lex."""
     out = []
     for arg in argv:
         key, eq, value = arg.partition("=")
-        if eq and key.lstrip("+~") == "goal" and value.startswith("("):
+        bare = key.lstrip("+~")
+        if eq and ((bare == "goal" and value.startswith("(")) or (
+                bare.startswith("domain.") and ";" in value and value[:1] not in "'\"")):
             arg = f"{key}=" + ",".join(
                 "'" + v.replace("'", "\\'") + "'" for v in _split_top(value)
             )

@@ -188,6 +188,9 @@ class Config:
     knowledge: KnowledgeSchema = field(default_factory=KnowledgeSchema)
     recording: RecordingSchema = field(default_factory=RecordingSchema)
     faults: FaultsSchema = field(default_factory=FaultsSchema)
+    # conf/domain/<name>.yaml: name, knowledge files, the world's arguments (any keys:
+    # experiments.domain_registry checks them against the domain's world)
+    domain: dict[str, Any] = field(default_factory=lambda: {"name": "blocks"})
     seed: int = 0
     goal: str = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
     max_cycles: int = 600

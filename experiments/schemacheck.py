@@ -161,12 +161,29 @@ def goal_errors(text: str) -> list[str]:
         return []
     if len(forms) != 1 or not isinstance(forms[0], SList):
         return []
+    items = forms[0].items
+    if (items and isinstance(items[0], SList)) or _is_not(forms[0]):
+        # a conjunction ((on a b) (not (on ?x c))), or one negated literal: each literal
+        for g in (items if isinstance(items[0], SList) else [forms[0]]):
+            lit = g.items[1] if _is_not(g) else g
+            errors = goal_errors(_form_text(lit)) if isinstance(lit, SList) else []
+            if errors:
+                return errors
+        return []
     for i, a in enumerate(forms[0].items[1:], 1):
         if not isinstance(a, Atom) or not a.is_symbol:
             kind = "a list" if isinstance(a, SList) else "a number"
             return [f"goal {text!r}: argument {i} must be a symbol or a ?variable, got "
                     f"{kind} ({_form_text(a)})"]
     return []
+
+
+def _is_not(form: Any) -> bool:
+    """``(not (...))``."""
+    from icarus.sexpr import Atom, SList
+
+    return (isinstance(form, SList) and len(form.items) == 2 and isinstance(form.items[0], Atom)
+            and form.items[0].value == "not" and isinstance(form.items[1], SList))
 
 
 def _form_text(a: Any) -> str:

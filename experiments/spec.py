@@ -19,6 +19,7 @@ from typing import Any
 from icarus.errors import IcarusError, LocatedError
 from icarus.textfile import read_text_file
 
+from . import domain_registry
 from .rundir import check_name
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,6 +60,9 @@ class RunSpec:
 
     @property
     def layout_label(self) -> str:
+        """The layout's name; for a run of another domain than blocks, the domain's."""
+        if "domain" in self.config:
+            return str(self.config["domain"]["name"])
         return str(self.config["layout"].get("name") or "layout")
 
 
@@ -94,11 +98,12 @@ def knowledge_dirs(search_dirs: tuple[str, ...] = ()) -> tuple[Path, ...]:
 
 
 def resolve_knowledge(
-    files: list[str], search_dirs: tuple[str, ...] = ()
+    files: list[str], search_dirs: tuple[str, ...] = (), first: tuple[Path, ...] = ()
 ) -> tuple[KnowledgeFile, ...]:
-    """Read each knowledge file: absolute as is, else the first search dir that has it."""
+    """Read each knowledge file: absolute as is, else the first search dir that has it
+    (the folders ``first`` before the knowledge dirs)."""
     out = []
-    dirs = knowledge_dirs(search_dirs)
+    dirs = tuple(first) + knowledge_dirs(search_dirs)
     for name in files:
         candidates = [Path(name)] if os.path.isabs(name) else [d / name for d in dirs]
         # anything there (a directory, FIFO, device, symlink loop) is read and refused by kind
@@ -198,6 +203,9 @@ def make_spec(
         raise
     run_id = data.get("run_id")
     config = {k: v for k, v in data.items() if k not in _PLACEMENT_KEYS}
+    section = config.pop("domain", None)  # blocks: not part of the spec (as before domains)
+    if domain_registry.name_of(section) != domain_registry.BLOCKS:
+        return _domain_spec(dict(config, domain=section), run_id, search_dirs, knowledge)
     config["sim"] = effective_sim(dict(config.get("sim") or {}))
     if knowledge is None:
         knowledge = resolve_knowledge(list(config["knowledge"]["files"]), search_dirs)
@@ -213,3 +221,20 @@ def make_spec(
             f"-s{config['seed']}-{digest[:8]}"
         )
     return RunSpec(config, knowledge, digest, str(run_id), layout_file)
+
+
+def _domain_spec(config: dict[str, Any], run_id: Any, search_dirs: tuple[str, ...],
+                 knowledge: tuple[KnowledgeFile, ...] | None) -> RunSpec:
+    """The spec of a run of another domain than blocks (:mod:`experiments.domain_registry`):
+    its knowledge read from the domain's folder first; run id ``<domain>-<solver>-s<seed>-``."""
+    config = domain_registry.spec_config(config)
+    d = domain_registry.lookup(config["domain"])
+    if knowledge is None:
+        knowledge = resolve_knowledge(config["domain"]["knowledge"], search_dirs, (d.folder,))
+    digest = config_hash(config, knowledge)
+    spec = RunSpec(config, knowledge, digest, "")
+    if run_id:
+        check_name("run_id", run_id)
+    else:
+        run_id = f"{d.name}-{spec.solver_label}-s{config['seed']}-{digest[:8]}"
+    return RunSpec(config, knowledge, digest, str(run_id))
