@@ -22,14 +22,13 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping, Sequence
 
-from icarus.env import Action, ActionStatus, Percept, Status
-from icarus.errors import ActionError
+from icarus.env import Percept
+
+from ..symbolic import CYCLE_TIME, SymbolicWorld
 
 MAX_OBJECTS = 64  # of each kind (locations, roads, trucks, packages)
-CYCLE_TIME = 1.0  # [s] of simulated time per cognitive cycle
 _NAME = re.compile(r"[a-z][a-z0-9_-]{0,31}")
 _LOCATION = re.compile(r"[a-z][a-z0-9_]{0,31}")  # no '-': it joins a road's ends
-_ARITY = {"*load": 2, "*unload": 2, "*drive": 3}
 
 
 def _name(x, what: str, pattern: re.Pattern = _NAME) -> str:
@@ -93,8 +92,10 @@ def parse_places(value, what: str) -> dict[str, str]:
     return out
 
 
-class DeliveryWorld:
+class DeliveryWorld(SymbolicWorld):
     """Implements :class:`icarus.env.Environment`."""
+
+    ARITY = {"*load": 2, "*unload": 2, "*drive": 3}
 
     def __init__(self, roads="loc1-loc2 loc2-loc3 loc2-loc4", trucks="truck1@loc1",
                  packages="pkg1@loc1 pkg2@loc4", capacity: int = 4,
@@ -121,16 +122,8 @@ class DeliveryWorld:
         for t in self.truck_at:
             if self._load_of(t) > capacity:
                 raise ValueError(f"packages: truck {t} carries more than {capacity}")
-        self.cycle_time = float(cycle_time)
-        self.moves = 0  # actions that succeeded
-        self.actions_done: list[str] = []
-        self._status = ActionStatus(None, Status.IDLE)
-        self._steps = 0
-        self.actions = {"*load": self._load, "*unload": self._unload, "*drive": self._drive}
-
-    @classmethod
-    def action_names(cls) -> tuple[str, ...]:
-        return tuple(_ARITY)
+        super().__init__(cycle_time)
+        self._actions = {"*load": self._load, "*unload": self._unload, "*drive": self._drive}
 
     # -- Environment ----------------------------------------------------------------------
 
@@ -143,28 +136,8 @@ class DeliveryWorld:
                 for p in sorted(self.package_at)]
         return tuple(out)
 
-    def start(self, action: Action) -> None:
-        fn = self.actions.get(action.name)
-        if fn is None:
-            raise ActionError(action.name, tuple(self.actions))
-        n = _ARITY[action.name]
-        reason = fn(*action.args) if len(action.args) == n else (
-            f"{action.name} takes {n} argument(s), got {len(action.args)}")
-        if not reason:
-            self.moves += 1
-            self.actions_done.append(action.to_sexpr())
-        self._status = ActionStatus(action, Status.FAILED if reason else Status.SUCCEEDED,
-                                    reason)
-
-    def status(self) -> ActionStatus:
-        return self._status
-
-    def advance(self) -> None:
-        self._steps += 1
-
-    @property
-    def sim_time(self) -> float:
-        return self._steps * self.cycle_time
+    def _do(self, name: str, args: tuple) -> str:
+        return self._actions[name](*args)
 
     def report(self) -> dict:
         """Where everything ended, and the actions done (JSON-native)."""

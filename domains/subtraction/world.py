@@ -22,13 +22,12 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from icarus.env import Action, ActionStatus, Percept, Status
-from icarus.errors import ActionError
+from icarus.env import Percept
+
+from ..symbolic import CYCLE_TIME, SymbolicWorld
 
 MAX_DIGITS = 30
-CYCLE_TIME = 1.0  # [s] of simulated time per cognitive cycle
 _DIGITS = re.compile(rf"[0-9]{{1,{MAX_DIGITS}}}")
-_ARITY = {"*write": 2, "*decrement": 1, "*add-ten": 1}
 
 
 def parse_number(value, what: str) -> int:
@@ -51,8 +50,10 @@ class _Column:
     ten: bool = False
 
 
-class SubtractionWorld:
+class SubtractionWorld(SymbolicWorld):
     """Implements :class:`icarus.env.Environment`."""
+
+    ARITY = {"*write": 2, "*decrement": 1, "*add-ten": 1}
 
     def __init__(self, top: int | str = 52, bottom: int | str = 17,
                  cycle_time: float = CYCLE_TIME):
@@ -66,17 +67,9 @@ class SubtractionWorld:
         # index 0 = pos 0 = the rightmost column
         self.columns = [_Column(int(t), int(b)) for t, b in zip(digits[::-1], low[::-1],
                                                                 strict=True)]
-        self.cycle_time = float(cycle_time)
-        self.moves = 0  # actions that succeeded
-        self.actions_done: list[str] = []
-        self._status = ActionStatus(None, Status.IDLE)
-        self._steps = 0
-        self.actions = {"*write": self._write, "*decrement": self._decrement,
-                        "*add-ten": self._add_ten}
-
-    @classmethod
-    def action_names(cls) -> tuple[str, ...]:
-        return tuple(_ARITY)
+        super().__init__(cycle_time)
+        self._actions = {"*write": self._write, "*decrement": self._decrement,
+                         "*add-ten": self._add_ten}
 
     # -- Environment ----------------------------------------------------------------------
 
@@ -89,30 +82,8 @@ class SubtractionWorld:
                 ("crossed", "t" if c.crossed else "nil"), ("ten", "t" if c.ten else "nil"))))
         return tuple(out)
 
-    def start(self, action: Action) -> None:
-        fn = self.actions.get(action.name)
-        if fn is None:
-            raise ActionError(action.name, tuple(self.actions))
-        n = _ARITY[action.name]
-        if len(action.args) != n:
-            reason = f"{action.name} takes {n} argument(s), got {len(action.args)}"
-        else:
-            reason = self._column(action.args[0])[1] or fn(*action.args)
-        if not reason:
-            self.moves += 1
-            self.actions_done.append(action.to_sexpr())
-        self._status = ActionStatus(action, Status.FAILED if reason else Status.SUCCEEDED,
-                                    reason)
-
-    def status(self) -> ActionStatus:
-        return self._status
-
-    def advance(self) -> None:
-        self._steps += 1
-
-    @property
-    def sim_time(self) -> float:
-        return self._steps * self.cycle_time
+    def _do(self, name: str, args: tuple) -> str:
+        return self._column(args[0])[1] or self._actions[name](*args)
 
     # -- the sheet ------------------------------------------------------------------------
 
