@@ -1,0 +1,67 @@
+"""The Hydra ``domain`` group (conf/domain/, experiments/domain_registry.py): domain=blocks
+is the run of before (same spec, same hash); other domains build their registered world
+from the config's arguments; bad domain sections are one error line each."""
+
+import json
+
+from experiments import spec
+from tests.exp_helpers import compose_cfg, run_cli, run_clis
+
+BLOCKS_KEYS = {"layout", "solver", "sim", "knowledge", "recording", "faults", "seed", "goal",
+               "max_cycles", "tolerance", "learning"}
+
+
+def test_domain_blocks_is_the_default_and_not_part_of_the_spec():
+    base = ["sim=kinematic", "layout=partial_L"]
+    a = spec.make_spec(compose_cfg(base))
+    b = spec.make_spec(compose_cfg([*base, "domain=blocks"]))
+    assert a.config == b.config and a.config_hash == b.config_hash and a.run_id == b.run_id
+    assert set(a.config) == BLOCKS_KEYS
+    assert a.config["goal"] == "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
+    assert a.run_id.startswith("partial_L-extended-kinematic-s0-")
+
+
+def test_a_domain_spec_holds_its_section_and_its_knowledge():
+    s = spec.make_spec(compose_cfg(["domain=subtraction", "domain.top=1000"]))
+    assert set(s.config) == BLOCKS_KEYS - {"layout", "faults", "knowledge"} | {"domain"}
+    assert s.config["goal"] == "(all-processed)" and s.config["sim"] == {"kind": "symbolic"}
+    assert [k.name for k in s.knowledge] == ["subtraction.lisp", "borrow.lisp"]
+    assert all(k.path.endswith(f"domains/subtraction/{k.name}") for k in s.knowledge)
+    other = spec.make_spec(compose_cfg(["domain=subtraction", "domain.top=1001"]))
+    assert other.config_hash != s.config_hash and s.layout_label == "subtraction"
+
+
+def test_run_py_domain_stacking_with_a_conjunction_goal(tmp_path):
+    """As the shell passes ``domain.stacks='c a; b'`` (a ';' Hydra cannot lex unquoted)."""
+    r = run_cli("experiments/run.py", "domain=stacking", "domain.stacks=c a; b",
+                "goal=((on a b) (on b c))", "recording.rrd=false", f"output_root={tmp_path}")
+    assert r.returncode == 0, r.stderr
+    (run_dir,) = list(tmp_path.iterdir())
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert s["success"] and s["config"]["domain"]["stacks"] == "c a; b"
+    final = s["world"]["percepts"]
+    assert "(block a on b)" in final and "(block b on c)" in final
+
+
+def test_bad_domain_sections_are_one_error_line_and_write_nothing(tmp_path):
+    cases = {
+        "domain.top2": (["domain=subtraction", "+domain.top2=3"],
+                        "domain.top2: not an argument of domain subtraction"),
+        "type": (["domain=delivery", "domain.capacity=many"],
+                 "domain.capacity: expected a whole number"),
+        "value": (["domain=subtraction", "domain.top=5", "domain.bottom=9"],
+                  "bottom: 9 is larger than top 5"),
+        "name": (["domain=subtraction", "domain.name=evil"], "domain.name: unknown domain"),
+        "goal": (["domain=delivery", "goal=(flies pkg1)"], "unknown concept 'flies'"),
+        "knowledge": (["domain=delivery", "domain.knowledge=[missing.lisp]"],
+                      "knowledge file 'missing.lisp' not found"),
+    }
+    results = run_clis([["experiments/run.py", *args, f"output_root={tmp_path}"]
+                        for args, _ in cases.values()])
+    for (key, (_, expected)), r in zip(cases.items(), results, strict=True):
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 1 and len(lines) == 1 and lines[0].startswith("error: "), \
+            (key, r.stderr)
+        assert expected in lines[0], (key, lines[0])
+        assert "Traceback" not in r.stderr
+    assert not any(tmp_path.iterdir())
