@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from domains.delivery import DeliveryWorld
+from domains.hanoi.world import HanoiWorld
 from domains.stacking import StackingWorld
 from domains.subtraction import SubtractionWorld
 from icarus.errors import IcarusError
@@ -49,6 +50,7 @@ DOMAINS: dict[str, Domain] = {
                                            "packages": (str,), "capacity": (int,)},
                ROOT / "domains" / "delivery"),
         Domain("stacking", StackingWorld, {"stacks": (str,)}, ROOT / "domains" / "stacking"),
+        Domain("hanoi", HanoiWorld, {"disks": (int,), "pegs": (int,)}, ROOT / "domains" / "hanoi"),
     )
 }
 

@@ -65,3 +65,14 @@ def test_bad_domain_sections_are_one_error_line_and_write_nothing(tmp_path):
         assert expected in lines[0], (key, lines[0])
         assert "Traceback" not in r.stderr
     assert not any(tmp_path.iterdir())
+
+
+def test_hanoi_through_run_py(tmp_path):
+    """``run.py domain=hanoi domain.disks=4``: recorded like a blocks run, solved in 2^4 - 1."""
+    r = run_cli("experiments/run.py", "domain=hanoi", "domain.disks=4",
+                f"output_root={tmp_path}", "recording.rrd=false")
+    assert r.returncode == 0, r.stderr
+    (summary,) = [json.loads(p.read_text()) for p in tmp_path.glob("*/summary.json")]
+    assert summary["success"] and summary["domain"] == "hanoi"
+    assert summary["world"]["moves"] == summary["world"]["optimal_moves"] == 15
+    assert (tmp_path / summary["run_id"] / "run.mcap").is_file()

@@ -59,6 +59,14 @@ class HanoiWorld(StepWorld):
             f"*move takes 3 arguments (disk from to), got {len(action.args)}")
         self._finished(action, reason)
 
+    def report(self) -> dict:
+        """The puzzle's outcome, JSON-native (a run's summary carries it): moves made against
+        the optimum 2^n - 1, and where each disk ended (bottom first)."""
+        n = sum(len(s) for s in self.stacks.values())
+        return {"disks": n, "moves": self.moves, "optimal_moves": 2 ** n - 1,
+                "solved": self.solved(self.pegs[-1]),
+                "pegs": {p: list(s) for p, s in self.stacks.items()}}
+
     def solved(self, peg: str = "pegc") -> bool:
         """Every disk on ``peg``."""
         return sum(len(s) for s in self.stacks.values()) == len(self.stacks.get(peg, ()))
