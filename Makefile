@@ -8,7 +8,7 @@ CLUSTER_STAMP := $(VENV)/.installed-cluster
 # No MUJOCO_GL here: nothing but a render needs OpenGL, and a render picks EGL or OSMesa itself.
 export OMP_NUM_THREADS ?= 1
 
-.PHONY: venv cluster run test lint bench report clean
+.PHONY: venv cluster run test lint bench report fuzz clean
 
 # One line per step; pip itself quiet (-qq: only errors).
 $(STAMP): requirements.lock pyproject.toml
@@ -40,6 +40,11 @@ run: $(STAMP)
 test: $(CLUSTER_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/python -m pytest -q $(ARGS)
+
+# The randomized safety campaign (experiments/fuzz.py): hostile layouts, knowledge, arguments,
+# damaged recordings, concurrent runs; a table of outcomes. ARGS="--cases 100 --seed 7".
+fuzz: $(STAMP)
+	$(BIN)/python experiments/fuzz.py $(ARGS)
 
 bench: $(STAMP)
 	$(BIN)/python experiments/benchmark.py $(ARGS)
