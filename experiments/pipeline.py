@@ -11,11 +11,12 @@ import hashlib
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from icarus.errors import IcarusError, LocatedError
+from icarus.events import Fault
 from icarus.layout import Layout, check_goal_blocks, from_mapping
 from icarus.textfile import read_text_file
 
@@ -248,10 +249,9 @@ def episode(agent, world, max_cycles: int) -> Iterator[dict]:
 
     take = getattr(world, "take_new", None)  # icarus.faults.FaultyWorld
     for rec in run_episode(agent, world, max_cycles):
-        out = rec.to_json()
         if take is not None:  # faults injected before this cycle perceived, as events
-            out["events"] = [{**f, "kind": "fault", "fault": f["kind"]} for f in take()] + out["events"]
-        yield out
+            rec = replace(rec, events=tuple(Fault.from_log(f) for f in take()) + rec.events)
+        yield rec.to_json()
 
 
 # -- the run ---------------------------------------------------------------------------------

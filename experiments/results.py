@@ -53,13 +53,12 @@ def outcome(spec: RunSpec, agent, world, cycles: int, complete: bool, reason: st
 
 
 def end_fields(agent, complete: bool, reason: str | None) -> dict:
-    """``end`` (success | failure | limit) and ``end_cause`` (see icarus.agent.end_of)."""
-    from icarus.agent import end_of
-
-    if not complete or agent is None:
+    """``end`` (success | failure | limit) and ``end_cause`` (an
+    :class:`icarus.events.EndCause`, set by the agent where the run ended)."""
+    cause = getattr(agent, "end_cause", None)
+    if not complete or cause is None:
         return {"end": "failure", "end_cause": "incomplete"}
-    end, cause = end_of(bool(agent.success), reason or "")
-    return {"end": end, "end_cause": cause}
+    return {"end": cause.end, "end_cause": cause.value}
 
 
 def write_json(path: Path, data: dict) -> None:

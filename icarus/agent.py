@@ -17,12 +17,25 @@ from . import learning
 from .bindings import clause_objects
 from .budget import DEFAULT_BUDGET, Budget
 from .env import Action, Environment, Status
+from .events import (
+    ActionFailed,
+    ActionSucceeded,
+    EndCause,
+    Event,
+    EventKind,
+    Failure,
+    Grounded,
+    Learned,
+    Loop,
+    RetryLimit,
+    VariablesAsConstants,
+)
 from .execute import Executor, Path, holds
 from .goals import as_goals
 from .infer import Inference
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
-from .record import CycleRecord
+from .record import ActionReport, CycleRecord, PathStep
 from .solver import VARIANTS, Frame, ProblemSolver
 from .terms import Knowledge, Literal, Skill, Var
 from .unparse import literal_text, skill_text, term_text
@@ -31,33 +44,6 @@ GROUNDINGS = ("none", "name", "random")
 MAX_REPEATS = 3  # starts of one skill instance in one world state before it is banned
 MAX_ACTION_ATTEMPTS = 3  # failures of one action (skill instance) before the run ends
 RETRY_LIMIT = "action failed past its retry limit"
-ENDS = {  # end_cause -> end
-    "goal-achieved": "success",
-    "unsatisfiable-goal": "failure",
-    "no-applicable-skill": "failure",
-    "action-retry-limit": "failure",
-    "max-cycles": "limit",
-    "depth-limit": "limit",
-}
-
-
-def end_of(success: bool, reason: str) -> tuple[str, str]:
-    """How a run ended, from the agent's outcome: (``end``, ``end_cause``) with ``end`` one of
-    success | failure | limit and ``end_cause`` a key of :data:`ENDS`."""
-    if success:
-        cause = "goal-achieved"
-    elif reason.startswith("max_cycles"):
-        cause = "max-cycles"
-    elif reason.startswith(RETRY_LIMIT):
-        cause = "action-retry-limit"
-    elif any(t in reason for t in ("goal unsatisfiable", "no binding set",
-                                   "no feasible placement", "not enough free objects")):
-        cause = "unsatisfiable-goal"
-    elif "depth limit" in reason:
-        cause = "depth-limit"
-    else:
-        cause = "no-applicable-skill"
-    return ENDS[cause], cause
 
 
 @dataclass(frozen=True)
@@ -113,6 +99,7 @@ class Agent:
         self.done = False
         self.success: bool | None = None
         self.failure_reason = ""
+        self.end_cause: EndCause | None = None  # set when the run ends
         self._path: Path = ()
         self._last_action: Action | None = None
         self._last_inst = None
@@ -134,23 +121,23 @@ class Agent:
         self.executor.budget = budget
         bi = self.inference.infer(pi, budget)
         self.solver.state = percepts
-        events: list[dict] = []
+        events: list[Event] = []
         learned_before = len(self.learned_skills)
         actions: tuple[Action, ...] = ()
         impasse = None
         waiting = False
+        solving = False
         self._lift_bans(percepts)
         if not self._handled and status.action == self._last_action:
             if status.status is Status.SUCCEEDED:
                 self._handled = True
                 if self._last_action and self._last_action.name == "*release":
                     self.moves += 1
-                events.append({"kind": "action-succeeded", "action": self._last_action.to_sexpr()})
+                events.append(ActionSucceeded(self._last_action.to_sexpr()))
             elif status.status is Status.FAILED:
                 self._handled = True
                 self._path = ()
-                events.append({"kind": "action-failed", "action": self._last_action.to_sexpr(),
-                               "reason": status.reason})
+                events.append(ActionFailed(self._last_action.to_sexpr(), status.reason))
                 self._action_failed(percepts, status.reason, events, pi, bi)
             elif status.status is Status.ONGOING:
                 waiting = True
@@ -163,21 +150,20 @@ class Agent:
             pass
         elif all(ok for _, ok in self.goal_status):
             self.solver.decide(pi, bi, self._path, events)  # pops frames, learns
-            self._finish(True, "")
+            self._finish(True, "", EndCause.GOAL_ACHIEVED)
         else:
             n_before = len(events)
             outcome = self.solver.decide(pi, bi, self._path, events)
-            if outcome.failure:
-                reason = outcome.failure
+            if outcome.failure is not None:
+                failure = outcome.failure
                 if self._constants:
-                    reason = (
+                    failure = Failure(
                         "goal unsatisfiable: the original problem solver treats the goal's "
                         f"variables ({' '.join(self._constants)}) as constants, and no objects "
-                        f"have those names ({reason})"
-                    )
-                self._finish(False, reason)
+                        f"have those names ({failure.text})", EndCause.UNSATISFIABLE_GOAL)
+                self._finish(False, failure.text, failure.cause)
             elif outcome.done:
-                self._finish(True, "")
+                self._finish(True, "", EndCause.GOAL_ACHIEVED)
             elif outcome.path and self._looping(percepts, outcome.path[-1], events):
                 self._path = ()
             elif outcome.path:
@@ -188,32 +174,31 @@ class Agent:
                     env.start(a)
                 if actions:
                     self._last_action, self._last_inst, self._handled = actions[-1], inst, False
-            if any(e["kind"] not in ("action-succeeded", "action-failed", "achieved")
-                   for e in events[n_before:]):
+            solving = any(e.kind.decision for e in events[n_before:])
+            if solving:
                 self.problem_solving_cycles += 1
-                impasse = next((e["goal"] for e in events if e["kind"] == "impasse"), None)
+                impasse = next((e.goal for e in events if e.kind is EventKind.IMPASSE), None)
         return CycleRecord(
             cycle=self.cycle,
             sim_time=env.sim_time,
             percepts=tuple((p.type, p.name, p.attrs) for p in percepts),
             beliefs=tuple(_belief_text(p, a) for p, a in bi.sorted_items()),
             goal_stack=tuple(self.solver.frame_text(f) for f in self.solver.stack),
-            skill_path=tuple(self._path_json(self._path)),
+            skill_path=tuple(self._path_steps(self._path)),
             impasse=impasse,
             actions=tuple(a.to_sexpr() for a in actions),
-            action_status={"action": status.action.to_sexpr() if status.action else None,
-                           "status": status.status.value, "reason": status.reason},
+            action_status=ActionReport(status.action.to_sexpr() if status.action else None,
+                                       status.status, status.reason),
             events=tuple(events),
             learned=tuple(skill_text(s) for s in self.learned_skills[learned_before:]),
             moves=self.moves,
-            problem_solving=impasse is not None or any(
-                e["kind"] in ("push", "decompose", "skill-chain") for e in events),
+            problem_solving=solving,
             done=self.done,
             success=self.success,
             failure_reason=self.failure_reason,
         )
 
-    def _action_failed(self, percepts, reason: str, events: list[dict], pi, bi) -> None:
+    def _action_failed(self, percepts, reason: str, events: list[Event], pi, bi) -> None:
         """A failed action is not retried in the state it failed in (banned until the world
         changes); failing a second time, the solver gives up the binding set it serves for
         another; the same action failing MAX_ACTION_ATTEMPTS times ends the run."""
@@ -223,10 +208,9 @@ class Agent:
         n = self._failures.get(key, 0) + 1
         self._failures[key] = n
         if n >= MAX_ACTION_ATTEMPTS:
-            events.append({"kind": "retry-limit", "action": self._last_action.to_sexpr(),
-                           "attempts": n})
+            events.append(RetryLimit(self._last_action.to_sexpr(), n))
             self._finish(False, f"{RETRY_LIMIT} ({MAX_ACTION_ATTEMPTS} attempts): "
-                         f"{self._last_action.to_sexpr()}: {reason}")
+                         f"{self._last_action.to_sexpr()}: {reason}", EndCause.ACTION_RETRY_LIMIT)
             return
         if n == MAX_ACTION_ATTEMPTS - 1:
             self.solver.action_failed(pi, bi, reason, events)
@@ -248,7 +232,7 @@ class Agent:
                 del self._failed_in[ban]
                 self.solver.banned.discard(ban)
 
-    def _looping(self, percepts, inst, events: list[dict]) -> bool:
+    def _looping(self, percepts, inst, events: list[Event]) -> bool:
         """The same primitive skill instance started again in the same world state (to the
         millimetre) for the third time: a livelock (e.g. grasp, fail, put back). Ban the
         instance so the solver chooses otherwise."""
@@ -258,11 +242,11 @@ class Agent:
         if n < MAX_REPEATS:
             return False
         self.solver.banned.add((inst.index, inst.bindings))
-        events.append({"kind": "loop", "skill": literal_text(inst.goal), "times": n,
-                       "note": "same action in the same state again; instance banned"})
+        events.append(Loop(literal_text(inst.goal), n,
+                           "same action in the same state again; instance banned"))
         return True
 
-    def _start(self, pi: PerceptIndex, bi: BeliefIndex, events: list[dict]) -> None:
+    def _start(self, pi: PerceptIndex, bi: BeliefIndex, events: list[Event]) -> None:
         """Ground or constantize the positive goals' variables as the solver config says
         (a negated goal's variables are universal and stay)."""
         self._started = True
@@ -274,10 +258,8 @@ class Agent:
             elif goal.vars() and not goal.negated and sc.variant == "original":
                 consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
                 self._constants += tuple(str(v) for v in dict.fromkeys(goal.vars()))
-                events.append({
-                    "kind": "variables-as-constants", "goal": literal_text(goal),
-                    "note": "the original solver treats goal variables as constants",
-                })
+                events.append(VariablesAsConstants(
+                    literal_text(goal), "the original solver treats goal variables as constants"))
                 goal = Literal(goal.pred, consts)
             goals.append(goal)
         self.goals = tuple(goals)
@@ -285,7 +267,7 @@ class Agent:
         self.solver.reset(self.goals)
 
     def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
-                events) -> Literal:
+                events: list[Event]) -> Literal:
         """Bind the goal's variables up front: objects of each type in name order (or a seeded
         shuffle), those out of the robot's reach (no ``in-reach`` belief) last."""
         types = {}  # goal variable -> percept type, from the goal concept's first clause
@@ -312,23 +294,23 @@ class Agent:
             if names:
                 b[v] = names.pop(0)
         grounded = substitute(goal, b)
-        events.append({"kind": "grounded", "goal": literal_text(goal),
-                       "grounding": sc.grounding, "bindings": {str(k): v for k, v in b.items()},
-                       "result": literal_text(grounded)})
+        events.append(Grounded(literal_text(goal), sc.grounding,
+                               tuple((str(k), v) for k, v in b.items()), literal_text(grounded)))
         return grounded
 
-    def _finish(self, success: bool, reason: str) -> None:
+    def _finish(self, success: bool, reason: str, cause: EndCause) -> None:
         self.done, self.success, self.failure_reason = True, success, reason
+        self.end_cause = cause
         self._path = ()
 
-    def _path_json(self, path: Path):
+    def _path_steps(self, path: Path):
         for inst in path:
-            yield {"skill": literal_text(inst.goal), "index": inst.index,
-                   "bindings": {str(v): _jsonable(x) for v, x in inst.bindings}}
+            yield PathStep(literal_text(inst.goal), inst.index,
+                           tuple((str(v), _jsonable(x)) for v, x in inst.bindings))
 
     # -- learning -------------------------------------------------------------------------
 
-    def _learn(self, f: Frame, pi: PerceptIndex, bi: BeliefIndex, events: list[dict]) -> None:
+    def _learn(self, f: Frame, pi: PerceptIndex, bi: BeliefIndex, events: list[Event]) -> None:
         if not self.config.learning:
             return
         objects = {p.name: p.type for p in pi.percepts}
@@ -359,12 +341,12 @@ class Agent:
         others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
         return learning.from_skill_chain(goal, pre, pats, objects, names, others)
 
-    def _add_learned(self, new: Skill, events: list[dict]) -> None:
+    def _add_learned(self, new: Skill, events: list[Event]) -> None:
         if not new.subgoals or learning.is_known(new, self.executor.skills):
             return
         self.executor.add(new)
         self.learned_skills = self.learned_skills + (new,)
-        events.append({"kind": "learned", "skill": skill_text(new)})
+        events.append(Learned(skill_text(new)))
 
     def learned_skills_text(self) -> str:
         if not self.learned_skills:

@@ -12,6 +12,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .bindings import BindingSet, Selection, select_extended
+from .events import (
+    Backtrack,
+    Bindings,
+    Decompose,
+    EndCause,
+    Failed,
+    Failure,
+    Instantiate,
+    NoBindings,
+    Subgoal,
+)
 from .execute import holds, unify_head
 from .geometry import shape
 from .goals import universal_vars
@@ -86,17 +97,13 @@ class ConceptChaining:
                 selection = self._select(c, initial, top.goal, pi, bi)
             else:  # only negated relations: the head binds what they need
                 selection = Selection(BindingSet(_sorted_items(initial), (), ()), ())
-            ev = {"kind": "decompose", "goal": literal_text(top.goal), "variant": self.variant,
-                  "subgoals": [literal_text(r) for r in rels], "counts": _pred_counts(rels)}
-            if negs:
-                ev["negated"] = [literal_text(r) for r in negs]
-            if top.clause > 1:
-                ev["clause"] = top.clause - 1
-            events.append(ev)
+            events.append(Decompose(
+                literal_text(top.goal), self.variant, tuple(literal_text(r) for r in rels),
+                _pred_counts(rels), negated=tuple(literal_text(r) for r in negs) or None,
+                clause=top.clause - 1 if top.clause > 1 else None))
             if selection.chosen is None:
                 top.why = selection.reason
-                events.append({"kind": "no-bindings", "goal": literal_text(top.goal),
-                               "reason": selection.reason})
+                events.append(NoBindings(literal_text(top.goal), selection.reason))
                 continue
             outer = self._protected()  # (top is not a concept frame yet)
             top.kind, top.concept, top.solved = "concept", c, True
@@ -133,20 +140,17 @@ class ConceptChaining:
         top.subgoals += [substitute(r, bn) for r in top.concept.relations if r.negated]
         top.initially_true = [sg for sg in top.subgoals if holds(sg, bi)]
         top.failed_sub = set()
-        ev = {
-            "kind": "bindings", "goal": literal_text(top.goal), "chosen": chosen.to_json(),
-            "satisfied": [literal_text(top.subgoals[i]) for i in chosen.satisfied],
-            "satisfied_counts": _pred_counts([rels[i] for i in chosen.satisfied]),
-            "left_out": [literal_text(top.subgoals[i]) for i in chosen.left_out],
-            "rivals": [r.to_json() for r in top.alternatives[:MAX_RIVALS_SHOWN]],
-            "rival_count": len(top.alternatives),
-        }
-        events.append(ev)
+        events.append(Bindings(
+            literal_text(top.goal), chosen,
+            satisfied=tuple(literal_text(top.subgoals[i]) for i in chosen.satisfied),
+            satisfied_counts=_pred_counts([rels[i] for i in chosen.satisfied]),
+            left_out=tuple(literal_text(top.subgoals[i]) for i in chosen.left_out),
+            rivals=tuple(top.alternatives[:MAX_RIVALS_SHOWN]),
+            rival_count=len(top.alternatives)))
         bound_by_beliefs = {v for i in chosen.satisfied for v in rels[i].vars()}
-        inst = {f"?{v.name}": o for v, o in chosen.bindings if v not in bound_by_beliefs}
+        inst = tuple((f"?{v.name}", o) for v, o in chosen.bindings if v not in bound_by_beliefs)
         if inst:
-            events.append({"kind": "instantiate", "goal": literal_text(top.goal),
-                           "free_objects": inst})
+            events.append(Instantiate(literal_text(top.goal), inst))
 
     def _next_binding(self, f: Frame, pi, bi) -> BindingSet | None:
         """Another binding set, chosen afresh in the current state, not tried before."""
@@ -161,23 +165,24 @@ class ConceptChaining:
                 return bs
         return None
 
-    def _next_subgoal(self, top: Frame, pi, bi, events) -> str:
+    def _next_subgoal(self, top: Frame, pi, bi, events) -> Failure | None:
         for sg, n in top.pushes.items():
             if n >= MAX_PUSHES and sg not in top.failed_sub:
                 top.failed_sub.add(sg)
-                events.append({"kind": "failed", "goal": literal_text(sg),
-                               "reason": f"worked on {n} times without holding"})
+                events.append(Failed(literal_text(sg), f"worked on {n} times without holding"))
         unsat = [
             (i, sg) for i, sg in enumerate(top.subgoals)
             if not holds(sg, bi) and sg not in top.failed_sub and not self._on_stack(sg)
             and sg not in self.memo
         ]
         if len(top.achieved) > 4 * len(top.subgoals) + 4:
-            return self._fail(top, "its subgoals keep undoing each other", pi, bi, events)
+            return self._fail(top, _no_skill("its subgoals keep undoing each other"),
+                              pi, bi, events)
         if not unsat:
             if any(not holds(sg, bi) for sg in top.subgoals):
-                return self._fail(top, "every remaining subgoal failed", pi, bi, events)
-            return self._fail(top, "all subgoals hold but the goal does not", pi, bi, events)
+                return self._fail(top, _no_skill("every remaining subgoal failed"), pi, bi, events)
+            return self._fail(top, _no_skill("all subgoals hold but the goal does not"),
+                              pi, bi, events)
         if self.variant != "original":
             # work outward from what stays in place: a subgoal joining an anchored object
             # to a free one first; one with no anchored object only when none is left
@@ -199,11 +204,10 @@ class ConceptChaining:
                 choice, now = (i, sg), True
                 break
         top.pushes[choice[1]] = top.pushes.get(choice[1], 0) + 1
-        events.append({"kind": "subgoal", "goal": self.frame_text(top),
-                       "subgoal": literal_text(choice[1]), "achievable_now": now,
-                       "candidates": [literal_text(sg) for _, sg in unsat]})
+        events.append(Subgoal(self.frame_text(top), literal_text(choice[1]), now,
+                              tuple(literal_text(sg) for _, sg in unsat)))
         self._push(choice[1], top, events)
-        return ""
+        return None
 
     def _unprotect(self, f: Frame, reason: str, events) -> bool:
         """The last binding set failed while objects were kept in place: try it once more
@@ -212,8 +216,8 @@ class ConceptChaining:
         if f.unprotected or not f.protected or f.binding is None \
                 or all(r.negated for r in f.concept.relations):  # kept by the enclosing goal
             return False
-        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
-                       "next": "the same bindings, objects no longer kept in place"})
+        events.append(Backtrack(literal_text(f.goal), reason,
+                                next="the same bindings, objects no longer kept in place"))
         self.memo.difference_update(f.failed_sub)
         f.unprotected, f.protected = True, frozenset()
         f.achieved, f.pushes, f.failed_sub = [], {}, set()
@@ -223,8 +227,7 @@ class ConceptChaining:
         """Decompose a failed concept frame with the next clause of its concept."""
         if f.clause >= len(self.concepts.get(f.goal.pred, ())):
             return False
-        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
-                       "next_clause": f.clause})
+        events.append(Backtrack(literal_text(f.goal), reason, next_clause=f.clause))
         f.kind, f.binding, f.alternatives, f.tried_bindings = "new", None, [], set()
         f.achieved, f.pushes, f.failed_sub = [], {}, set()
         if self._concept_chain(f, pi, bi, events):
@@ -233,17 +236,20 @@ class ConceptChaining:
         return False
 
     def _backtrack(self, f: Frame, nxt: BindingSet, reason: str, bi, events) -> None:
-        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
-                       "next": nxt.to_json()})
+        events.append(Backtrack(literal_text(f.goal), reason, next=nxt))
         self._instantiate(f, nxt, bi, events)
         f.achieved = []
         f.pushes = {}
 
-def _pred_counts(lits) -> dict[str, int]:
+def _pred_counts(lits) -> tuple[tuple[str, int], ...]:
     out: dict[str, int] = {}
     for r in lits:
         out[r.pred] = out.get(r.pred, 0) + 1
-    return out
+    return tuple(out.items())
+
+
+def _no_skill(text: str) -> Failure:
+    return Failure(text, EndCause.NO_APPLICABLE_SKILL)
 
 
 def _free_order(pi: PerceptIndex, bi: BeliefIndex) -> list[str]:

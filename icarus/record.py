@@ -1,45 +1,60 @@
-"""The immutable record of one cognitive cycle: what the recorders consume."""
+"""The immutable record of one cognitive cycle: what the recorders consume.
+
+Every part is typed (frozen dataclasses, tuples, enums); :meth:`CycleRecord.to_json` is the
+one place it becomes JSON (by the rules of :mod:`icarus.jsonform`, which also give the
+recording's JSON Schema of it).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from .env import Status
+from .events import AnyEvent
+from .jsonform import Pairs, Scalar, record_json
+
+Percept = tuple[str, str, Pairs[Scalar]]  # (type, name, ((attr, value), ...))
+
+
+@dataclass(frozen=True, slots=True)
+class PathStep:
+    """One skill instance of the skill path being executed."""
+
+    skill: str  # the instance's goal, as text
+    index: int  # of the skill in the agent's skill list
+    bindings: Pairs[Scalar]  # variable ("?x") -> value
+
+
+@dataclass(frozen=True, slots=True)
+class ActionReport:
+    """Where the last issued action stands, as the world reported it this cycle."""
+
+    action: str | None  # as an s-expression; None before the first action
+    status: Status
+    reason: str  # why it failed, or ""
 
 
 @dataclass(frozen=True, slots=True)
 class CycleRecord:
     cycle: int
     sim_time: float  # [s]
-    percepts: tuple  # ((type, name, ((attr, value), ...)), ...)
+    percepts: tuple[Percept, ...]
     beliefs: tuple[str, ...]
     goal_stack: tuple[str, ...]  # bottom (the task's goal) first
-    skill_path: tuple[dict, ...]  # top skill first: {"skill", "index", "bindings"}
+    skill_path: tuple[PathStep, ...]  # top skill first
     impasse: str | None
     actions: tuple[str, ...]
-    action_status: dict
-    events: tuple[dict, ...]
+    action_status: ActionReport
+    events: tuple[AnyEvent, ...]
     learned: tuple[str, ...]
     moves: int
+    # A problem-solving cycle: asked for a path to an unmet goal, the problem solver made a
+    # decision (an event whose kind is a decision: icarus.events.EventKind.decision). The one
+    # definition: the agent's count (summary.json), the MCAP, the .rrd and analysis read it.
     problem_solving: bool
     done: bool
     success: bool | None
     failure_reason: str
 
     def to_json(self) -> dict:
-        return {
-            "cycle": self.cycle,
-            "sim_time": self.sim_time,
-            "percepts": [[t, n, {k: v for k, v in a}] for t, n, a in self.percepts],
-            "beliefs": list(self.beliefs),
-            "goal_stack": list(self.goal_stack),
-            "skill_path": [dict(p) for p in self.skill_path],
-            "impasse": self.impasse,
-            "actions": list(self.actions),
-            "action_status": dict(self.action_status),
-            "events": [dict(e) for e in self.events],
-            "learned": list(self.learned),
-            "moves": self.moves,
-            "problem_solving": self.problem_solving,
-            "done": self.done,
-            "success": self.success,
-            "failure_reason": self.failure_reason,
-        }
+        return record_json(self)

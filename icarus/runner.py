@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import replace
 
 from .agent import Agent
 from .env import Environment
+from .events import EndCause
 from .record import CycleRecord
 
 
@@ -18,7 +20,8 @@ def run_episode(agent: Agent, env: Environment, max_cycles: int) -> Iterator[Cyc
             yield rec
             return
         if agent.cycle >= max_cycles:
-            agent._finish(False, f"max_cycles ({max_cycles}) reached before the goal held")
+            agent._finish(False, f"max_cycles ({max_cycles}) reached before the goal held",
+                          EndCause.MAX_CYCLES)
             yield _with_end(rec, agent)
             return
         yield rec
@@ -26,6 +29,4 @@ def run_episode(agent: Agent, env: Environment, max_cycles: int) -> Iterator[Cyc
 
 
 def _with_end(rec: CycleRecord, agent: Agent) -> CycleRecord:
-    from dataclasses import replace
-
     return replace(rec, done=True, success=False, failure_reason=agent.failure_reason)

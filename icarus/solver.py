@@ -16,7 +16,8 @@ their bindings:
 - ``extended``: the paper's Section III-B (:func:`icarus.bindings.select_extended`).
 - ``optimal``: fewest moves over placements of the letter (:mod:`icarus.optimal`).
 
-Every decision is an event (a plain dict with ``kind``); the solver never does I/O.
+Every decision is an event (:mod:`icarus.events`); a goal that fails says why with a
+:class:`~icarus.events.Failure` (text and end cause); the solver never does I/O.
 """
 
 from __future__ import annotations
@@ -25,6 +26,19 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .concept_chaining import ConceptChaining, Frame, _free_order, _has_vars
+from .events import (
+    Achieved,
+    EndCause,
+    Event,
+    Exclude,
+    Failed,
+    Failure,
+    Impasse,
+    Popped,
+    Push,
+    SkillChain,
+    Thinking,
+)
 from .execute import Executor, Path, holds
 from .goals import excluders, goals_text
 from .match import BeliefIndex, PerceptIndex, substitute
@@ -41,7 +55,7 @@ MAX_DECISIONS = 200  # per cycle, before the solver yields
 class Outcome:
     path: Path | None = None
     done: bool = False
-    failure: str = ""
+    failure: Failure | None = None
 
 
 class ProblemSolver(ConceptChaining):
@@ -54,7 +68,7 @@ class ProblemSolver(ConceptChaining):
         variant: str,
         depth_limit: int,
         tol: float,
-        learn: Callable[[Frame, PerceptIndex, BeliefIndex, list], None],
+        learn: Callable[[Frame, PerceptIndex, BeliefIndex, list[Event]], None],
     ):
         self.ex = executor
         self.concepts: dict[str, list[Concept]] = {}
@@ -95,7 +109,7 @@ class ProblemSolver(ConceptChaining):
     # -- the cycle's decision -------------------------------------------------------------
 
     def decide(
-        self, pi: PerceptIndex, bi: BeliefIndex, previous: Path, events: list[dict]
+        self, pi: PerceptIndex, bi: BeliefIndex, previous: Path, events: list[Event]
     ) -> Outcome:
         self._pop_satisfied(pi, bi, events)
         for _ in range(MAX_DECISIONS):
@@ -110,9 +124,9 @@ class ProblemSolver(ConceptChaining):
                 if path:
                     return Outcome(path=path)
                 if len(self.stack) == 1:
-                    events.append({"kind": "impasse", "goal": self.frame_text(top)})
+                    events.append(Impasse(self.frame_text(top)))
                 failure = self._next_subgoal(top, pi, bi, events)
-                if failure:
+                if failure is not None:
                     return Outcome(failure=failure)
                 continue
             path = self.ex.find_path(
@@ -126,12 +140,12 @@ class ProblemSolver(ConceptChaining):
                     top.pre = [substitute(x, b) for x in first.start]
                 return Outcome(path=path)
             if len(self.stack) == 1 and top.kind == "new" and not top.solved:
-                events.append({"kind": "impasse", "goal": literal_text(top.goal)})
+                events.append(Impasse(literal_text(top.goal)))
             failure = self._solve_step(top, pi, bi, events)
-            if failure:
+            if failure is not None:
                 return Outcome(failure=failure)
-        events.append({"kind": "thinking", "note": f"{MAX_DECISIONS} problem-solving steps "
-                       "without an executable skill; continuing next cycle"})
+        events.append(Thinking(f"{MAX_DECISIONS} problem-solving steps without an executable "
+                               "skill; continuing next cycle"))
         return Outcome()
 
     def _root_path(self, root: Frame, pi, bi, previous: Path) -> Path | None:
@@ -160,8 +174,7 @@ class ProblemSolver(ConceptChaining):
                     return
                 while len(self.stack) > i + 1:
                     g = self.stack.pop()
-                    events.append({"kind": "popped", "goal": literal_text(g.goal),
-                                   "why": "an action under it failed again"})
+                    events.append(Popped(literal_text(g.goal), "an action under it failed again"))
                 self._backtrack(f, nxt, f"an action failed again: {reason}", bi, events)
                 return
 
@@ -173,13 +186,12 @@ class ProblemSolver(ConceptChaining):
                         self._achieved(pi, bi, events)
                         continue
                     g = self.stack.pop()
-                    events.append({"kind": "popped", "goal": literal_text(g.goal),
-                                   "why": "an enclosing goal holds"})
+                    events.append(Popped(literal_text(g.goal), "an enclosing goal holds"))
                 return
 
     def _achieved(self, pi, bi, events) -> None:
         f = self.stack.pop()
-        events.append({"kind": "achieved", "goal": self.frame_text(f), "depth": f.depth})
+        events.append(Achieved(self.frame_text(f), f.depth))
         if f.solved:
             self.learn(f, pi, bi, events)
         if self.stack:
@@ -197,14 +209,15 @@ class ProblemSolver(ConceptChaining):
 
     # -- one problem-solving step on the top frame ----------------------------------------
 
-    def _solve_step(self, top: Frame, pi, bi, events) -> str:
+    def _solve_step(self, top: Frame, pi, bi, events) -> Failure | None:
         if top.kind in ("concept", "goals"):
             return self._next_subgoal(top, pi, bi, events)
         if top.depth >= self.depth_limit:
-            return self._fail(top, f"depth limit {self.depth_limit} reached", pi, bi, events)
+            return self._fail(top, Failure(f"depth limit {self.depth_limit} reached",
+                                           EndCause.DEPTH_LIMIT), pi, bi, events)
         if top.goal.negated:
             if self._skill_chain(top, pi, bi, events) or self._exclude_chain(top, events):
-                return ""
+                return None
             return self._fail(top, self._no_way(top, "excludes"), pi, bi, events)
         if self.variant != "original" and not top.concept_tried and _has_vars(top.goal):
             # An underspecified goal: skill chaining would bind its variables by percept
@@ -212,25 +225,26 @@ class ProblemSolver(ConceptChaining):
             # grounding the extension replaces; decompose with chosen bindings first.
             top.concept_tried = True
             if self._concept_chain(top, pi, bi, events):
-                return ""
+                return None
         # skills learned in this run serve execution; where the goal has a definition to
         # decompose they are chained onto last (their start holds what happened to be true
         # when they were learned, not what the goal needs)
         split = any(c.relations for c in self.concepts.get(top.goal.pred, ()))
         if self._skill_chain(top, pi, bi, events, learned=False if split else None):
-            return ""
+            return None
         if not top.concept_tried:
             top.concept_tried = True
             if self._concept_chain(top, pi, bi, events):
-                return ""
+                return None
         if split and self._skill_chain(top, pi, bi, events, learned=True):
-            return ""
-        return self._fail(top, top.why or self._no_way(top, "decomposes"), pi, bi, events)
+            return None
+        why = Failure(top.why, EndCause.UNSATISFIABLE_GOAL) if top.why else None
+        return self._fail(top, why or self._no_way(top, "decomposes"), pi, bi, events)
 
-    def _no_way(self, top: Frame, how: str) -> str:
+    def _no_way(self, top: Frame, how: str) -> Failure:
         reason = f"no skill achieves {literal_text(top.goal)} and no definition {how} it"
         self.leaf = reason
-        return reason
+        return Failure(reason, EndCause.NO_APPLICABLE_SKILL)
 
     def _exclude_chain(self, top: Frame, events) -> bool:
         """A negated goal: push a concept instance whose definition excludes it."""
@@ -239,8 +253,7 @@ class ProblemSolver(ConceptChaining):
                 continue
             top.tried.add(("exclude", lit))
             top.kind, top.chain, top.solved = "skill", None, True
-            events.append({"kind": "exclude", "goal": literal_text(top.goal),
-                           "by": literal_text(lit)})
+            events.append(Exclude(literal_text(top.goal), literal_text(lit)))
             self._push(lit, top, events)
             return True
         return False
@@ -312,47 +325,48 @@ class ProblemSolver(ConceptChaining):
         top.kind, top.chain, top.solved = "skill", (i, bt, pre) if learnable else None, True
         if top.held_at_start is None:
             top.held_at_start = bi
-        ev = {"kind": "skill-chain", "goal": literal_text(top.goal),
-              "skill": literal_text(s.head), "skill_index": i}
-        if descend:  # the skill's start holds: work on its subgoal that has no path
-            ev["subgoal"] = literal_text(pre)
-        else:
-            ev["precondition"] = literal_text(pre)
-        ev["alternatives"] = sum(1 for o in options if o[1] == descend) - 1
-        events.append(ev)
+        # descend: the skill's start holds, work on its subgoal that has no path
+        events.append(SkillChain(
+            literal_text(top.goal), literal_text(s.head), i,
+            alternatives=sum(1 for o in options if o[1] == descend) - 1,
+            subgoal=literal_text(pre) if descend else None,
+            precondition=None if descend else literal_text(pre)))
         self._push(pre, top, events)
         return True
 
     def _push(self, lit: Literal, parent: Frame, events) -> None:
         self.stack.append(Frame(lit, parent.depth + 1))
-        events.append({"kind": "push", "goal": literal_text(lit), "depth": parent.depth + 1})
+        events.append(Push(literal_text(lit), parent.depth + 1))
 
-    def _fail(self, f: Frame, reason: str, pi, bi, events) -> str:
+    def _fail(self, f: Frame, reason: Failure, pi, bi, events) -> Failure | None:
+        """``f`` (the top frame) failed: another binding set or clause if it has one (None),
+        else it is popped and its parent told; the failure of the task's goal is returned."""
         assert self.stack and self.stack[-1] is f
         if f.kind == "concept":
             if f.binding is not None:
                 nxt = self._next_binding(f, pi, bi)
                 if nxt is not None:
-                    self._backtrack(f, nxt, reason, bi, events)
-                    return ""
-            if self._unprotect(f, reason, events) or self._next_clause(f, reason, pi, bi, events):
-                return ""
+                    self._backtrack(f, nxt, reason.text, bi, events)
+                    return None
+            if self._unprotect(f, reason.text, events) or \
+                    self._next_clause(f, reason.text, pi, bi, events):
+                return None
         self.stack.pop()
         text = self.frame_text(f)
         if f.kind != "goals":
             self.memo.add(f.goal)
-        events.append({"kind": "failed", "goal": text, "reason": reason})
+        events.append(Failed(text, reason.text))
         if not self.stack:
-            if self.leaf and self.leaf not in reason:
-                reason = f"{reason} ({self.leaf})"
-            return f"goal {text} failed: {reason}"
+            if self.leaf and self.leaf not in reason.text:
+                reason = reason.within(after=f" ({self.leaf})")
+            return reason.within(before=f"goal {text} failed: ")
         parent = self.stack[-1]
         if parent.kind in ("concept", "goals"):
             parent.failed_sub.add(f.goal)
             if self.variant != "original" and parent.binding is not None:
                 # every subgoal is needed: these bindings cannot succeed; choose others now
-                return self._fail(parent, f"subgoal {literal_text(f.goal)} failed: {reason}",
+                return self._fail(parent, reason.within(f"subgoal {literal_text(f.goal)} failed: "),
                                   pi, bi, events)
         elif parent.kind == "skill":
             parent.kind = "new"  # try another precondition, another skill, or concepts
-        return ""
+        return None

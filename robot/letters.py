@@ -23,6 +23,7 @@ from pathlib import Path
 
 from icarus.agent import Agent, AgentConfig, SolverConfig
 from icarus.blocksworld import KinematicWorld
+from icarus.events import EventKind
 from icarus.geometry import shape
 from icarus.knowledge import load_knowledge, parse_goal
 from icarus.layout import Layout, from_mapping
@@ -169,8 +170,8 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
     for rec in run_episode(agent, env, max_cycles):
         last = rec
         released.update(a.split()[1] for a in rec.actions if a.startswith("(*release"))
-        failed.extend(f"{e['action']} {e['reason']}" for e in rec.events
-                      if e["kind"] == "action-failed")
+        failed.extend(f"{e.action} {e.reason}" for e in rec.events
+                      if e.kind is EventKind.ACTION_FAILED)
     wall = time.perf_counter() - t1
     end = _positions(env)
     binding = binding_from_beliefs(last.beliefs if last else (), concept.head.pred)

@@ -62,10 +62,10 @@ def episode(lay, goal=T_GOAL, variant="extended", grounding="none", seed=0, file
 
 
 def events(recs, kind=None):
-    out = [e for r in recs for e in r.events]
+    out = [e.to_json() for r in recs for e in r.events]  # as recorded
     return [e for e in out if kind is None or e["kind"] == kind]
 
 
 def failed_actions(recs):
-    return [r for r in recs if r.action_status.get("status") == "failed"] + events(
+    return [r for r in recs if r.action_status.status == "failed"] + events(
         recs, "action-failed")

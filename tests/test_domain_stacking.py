@@ -116,7 +116,7 @@ def test_sussman_as_one_concept_goal():
     assert agent.success, agent.failure_reason
     assert world.towers() == [["c", "b", "a"]]
     assert any(e.get("next", "").startswith("the same bindings")
-               for r in recs for e in r.events if e["kind"] == "backtrack")
+               for r in recs for e in r.to_json()["events"] if e["kind"] == "backtrack")
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -128,7 +128,7 @@ def test_negated_goal_clears_a_block(variant):
     assert agent.success, agent.failure_reason
     assert ["a"] in world.towers() and world.moves == 3
     assert agent.goal_status == (("(not (on ?any a))", True),)
-    kinds = [e for r in recs for e in r.events]
+    kinds = [e for r in recs for e in r.to_json()["events"]]
     assert {"kind": "exclude", "goal": "(not (on ?any a))", "by": "(clear a)"} in kinds
     assert any(e["kind"] == "skill-chain" and "subgoal" in e for e in kinds)
     again, w2, _ = run("a c d; b", ["(not (on ?any a))"], variant,

@@ -48,7 +48,7 @@ def test_records_are_deterministic_and_immutable():
     rec = episode(blocks(*T_MINUS_ONE), "(next-on-x-axis b1 b2)")[1][0]
     with pytest.raises(AttributeError):
         rec.moves = 5
-    assert rec.skill_path[0]["skill"] == "(next-on-x-axis b1 b2)"
+    assert rec.skill_path[0].skill == "(next-on-x-axis b1 b2)"
     assert rec.actions == ("(*grasp b1 g-right cube)",)
 
 
@@ -92,7 +92,7 @@ def test_long_actions_span_cycles():
     assert agent.success and agent.moves == 1
     assert len(world.started) == 2 and len(recs) == 7
     assert [bool(r.actions) for r in recs] == [True, False, False, True, False, False, False]
-    assert recs[1].action_status["status"] == "ongoing"
+    assert recs[1].action_status.status == "ongoing"
 
 
 def test_failed_action_is_a_status_not_an_exception():

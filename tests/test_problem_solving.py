@@ -105,7 +105,7 @@ def run(goals, extra="", variant="extended", knowledge=None, locked=(), learned=
 
 
 def kinds(recs, kind):
-    return [e for r in recs for e in r.events if e["kind"] == kind]
+    return [e for r in recs for e in r.to_json()["events"] if e["kind"] == kind]
 
 
 @pytest.mark.parametrize("variant", ["extended", "original"])
