@@ -173,7 +173,7 @@ def _log_cycles(
                     stream.log(path, rr.Transform3D(translation=[b["x"], b["y"], b["z"]]))
             stream.log("panels/goal_stack", rr.TextDocument(_lines(c.get("goal_stack"))))
             stream.log("panels/beliefs", rr.TextDocument(_lines(c.get("beliefs"))))
-            if c.get("events") or c.get("impasse"):
+            if c.get("problem_solving"):  # the record's flag: icarus.record.CycleRecord
                 ps_cycles += 1
             stream.log("metrics/moves", rr.Scalars(float(c.get("moves", 0))))
             stream.log("metrics/cycles", rr.Scalars(float(n + 1)))
