@@ -37,6 +37,9 @@ TYPES = {"layout": str, "solver": str, "goal": str, "sim": str, "seed": int, "su
          "complete": bool, "config": dict, "wall_clock": dict, "failure_reason": str,
          "end": str, "config_hash": str}
 COMPARED = ("moves", "cycles", "success", "complete", "problem_solving_cycles")
+# A cycle record's problem_solving flag is the agent's count from this schema version on
+# (icarus.record.CycleRecord); older recordings' flags mean something else: not counted.
+PROBLEM_SOLVING_SINCE = 4
 
 
 def _obj(x: Any) -> dict:
@@ -143,6 +146,13 @@ def _metadata_contradiction(rec: Any) -> str:
     return ""
 
 
+def _version(rec: Any) -> int:
+    try:
+        return rec.schema_version()
+    except Exception:  # noqa: BLE001 - no (readable) version: the oldest
+        return 0
+
+
 def _cycle_records(rec: Any) -> list[dict]:
     out = []
     for m in rec.topic("/icarus/cycle"):
@@ -179,7 +189,8 @@ def _from_mcap(rec: Any) -> tuple[dict, str]:
                    f"{s.get('variant')}-{grounding}") if s else None,
         "sim": _obj(c.get("sim")).get("kind"), "goal": c.get("goal"), "seed": c.get("seed"),
         "cycles": len(cycles), "moves": _count(last.get("moves")),
-        "problem_solving_cycles": sum(bool(r.get("problem_solving")) for r in cycles),
+        "problem_solving_cycles": sum(bool(r.get("problem_solving")) for r in cycles)
+        if _version(rec) >= PROBLEM_SOLVING_SINCE else None,
         "success": bool(last.get("success")), "sim_time": last.get("sim_time"),
         "failure_reason": last.get("failure_reason"),
     })

@@ -4,7 +4,8 @@ Deterministic by construction: ``log_time`` = ``publish_time`` = simulation time
 payloads with sorted keys, a pinned writer ``library`` string, metadata without wall-clock
 values. The same spec on the same install gives the same bytes.
 
-Channels (``json`` messages with ``jsonschema`` schemas, except the two Foxglove ones):
+Channels (``json`` messages with ``jsonschema`` schemas, except the two Foxglove ones; each
+schema is generated from the record types, :data:`SCHEMAS`, so it says what the payload is):
 
 - ``/icarus/cycle``            the full cycle record (``CycleRecord.to_json()``)
 - ``/icarus/goal_stack``       ``{cycle, goal_stack}``
@@ -29,10 +30,14 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import platform
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import numpy as np
 from mcap.writer import CompressionType, Writer
+
+from icarus.events import AnyEvent
+from icarus.jsonform import fields_of, object_schema, record_schema
+from icarus.record import CycleRecord
 
 from . import foxglove
 from .spec import SCHEMA_VERSION, RunSpec, canonical_json
@@ -62,6 +67,26 @@ ICARUS_CHANNELS = {
 }
 MUJOCO_CHANNELS = {"/mujoco/state": "mujoco.IntegrationState", "/mujoco/ctrl": "mujoco.Controls"}
 FOXGLOVE_CHANNELS = {"/scene": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransforms"}
+_CYCLE = {name: hint for _, name, hint, _ in fields_of(CycleRecord)}
+_MUJOCO_TICK = {"tick": int, "time": float}  # time [s]
+# topic -> the JSON Schema (draft 2020-12) of its messages
+SCHEMAS: dict[str, dict] = {
+    "/icarus/cycle": record_schema(CycleRecord, ICARUS_CHANNELS["/icarus/cycle"]),
+    **{topic: object_schema(ICARUS_CHANNELS[topic], fields) for topic, fields in (
+        ("/icarus/goal_stack", {"cycle": int, "goal_stack": _CYCLE["goal_stack"]}),
+        ("/icarus/beliefs", {"cycle": int, "beliefs": _CYCLE["beliefs"]}),
+        ("/icarus/events", {"cycle": int, "index": int, "event": AnyEvent}),
+        ("/icarus/learned", {"cycle": int, "skills": _CYCLE["learned"]}),
+        ("/icarus/action/start", {"cycle": int, "action": str}),
+        ("/icarus/action/end", {"cycle": int, "action": str | None,
+                                "status": Literal["succeeded", "failed"], "reason": str}),
+    )},
+    "/mujoco/state": object_schema(MUJOCO_CHANNELS["/mujoco/state"],
+                                   {**_MUJOCO_TICK, "state": tuple[float, ...]}),
+    "/mujoco/ctrl": object_schema(MUJOCO_CHANNELS["/mujoco/ctrl"],
+                                  {**_MUJOCO_TICK, "ctrl": tuple[float, ...]}),
+}
+DIALECT = "https://json-schema.org/draft/2020-12/schema"
 # Channels replay compares (everything; ticks only exist for MuJoCo runs).
 DETERMINISTIC_TOPICS = (*ICARUS_CHANNELS, *MUJOCO_CHANNELS, *FOXGLOVE_CHANNELS)
 
@@ -96,8 +121,8 @@ def _floats(values: Any) -> list[float]:
     return np.asarray(values, dtype=np.float64).tolist()
 
 
-def _object_schema(title: str) -> bytes:
-    return dumps({"title": title, "type": "object"})
+def _schema(topic: str) -> bytes:
+    return dumps({"$schema": DIALECT, **SCHEMAS[topic]})
 
 
 class McapRecorder:
@@ -120,10 +145,10 @@ class McapRecorder:
         self._closed = False
         self._write_metadata(spec, layout_blocks)
         for topic, name in ICARUS_CHANNELS.items():
-            self._register(topic, name, _object_schema(name))
+            self._register(topic, name, _schema(topic))
         if mujoco:
             for topic, name in MUJOCO_CHANNELS.items():
-                self._register(topic, name, _object_schema(name))
+                self._register(topic, name, _schema(topic))
         for topic, name in FOXGLOVE_CHANNELS.items():
             self._register(topic, name, foxglove.schema_data(name), foxglove.ENCODING)
         self._flush()

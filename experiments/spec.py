@@ -26,7 +26,10 @@ CONF_DIR = ROOT / "conf"
 # Of run.mcap; bump when channels or payloads change meaning.
 # 2: icarus.config records the effective MujocoConfig (defaults filled in), kinematic sim = kind.
 # 3: /scene and /tf are Protobuf-encoded Foxglove messages (were JSON).
-SCHEMA_VERSION = 3
+# 4: every JSON channel has a real JSON Schema (generated from icarus.record / icarus.events);
+#    /icarus/cycle's problem_solving is the agent's problem-solving cycle (summary.json's
+#    count; was: an impasse or a push, decompose or skill-chain event).
+SCHEMA_VERSION = 4
 
 # Keys that say where a run goes, not what it does: kept out of the hash and the record.
 _PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force")

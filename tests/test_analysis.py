@@ -108,7 +108,7 @@ def test_broken_runs_counted_and_salvaged(sweep, tmp_path, capsys):
     # 3. no summary.json and a truncated MCAP: salvaged from the readable cycles
     (d["partial_L", "optimal"] / "summary.json").unlink()
     mcap = d["partial_L", "optimal"] / "run.mcap"
-    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 2 // 3])
+    mcap.write_bytes(mcap.read_bytes()[: mcap.stat().st_size // 2])  # before icarus.result
     # 4. a sweep job listed but never run
     (root / "jobs.json").write_text(json.dumps(["layout=complete_T,solver=extended"]))
     out = tmp_path / "out"

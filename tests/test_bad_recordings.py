@@ -37,10 +37,11 @@ def _is_prefix(part, full):
 
 
 def test_truncated_keeps_the_cycles_before_the_cut(runs, tmp_path):
-    """Cut at 60 %: the cycles before the cut are read, the cut is located by byte."""
+    """Cut at 45 % (inside the data section): the cycles before the cut are read, the cut is
+    located by byte."""
     full = mcapio.read(runs["zstd"])
     assert not full.truncated and full.last_cycle() == 7
-    cut = _cut(runs["zstd"], tmp_path / "cut.mcap", 0.6)
+    cut = _cut(runs["zstd"], tmp_path / "cut.mcap", 0.45)
     part = mcapio.read(cut)
     assert part.truncated and part.cut_offset == cut.stat().st_size
     n = cut.stat().st_size
@@ -106,7 +107,7 @@ def test_replay_command_line_on_bad_recordings(runs, tmp_path):
     """replay.py (plain, --verify, --cycle) on a cut file, --verify on a corrupted one, and
     on empty / text / random files: exit 1 and one error line naming the file, no
     traceback; the readable part is shown and verified."""
-    cut = _cut(runs["zstd"], tmp_path / "cut.mcap", 0.6)
+    cut = _cut(runs["zstd"], tmp_path / "cut.mcap", 0.45)
     k = mcapio.read(cut).last_cycle()
     corrupt = bytearray(runs["zstd"].read_bytes())
     corrupt[len(corrupt) // 2:len(corrupt) // 2 + 32] = b"\xff" * 32

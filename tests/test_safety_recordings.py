@@ -379,7 +379,7 @@ def test_compare_salvages_a_killed_run_from_its_mcap(runs, tmp_path):
     _edit_summary(d, complete=False, cycles=0, moves=0, success=False,
                   failure_reason="run did not finish (killed, or still running)")
     data = (d / "run.mcap").read_bytes()
-    (d / "run.mcap").write_bytes(data[: len(data) * 3 // 4])
+    (d / "run.mcap").write_bytes(data[: len(data) // 2])  # before icarus.result
     part = mcapio.read(d / "run.mcap")
     cycles = [m.json() for m in part.topic("/icarus/cycle")]
     row = compare.load(tmp_path).set_index("run").loc["killed"]
