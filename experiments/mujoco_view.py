@@ -14,6 +14,9 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from .recorded import recorded_spec
+from .worlds import build_layout, build_world
+
 MESH, BOX = 7, 6  # mjtGeom values
 ROBOT_COLOR = (190, 190, 200)
 
@@ -65,11 +68,8 @@ class RobotPoser:
     @classmethod
     def from_recording(cls, rec: Any) -> RobotPoser | None:
         try:
-            from . import pipeline
-            from .replay_verify import recorded_spec
-
             spec = recorded_spec(rec)
-            world = pipeline.build_world(spec, pipeline.build_layout(spec))
+            world = build_world(spec, build_layout(spec))
         except Exception as exc:  # noqa: BLE001 - the view is optional; say why it is missing
             print(f"rrd: robot not drawn: {exc}")
             return None

@@ -8,20 +8,24 @@ around it). ``execute(spec, out_dir)`` runs from a :class:`RunSpec` alone, which
 from __future__ import annotations
 
 import hashlib
+import signal
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from icarus.agent import Agent, AgentConfig, SolverConfig
 from icarus.errors import IcarusError, LocatedError
 from icarus.events import Fault
-from icarus.layout import Layout, check_goal_blocks, from_mapping
+from icarus.knowledge import load_knowledge, parse_goal
+from icarus.layout import Layout, check_goal_blocks
+from icarus.runner import run_episode
 from icarus.textfile import read_text_file
 
 from . import rundir
-from . import spec as spec_mod
 from .results import (  # noqa: F401 - final_state_hash, write_json re-exported
     McapFile,
     end_fields,
@@ -31,10 +35,16 @@ from .results import (  # noqa: F401 - final_state_hash, write_json re-exported
 )
 from .rundir import LEARNED, MCAP, RRD, SUMMARY, RunIOError, writing
 from .spec import RunSpec, make_spec
-
-
-class RunError(IcarusError):
-    """A run could not be set up (bad layout, knowledge or goal); the message names where."""
+from .worlds import (  # noqa: F401 - re-exported: pipeline.build_world, ...
+    RunError,
+    build_layout,
+    build_plain_world,
+    build_world,
+    check_world_actions,
+    fault_config,
+    layout_source,
+    mujoco_config,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,24 +89,6 @@ def completed_summary(out: Path, config_hash: str) -> dict | None:
 
 
 # -- building the parts ----------------------------------------------------------------------
-def build_layout(spec: RunSpec) -> Layout:
-    data = {k: v for k, v in spec.config["layout"].items() if v is not None}
-    if "blocks" in data:
-        data["blocks"] = [{k: v for k, v in b.items() if v is not None} for b in data["blocks"]]
-    has_blocks, has_gen = bool(data.get("blocks")), bool(data.get("generator"))
-    source = layout_source(spec)
-    if has_blocks == has_gen:
-        raise RunError(f"{source}: give exactly one of 'blocks' or 'generator'")
-    return from_mapping(data, source=source)
-
-
-def layout_source(spec: RunSpec) -> str:
-    """How errors name the layout: its label and, if known, its file."""
-    return f"layout {spec.layout_label!r}" + (
-        f" (file {spec.layout_file})" if spec.layout_file else ""
-    )
-
-
 def layout_blocks(layout: Layout) -> list[dict]:
     return [{"name": b.name, "x": b.x, "y": b.y} for b in layout.blocks]
 
@@ -113,8 +105,6 @@ def _same_text(path: Path, sha256: str) -> bool:
 def load_knowledge_files(spec: RunSpec):
     """Load the spec's knowledge from its recorded paths, or from its recorded texts when a
     file changed or is missing (replay on another checkout)."""
-    from icarus.knowledge import load_knowledge
-
     paths = []
     tmp = None
     for k in spec.knowledge:
@@ -131,9 +121,6 @@ def load_knowledge_files(spec: RunSpec):
 
 
 def build_agent(spec: RunSpec):
-    from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.knowledge import parse_goal
-
     c = spec.config
     if int(c["max_cycles"]) < 1:
         raise RunError(f"max_cycles must be at least 1, got {c['max_cycles']}")
@@ -178,75 +165,7 @@ def check_goal(goal, knowledge, text: str) -> None:
         )
 
 
-def mujoco_config(spec: RunSpec):
-    return spec_mod.mujoco_config(spec.config["sim"])
-
-
-def build_world(spec: RunSpec, layout: Layout):
-    faults = fault_config(spec)
-    names = [b.name for b in layout.blocks]
-    if faults.kind == "push" and faults.block and faults.block not in names:
-        raise RunError(f"faults.block: no block named {faults.block!r} in layout "
-                       f"{spec.layout_label!r}; expected one of {', '.join(names)}")
-    world = build_plain_world(spec, layout)
-    if faults.kind == "none":
-        return world
-    from icarus.faults import FaultyWorld
-
-    return FaultyWorld(world, faults)
-
-
-def fault_config(spec: RunSpec):
-    """The ``faults`` group as an :class:`icarus.faults.FaultConfig` (seed: the run's if unset)."""
-    from icarus.faults import FaultConfig
-
-    f = dict(spec.config.get("faults") or {"kind": "none"})
-    if f.get("seed") is None:
-        f["seed"] = int(spec.config["seed"])
-    if f.get("block"):
-        f["block"] = str(f["block"]).lower()  # block names fold case, as in layouts
-    try:
-        return FaultConfig(**{k: v for k, v in f.items() if v is not None})
-    except (TypeError, ValueError) as exc:
-        raise RunError(f"faults: {exc}") from None
-
-
-def check_world_actions(spec: RunSpec, knowledge) -> None:
-    """Every action the knowledge can issue is one the world registers (before it is built;
-    a world that cannot be imported or an unknown kind is left to build_plain_world)."""
-    from icarus.execute import check_actions
-
-    kind = spec.config["sim"]["kind"]
-    try:
-        if kind == "kinematic":
-            from icarus.blocksworld import KinematicWorld as world
-        elif kind == "mujoco":
-            from robot.world import MujocoWorld as world
-        else:
-            return
-    except ImportError:
-        return
-    check_actions(knowledge, world.action_names(), f"sim={kind}")
-
-
-def build_plain_world(spec: RunSpec, layout: Layout):
-    kind = spec.config["sim"]["kind"]
-    if kind == "kinematic":
-        from icarus.blocksworld import KinematicWorld
-
-        return KinematicWorld(layout)
-    if kind == "mujoco":
-        try:
-            from robot.world import MujocoWorld
-        except ImportError as exc:
-            raise RunError(f"sim=mujoco needs robot.world (not importable: {exc})") from None
-        return MujocoWorld(layout, mujoco_config(spec))
-    raise RunError(f"sim: unknown kind {kind!r}; known: kinematic, mujoco")
-
-
 def episode(agent, world, max_cycles: int) -> Iterator[dict]:
-    from icarus.runner import run_episode
-
     take = getattr(world, "take_new", None)  # icarus.faults.FaultyWorld
     for rec in run_episode(agent, world, max_cycles):
         if take is not None:  # faults injected before this cycle perceived, as events
@@ -308,7 +227,7 @@ def _record(spec: RunSpec, out: Path, layout: Layout, ep: Episode, want_mcap: bo
     error = error or closed or learned  # the first error is the one reported
     t2 = time.perf_counter()
     if error is None and want_rrd:
-        from .rrd import mcap_to_rrd
+        from .rrd import mcap_to_rrd  # deferred: rerun is heavy, only an .rrd needs it
 
         try:
             with writing(out / RRD):
@@ -402,9 +321,6 @@ def _sigterm_as_interrupt() -> Callable[[], None]:
     """While an episode runs, SIGTERM raises :class:`Terminated` so the run is recorded as
     incomplete and run.mcap is closed cleanly. Only when SIGTERM has its default action (a
     launcher such as submitit that installs its own handler keeps it). Returns the undo."""
-    import signal
-    import threading
-
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
     if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .errors import Pos
+from .sexpr import atom_value
 
 Const = str | int | float  # a symbol (a lower-case str, t and nil among them) or a number
 
@@ -68,8 +69,6 @@ class Literal:
         return Literal(self.pred, self.args, False, self.pos)
 
     def __str__(self) -> str:
-        from .unparse import literal_text
-
         return literal_text(self)
 
 
@@ -164,3 +163,33 @@ class Knowledge:
             if any(x.pred == goal.pred and x.arity == goal.arity for x in pool):
                 out.append(s)
         return tuple(out)
+
+
+# -- text in the knowledge syntax (icarus.unparse prints whole knowledge) -------------------
+def term_text(t) -> str:
+    if isinstance(t, Var):
+        return str(t)
+    if t is None:
+        return "nil"
+    if t is True:
+        return "t"
+    if t is False:
+        return "nil"
+    if isinstance(t, float):
+        return repr(t)
+    if isinstance(t, str) and _needs_quote(t):
+        return "'" + t
+    return str(t)
+
+
+def _needs_quote(s: str) -> bool:
+    try:
+        plain = atom_value(s) == s
+    except ValueError:  # reads as a number out of range
+        plain = False
+    return s.startswith("?") or not plain
+
+
+def literal_text(lit: Literal) -> str:
+    inner = "(" + " ".join([lit.pred, *(term_text(a) for a in lit.args)]) + ")"
+    return f"(not {inner})" if lit.negated else inner

@@ -5,32 +5,18 @@ Each skill prints in its own dialect (Stanford or v3.1); ``t`` and ``nil`` are s
 
 from __future__ import annotations
 
-from .sexpr import atom_value
-from .terms import V31, Call, Concept, Expr, Knowledge, Literal, PerceptPattern, Skill, Var
-
-
-def term_text(t) -> str:
-    if isinstance(t, Var):
-        return str(t)
-    if t is None:
-        return "nil"
-    if t is True:
-        return "t"
-    if t is False:
-        return "nil"
-    if isinstance(t, float):
-        return repr(t)
-    if isinstance(t, str) and _needs_quote(t):
-        return "'" + t
-    return str(t)
-
-
-def _needs_quote(s: str) -> bool:
-    try:
-        plain = atom_value(s) == s
-    except ValueError:  # reads as a number out of range
-        plain = False
-    return s.startswith("?") or not plain
+from .terms import (  # noqa: F401 - term_text and literal_text re-exported
+    V31,
+    Call,
+    Concept,
+    Expr,
+    Knowledge,
+    Literal,
+    PerceptPattern,
+    Skill,
+    literal_text,
+    term_text,
+)
 
 
 def expr_text(e: Expr, quote: bool = True) -> str:
@@ -39,11 +25,6 @@ def expr_text(e: Expr, quote: bool = True) -> str:
     if isinstance(e, str) and quote:
         return "'" + e
     return term_text(e)
-
-
-def literal_text(lit: Literal) -> str:
-    inner = "(" + " ".join([lit.pred, *(term_text(a) for a in lit.args)]) + ")"
-    return f"(not {inner})" if lit.negated else inner
 
 
 def percept_text(p: PerceptPattern) -> str:
