@@ -20,7 +20,11 @@ from .spec import RunSpec, canonical_json
 
 
 def final_state_hash(world) -> str:
-    """sha256 of the sorted block positions rounded to 1e-4 m."""
+    """sha256 of the sorted block positions rounded to 1e-4 m; for a world without blocks
+    (another domain's), of its final percepts."""
+    if not hasattr(world, "block_positions"):
+        return hashlib.sha256(canonical_json([p.to_json() for p in world.percepts()])
+                              .encode()).hexdigest()
     pos = world.block_positions()
     rows = [[name, *(f"{round(float(v), 4) + 0.0:.4f}" for v in pos[name])] for name in sorted(pos)]
     return hashlib.sha256(canonical_json(rows).encode()).hexdigest()
@@ -53,17 +57,28 @@ def outcome(spec: RunSpec, agent, world, cycles: int, complete: bool, reason: st
         **end_fields(agent, complete, reason),
         "faults": str((c.get("faults") or {}).get("kind", "none")),
         "faults_injected": list(getattr(world, "injected", ())),
+        # another domain's world reports its outcome (the answer written, where things are)
+        **({"domain": c["domain"]["name"], "world": world_report(world)}
+           if "domain" in c else {}),
     }
 
 
-def end_fields(agent, complete: bool, reason: str | None) -> dict:
-    """``end`` (success | failure | limit) and ``end_cause`` (see icarus.agent.end_of)."""
-    from icarus.agent import end_of
+def world_report(world) -> dict | None:
+    """A domain world's ``report()``, or else its final percepts (JSON-native)."""
+    if world is None:
+        return None
+    if hasattr(world, "report"):
+        return world.report()
+    return {"percepts": [p.to_sexpr() for p in world.percepts()]}
 
-    if not complete or agent is None:
+
+def end_fields(agent, complete: bool, reason: str | None) -> dict:
+    """``end`` (success | failure | limit) and ``end_cause`` (an
+    :class:`icarus.events.EndCause`, set by the agent where the run ended)."""
+    cause = getattr(agent, "end_cause", None)
+    if not complete or cause is None:
         return {"end": "failure", "end_cause": "incomplete"}
-    end, cause = end_of(bool(agent.success), reason or "")
-    return {"end": end, "end_cause": cause}
+    return {"end": cause.end, "end_cause": cause.value}
 
 
 def write_json(path: Path, data: dict) -> None:

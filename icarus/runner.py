@@ -7,9 +7,11 @@ if __name__ == "__main__":  # a library module, not a script
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
 from collections.abc import Iterator
+from dataclasses import replace
 
 from .agent import Agent
 from .env import Environment
+from .events import EndCause
 from .record import CycleRecord
 
 
@@ -22,7 +24,8 @@ def run_episode(agent: Agent, env: Environment, max_cycles: int) -> Iterator[Cyc
             yield rec
             return
         if agent.cycle >= max_cycles:
-            agent._finish(False, f"max_cycles ({max_cycles}) reached before the goal held")
+            agent._finish(False, f"max_cycles ({max_cycles}) reached before the goal held",
+                          EndCause.MAX_CYCLES)
             yield _with_end(rec, agent)
             return
         yield rec
@@ -30,6 +33,4 @@ def run_episode(agent: Agent, env: Environment, max_cycles: int) -> Iterator[Cyc
 
 
 def _with_end(rec: CycleRecord, agent: Agent) -> CycleRecord:
-    from dataclasses import replace
-
     return replace(rec, done=True, success=False, failure_reason=agent.failure_reason)

@@ -197,4 +197,8 @@ def test_wheel_installed_outside_the_checkout(tmp_path):
     knowledge = [str(conf / "knowledge" / f) for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
     r = _run([str(bin_ / "icarus"), "check", *knowledge], work, env)
     assert r.returncode == 0 and r.stdout.count(": ok (") == 3, r.stdout + r.stderr
+    # a domain's knowledge is installed beside its world (package data of domains.*)
+    r = _run([str(bin_ / "icarus-run"), "domain=stacking", f"output_root={tmp_path / 'dom'}"],
+             work, env)
+    assert r.returncode == 0 and len(list((tmp_path / "dom").glob("*/run.mcap"))) == 1, r.stderr
     assert sorted(p.name for p in work.iterdir()) == []
