@@ -19,9 +19,10 @@ import re
 import sys
 from pathlib import Path
 
-from .agent import Agent, AgentConfig, SolverConfig, end_of
+from .agent import Agent, AgentConfig, SolverConfig
 from .env import Environment
 from .errors import IcarusError
+from .events import EndCause, EventKind
 from .execute import check_actions
 from .knowledge import DEFAULT_MAX_BYTES, check_knowledge, load_knowledge, parse_goals
 from .runner import run_episode
@@ -139,8 +140,9 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
             break
         cycles = rec.cycle
         actions += rec.actions
-        succeeded += sum(1 for e in rec.events if e["kind"] == "action-succeeded")
-    end, cause = end_of(bool(agent.success), agent.failure_reason)
+        succeeded += sum(1 for e in rec.events if e.kind is EventKind.ACTION_SUCCEEDED)
+    cause = agent.end_cause or EndCause.MAX_CYCLES  # the runner sets it when cycles run out
+    end, cause = cause.end, cause.value
     summary = {
         "success": bool(agent.success), "end": end, "end_cause": cause,
         "failure_reason": agent.failure_reason, "cycles": cycles,

@@ -205,8 +205,9 @@ def _edge_cases(seeds, letters=("t", "l", "i")):
 
 
 def _refusals(recs):
-    return [r.action_status["reason"] for r in recs if r.action_status.get("status") == "failed"
-            and any(t in r.action_status["reason"] for t in ("off the table", "out of reach"))]
+    status = [r.to_json()["action_status"] for r in recs]
+    return [a["reason"] for a in status if a.get("status") == "failed"
+            and any(t in a["reason"] for t in ("off the table", "out of reach"))]
 
 
 EDGE_SEEDS = [4, 9, 16, 23, 31, 42]  # random 9-block layouts (see the report for the search)

@@ -30,7 +30,7 @@ def run(goal, world=None, learned="", variant="extended", max_cycles=200):
 
 
 def succeeded(recs) -> int:
-    return sum(1 for r in recs for e in r.events if e["kind"] == "action-succeeded")
+    return sum(1 for r in recs for e in r.to_json()["events"] if e["kind"] == "action-succeeded")
 
 
 # -- the world ----------------------------------------------------------------------------
@@ -125,7 +125,7 @@ def test_a_free_variable_goal_needs_the_extended_solver(world, goal, moves):
         assert first.success, first.failure_reason
         loc = parse_goals(goal)[0].args[1]
         assert loc in w.package_at.values() and w.moves == moves == succeeded(recs)
-        assert any(e["kind"] == "bindings" for r in recs for e in r.events)
+        assert any(e["kind"] == "bindings" for r in recs for e in r.to_json()["events"])
         again, w2, _ = run(goal, world, first.learned_skills_text(), variant)
         assert again.success and again.problem_solving_cycles == 0 and w2.moves == moves
     original, w, _ = run(goal, world, variant="original")

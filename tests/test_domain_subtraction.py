@@ -100,7 +100,7 @@ def test_without_the_borrow_skills_problem_solving_borrows_then_learning_suffice
     first, w1, recs = run(top, bottom, [KNOWLEDGE], variant=variant)
     assert first.success, first.failure_reason
     assert w1.answer() == top - bottom, w1.written()
-    events = [e for r in recs for e in r.events]
+    events = [e for r in recs for e in r.to_json()["events"]]
     assert any(e["kind"] == "skill-chain" and e.get("subgoal", "").startswith("(borrowed")
                for e in events)
     assert any(e["kind"] == "decompose" and e["goal"].startswith("(borrowed") for e in events)
@@ -135,7 +135,7 @@ def test_a_literal_with_no_skill_and_no_definition_fails_in_the_search():
     agent, world, recs = _without_decrement()
     assert agent.success is False and world.written() == "__"
     assert {"kind": "failed", "goal": "(decremented c1)", "reason": LEAF} in [
-        e for r in recs for e in r.events]
+        e for r in recs for e in r.to_json()["events"]]
 
 
 @pytest.mark.xfail(strict=True, reason="icarus.solver: the failure reason names the last "

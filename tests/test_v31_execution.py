@@ -104,7 +104,7 @@ def test_subskills_advance_with_a_pointer_and_never_go_back():
     assert agent.success, agent.failure_reason
     assert world.log == ["(*put t1 b)", "(*put t1 c)", "(*put t2 b)"]
     assert agent.problem_solving_cycles == 0
-    assert [p["skill"] for p in recs[1].skill_path] == ["(relay t1 t2)", "(put t1 c)"]
+    assert [p["skill"] for p in recs[1].to_json()["skill_path"]] == ["(relay t1 t2)", "(put t1 c)"]
 
 
 def test_a_call_whose_effects_hold_is_passed_over_and_null_effects_run_once():
@@ -152,7 +152,7 @@ def test_problem_solving_chains_through_v31_effects_and_learns():
     agent, world, recs = run(GRAB, "(at t1 c)", TokenWorld(strict=True))
     assert agent.success, agent.failure_reason
     assert world.log == ["(*grab t1)", "(*put t1 c)"] and agent.problem_solving_cycles > 0
-    chains = [e for r in recs for e in r.events if e["kind"] == "skill-chain"]
+    chains = [e for r in recs for e in r.to_json()["events"] if e["kind"] == "skill-chain"]
     assert chains[0]["skill"] == "(drop ?t ?p)" and chains[0]["precondition"] == "(holding t1)"
     (learned,) = agent.learned_skills
     assert learned.dialect == STANFORD and learned.head.pred == "at"
@@ -174,4 +174,4 @@ def test_create_problems_run_in_order_and_each_goal_is_reported():
     assert world.log == ["(*put t1 b)", "(*put t2 c)", "(*put t1 a)"]
     assert agent.goal_status == (("(at t1 b)", False), ("(at t2 a)", False),
                                  ("(at t2 c)", True), ("(at t1 a)", True))
-    assert [e["index"] for r in recs for e in r.events if e["kind"] == "problem"] == [1, 2]
+    assert [e["index"] for r in recs for e in r.to_json()["events"] if e["kind"] == "problem"] == [1, 2]
