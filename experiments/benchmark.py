@@ -37,12 +37,12 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from domains.blocks.layout import BlockSpec, Layout, from_mapping  # noqa: E402
+from domains.blocks.world import KinematicWorld  # noqa: E402
 from icarus.agent import Agent, AgentConfig, SolverConfig  # noqa: E402
 from icarus.bindings import select_extended  # noqa: E402
-from icarus.blocksworld import KinematicWorld  # noqa: E402
 from icarus.infer import Inference  # noqa: E402
 from icarus.knowledge import load_knowledge, parse_goal  # noqa: E402
-from icarus.layout import BlockSpec, Layout, from_mapping  # noqa: E402
 from icarus.match import PerceptIndex  # noqa: E402
 from icarus.optimal import select_optimal  # noqa: E402
 from icarus.runner import run_episode  # noqa: E402

@@ -107,7 +107,7 @@ def hydra_sweep(jobs: int, log=print) -> dict:
 def crowded(count: int = 100):
     """The paper's partial L at the right and ``count - 4`` blocks on a 6 cm grid at the
     left (1 cm gaps: no relation between them)."""
-    from icarus.layout import from_mapping
+    from domains.blocks.layout import from_mapping
 
     xy = [(0.30, 0.10), (0.35, 0.10), (0.35, 0.05), (0.35, 0.0)]
     grid = [(round(-0.55 + 0.06 * i, 3), round(-0.25 + 0.06 * j, 3))
@@ -121,8 +121,8 @@ def crowded(count: int = 100):
 
 def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     """Inference and a letter-T episode per solver on ``count`` blocks (medians)."""
+    from domains.blocks.world import KinematicWorld
     from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.blocksworld import KinematicWorld
     from icarus.infer import Inference
     from icarus.knowledge import load_knowledge, parse_goal
     from icarus.runner import run_episode

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from domains.blocks.layout import Layout, check_goal_blocks, from_mapping
 from icarus.errors import IcarusError, LocatedError
-from icarus.layout import Layout, check_goal_blocks, from_mapping
 from icarus.textfile import read_text_file
 
 from . import rundir
@@ -190,14 +190,14 @@ def build_world(spec: RunSpec, layout: Layout):
     world = build_plain_world(spec, layout)
     if faults.kind == "none":
         return world
-    from icarus.faults import FaultyWorld
+    from domains.blocks.faults import FaultyWorld
 
     return FaultyWorld(world, faults)
 
 
 def fault_config(spec: RunSpec):
-    """The ``faults`` group as an :class:`icarus.faults.FaultConfig` (seed: the run's if unset)."""
-    from icarus.faults import FaultConfig
+    """The ``faults`` group as an :class:`domains.blocks.faults.FaultConfig` (seed: the run's if unset)."""
+    from domains.blocks.faults import FaultConfig
 
     f = dict(spec.config.get("faults") or {"kind": "none"})
     if f.get("seed") is None:
@@ -218,7 +218,7 @@ def check_world_actions(spec: RunSpec, knowledge) -> None:
     kind = spec.config["sim"]["kind"]
     try:
         if kind == "kinematic":
-            from icarus.blocksworld import KinematicWorld as world
+            from domains.blocks.world import KinematicWorld as world
         elif kind == "mujoco":
             from robot.world import MujocoWorld as world
         else:
@@ -231,7 +231,7 @@ def check_world_actions(spec: RunSpec, knowledge) -> None:
 def build_plain_world(spec: RunSpec, layout: Layout):
     kind = spec.config["sim"]["kind"]
     if kind == "kinematic":
-        from icarus.blocksworld import KinematicWorld
+        from domains.blocks.world import KinematicWorld
 
         return KinematicWorld(layout)
     if kind == "mujoco":
@@ -246,7 +246,7 @@ def build_plain_world(spec: RunSpec, layout: Layout):
 def episode(agent, world, max_cycles: int) -> Iterator[dict]:
     from icarus.runner import run_episode
 
-    take = getattr(world, "take_new", None)  # icarus.faults.FaultyWorld
+    take = getattr(world, "take_new", None)  # domains.blocks.faults.FaultyWorld
     for rec in run_episode(agent, world, max_cycles):
         out = rec.to_json()
         if take is not None:  # faults injected before this cycle perceived, as events

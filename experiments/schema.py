@@ -111,7 +111,7 @@ class FaultKind(enum.Enum):
 
 @dataclass
 class FaultsSchema:
-    """Faults injected during the run (icarus/faults.py:FaultConfig); seed null = the run's."""
+    """Faults injected during the run (domains/blocks/faults.py:FaultConfig); seed null = the run's."""
 
     kind: FaultKind = FaultKind.none
     seed: Optional[int] = None  # noqa: UP045
@@ -243,7 +243,7 @@ RANGES: dict[str, tuple[float | None, float, bool]] = {
     "sim.ik.lm_damping": (0, 1e3, False),
     "sim.ik.damping": (0, 1e3, False),
     "sim.ik.velocity_limit": (0, 100.0, True),  # [rad/s]
-    "faults.move": (None, 10_000, False),  # lower bounds: icarus.faults.FaultConfig
+    "faults.move": (None, 10_000, False),  # lower bounds: domains.blocks.faults.FaultConfig
     "faults.at_cycle": (None, 1_000_000, False),
     "faults.times": (None, 1000, False),
     "faults.offset_min": (None, 1.0, False),

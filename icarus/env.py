@@ -1,7 +1,7 @@
 """The contract between the cognitive core and a world: percepts out, actions in.
 
 The core depends on nothing outside the standard library here. A world (the kinematic
-blocks world in :mod:`icarus.blocksworld`, the MuJoCo humanoid in ``robot/``) implements
+blocks world in :mod:`domains.blocks.world`, the MuJoCo humanoid in ``robot/``) implements
 :class:`Environment`; test fakes need no inheritance.
 
 Percept vocabulary shared by every world (units: metres):

@@ -42,10 +42,6 @@ class EvalError(IcarusError):
     """A test or action argument could not be evaluated (bad operand types)."""
 
 
-class LayoutError(IcarusError):
-    """A layout is invalid: names the block and what is wrong."""
-
-
 class ActionError(IcarusError):
     """An action name no world knows; lists the registered ones."""
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .layout import Reach, Table, off_table, out_of_reach
+from domains.blocks.layout import Reach, Table, off_table, out_of_reach
+
 from .match import PerceptIndex
 from .terms import Concept, Var
 
@@ -89,7 +90,7 @@ class Scene:
 
     def inside(self, x: float, y: float) -> bool:
         """A block can be put down at (x, y): on the table, in reach, as both worlds'
-        put-downs decide (icarus.layout.off_table, out_of_reach)."""
+        put-downs decide (domains.blocks.layout.off_table, out_of_reach)."""
         if self.table is not None and off_table(self.table, self.w, x, y):
             return False
         return self.reach is None or not out_of_reach(self.reach, x, y)

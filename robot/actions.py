@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from domains.blocks.layout import REST_SLACK, TABLE_SLACK, Layout, off_table, out_of_reach
 from icarus.env import Status, Value
 from icarus.errors import ActionError
-from icarus.layout import REST_SLACK, TABLE_SLACK, Layout, off_table, out_of_reach
 
 from .control import Robot
 from .primitives import (
@@ -116,7 +116,7 @@ def _number(v: Value) -> float | None:
 
 
 def _reachable(layout: Layout, x: float, y: float, slack: float = TABLE_SLACK) -> str:
-    """Why a block centre at (x, y) is not in reach on the table (icarus.layout), or ''."""
+    """Why a block centre at (x, y) is not in reach on the table (domains.blocks.layout), or ''."""
     why = out_of_reach(layout.reach, x, y, slack) or off_table(
         layout.table, layout.block_width, x, y, slack)
     return f"({x:.3f}, {y:.3f}) is {why}" if why else ""

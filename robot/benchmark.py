@@ -21,8 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from domains.blocks.layout import Layout, from_mapping
 from icarus.env import Action, ActionStatus, Status
-from icarus.layout import Layout, from_mapping
 
 from .world import MujocoConfig, MujocoWorld
 

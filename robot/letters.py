@@ -21,11 +21,11 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from domains.blocks.layout import Layout, from_mapping
+from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
-from icarus.blocksworld import KinematicWorld
 from icarus.geometry import shape
 from icarus.knowledge import load_knowledge, parse_goal
-from icarus.layout import Layout, from_mapping
 from icarus.runner import run_episode
 from icarus.terms import Concept, Knowledge
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from icarus.layout import Layout
+from domains.blocks.layout import Layout
 
 from .assets import ACTIVE_JOINTS, BASE_JOINTS, GRIPPER_JOINT, talos_urdf
 from .joints import GRASP_FRAME, grasp_site_placement, pin_model

@@ -18,9 +18,9 @@ import mujoco
 import numpy as np
 from pink.exceptions import PinkError
 
+from domains.blocks.layout import Layout
 from icarus.env import Action, ActionStatus, Percept, Status
 from icarus.errors import IcarusError
-from icarus.layout import Layout
 
 from . import actions
 from .control import Robot
@@ -211,7 +211,7 @@ class MujocoWorld:
         self.robot.sync_commands()
 
     def displace_block(self, name: str, x: float, y: float) -> None:
-        """Move block ``name`` to (x, y) at its height, at rest (a push; icarus.faults)."""
+        """Move block ``name`` to (x, y) at its height, at rest (a push; domains.blocks.faults)."""
         j = self.model.joint(f"{name}_joint")
         a, d = int(j.qposadr[0]), int(j.dofadr[0])
         self.data.qpos[a : a + 2] = (x, y)
@@ -219,7 +219,7 @@ class MujocoWorld:
         mujoco.mj_forward(self.model, self.data)
 
     def drop_held(self, x: float | None = None, y: float | None = None) -> None:
-        """Switch the grasp weld off: the held block falls where it is (a slip; icarus.faults;
+        """Switch the grasp weld off: the held block falls where it is (a slip; domains.blocks.faults;
         ``x``, ``y`` are ignored, physics decides where it lands, so None is returned)."""
         self.robot.weld(None)
         mujoco.mj_forward(self.model, self.data)

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import yaml
 
+from domains.blocks.layout import from_mapping
+from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
-from icarus.blocksworld import KinematicWorld
 from icarus.knowledge import load_knowledge, parse_goal
-from icarus.layout import from_mapping
 from icarus.runner import run_episode
 
 ROOT = Path(__file__).resolve().parents[1]

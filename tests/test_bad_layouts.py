@@ -8,9 +8,8 @@ import os
 
 import pytest
 
-from icarus.errors import LayoutError
+from domains.blocks.layout import LayoutError, Table, check_goal_blocks, from_mapping, random_layout
 from icarus.knowledge import parse_goal
-from icarus.layout import Table, check_goal_blocks, from_mapping, random_layout
 from tests.core_helpers import LETTERS, ROOT, T_GOAL, blocks, knowledge, letter_goal
 from tests.exp_helpers import compose_cfg, run_clis
 

@@ -7,11 +7,11 @@ import random
 
 import pytest
 
+from domains.blocks.layout import BlockSpec, Layout
+from domains.blocks.world import KinematicWorld
 from icarus.bindings import select_extended, subgoals_of
-from icarus.blocksworld import KinematicWorld
 from icarus.execute import holds
 from icarus.infer import Inference
-from icarus.layout import BlockSpec, Layout
 from icarus.match import PerceptIndex, substitute
 from icarus.solver import _free_order
 from tests.core_helpers import knowledge

@@ -2,8 +2,8 @@
 
 import pytest
 
+from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig
-from icarus.blocksworld import KinematicWorld
 from icarus.env import ActionStatus, Status
 from icarus.errors import ActionError
 from icarus.knowledge import parse_goal

@@ -1,4 +1,4 @@
-"""Faults injected during a run (icarus/faults.py) and how every run ends (issue 7).
+"""Faults injected during a run (domains/blocks/faults.py) and how every run ends (issue 7).
 
 Kinematic runs unless marked: a pushed block is repaired, a slipped grasp is retried, noisy
 perception still builds the letter, unreachable blocks and spots are avoided, and each end
@@ -14,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
+from domains.blocks.faults import FaultConfig, FaultyWorld
+from domains.blocks.layout import from_mapping
+from domains.blocks.world import KinematicWorld
 from experiments import mcapio
 from experiments.faults_table import UNREACHABLE_BLOCK, UNREACHABLE_SPOT, layout_overrides, run_one
-from icarus.blocksworld import KinematicWorld
-from icarus.faults import FaultConfig, FaultyWorld
-from icarus.layout import from_mapping
 from tests.exp_helpers import run_cli
 
 SMALL_REACH = "<small reach>"
@@ -276,9 +276,9 @@ def test_mujoco_noise_1mm_completes_in_three_moves(tmp_path):
 
 # -- faults on other layouts and letters --------------------------------------------------
 def _letter_run(letter, seed, fault: FaultConfig, variant):
+    from domains.blocks.layout import from_mapping
     from icarus.agent import Agent, AgentConfig, SolverConfig
     from icarus.knowledge import parse_goal
-    from icarus.layout import from_mapping
     from icarus.runner import run_episode
     from tests.core_helpers import LETTERS, knowledge, letter_goal
 

@@ -2,8 +2,7 @@
 
 import pytest
 
-from icarus.errors import LayoutError
-from icarus.layout import Table, from_mapping, random_layout, scattered
+from domains.blocks.layout import LayoutError, Table, from_mapping, random_layout, scattered
 
 
 @pytest.mark.parametrize("blocks,needle", [

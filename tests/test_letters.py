@@ -22,7 +22,7 @@ def final_checks(agent, recs, world, letter):
 
 
 def predicted(lay, letter) -> int:
-    from icarus.blocksworld import KinematicWorld
+    from domains.blocks.world import KinematicWorld
     from icarus.match import PerceptIndex
     from icarus.optimal import placements
 

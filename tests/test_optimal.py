@@ -67,7 +67,7 @@ def small_layouts():
 @pytest.mark.parametrize("lay", small_layouts(), ids=lambda lay: lay.name)
 def test_optimal_matches_brute_force(lay):
     """The best placement's move count equals brute force; the episode makes that many."""
-    from icarus.blocksworld import KinematicWorld
+    from domains.blocks.world import KinematicWorld
 
     pi = PerceptIndex(KinematicWorld(lay).percepts())
     for pred in ("letter-i",):

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = """
 import hashlib
 from icarus.env import Action
-from icarus.layout import BlockSpec, Layout
+from domains.blocks.layout import BlockSpec, Layout
 from robot.benchmark import run_action
 from robot.world import MujocoWorld
 
@@ -43,7 +43,7 @@ def test_two_processes_give_identical_states():
 
 def test_restore_state_round_trip():
     """restore_state(state) puts the integration state back exactly."""
-    from icarus.layout import BlockSpec, Layout
+    from domains.blocks.layout import BlockSpec, Layout
     from robot.world import MujocoWorld
 
     world = MujocoWorld(Layout("rs", (BlockSpec("b1", 0.0, 0.0),)))

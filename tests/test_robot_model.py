@@ -7,9 +7,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from domains.blocks.layout import BlockSpec, Layout
 from icarus.env import Action, Status
 from icarus.errors import ActionError
-from icarus.layout import BlockSpec, Layout
 from robot import actions
 from robot.assets import ACTIVE_JOINTS, share_dir
 from robot.joints import GRASP_FRAME, JointMap, pin_model, wxyz_to_xyzw, xyzw_to_wxyz

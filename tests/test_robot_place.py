@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from domains.blocks.layout import BlockSpec, Layout
 from icarus.env import Action, Status
-from icarus.layout import BlockSpec, Layout
 from robot.benchmark import run_action
 from robot.primitives import MoveHand, point
 from robot.world import MujocoWorld

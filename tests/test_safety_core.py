@@ -8,8 +8,8 @@ from contextlib import contextmanager
 
 import pytest
 
+from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig
-from icarus.blocksworld import KinematicWorld
 from icarus.budget import DEFAULT_BUDGET, Budget, InferenceBudgetError
 from icarus.env import Percept
 from icarus.errors import KnowledgeError
@@ -172,7 +172,7 @@ def test_unknown_action_refused_before_the_world_is_built(tmp_path, monkeypatch)
 def _edge_points():
     """Block centres around the +x edge, the (+x, +y) and (-x, -y) corners: offsets [m] from
     the table top inset by half a block, inside, on and beyond both slacks."""
-    from icarus.layout import REST_SLACK, TABLE_SLACK
+    from domains.blocks.layout import REST_SLACK, TABLE_SLACK
 
     ds = [-0.001, 0.0, TABLE_SLACK / 2, TABLE_SLACK, TABLE_SLACK + 1e-4,
           TABLE_SLACK + REST_SLACK / 2, TABLE_SLACK + REST_SLACK, TABLE_SLACK + REST_SLACK + 1e-4]
@@ -184,8 +184,8 @@ def _edge_points():
 
 def _kin_try(x, y):
     """(grasp at (x, y) ok, put-down at (x, y) ok) in the kinematic world."""
+    from domains.blocks.layout import BlockSpec, Layout
     from icarus.env import Action
-    from icarus.layout import BlockSpec, Layout
 
     world = KinematicWorld(Layout("edge", (BlockSpec("b1", 0.0, 0.0),)))
     world.displace_block("b1", x, y)
@@ -201,9 +201,8 @@ def test_validator_put_down_solver_and_grasp_agree_kinematic():
     """Kinematic world: what the validator accepts, the solver's placement test accepts and
     the put-down accepts are the same points; each can be grasped, and so can a block that
     came to rest up to REST_SLACK beyond; the agent's tolerance does not widen the solver's."""
-    from icarus.errors import LayoutError
+    from domains.blocks.layout import REST_SLACK, TABLE_SLACK, BlockSpec, Layout, LayoutError, validate
     from icarus.geometry import Scene
-    from icarus.layout import REST_SLACK, TABLE_SLACK, BlockSpec, Layout, validate
 
     pi = PerceptIndex(KinematicWorld(Layout("e", (BlockSpec("b1", 0.0, 0.0),))).percepts())
     for x, y in _edge_points():
@@ -229,8 +228,8 @@ def test_mujoco_checks_agree_and_edge_blocks_are_grasped():
     physically, a corner block is grasped, put down at the far corner 5 mm past the inset
     edge (which the validator accepts) and grasped again."""
     mj = pytest.importorskip("robot.world")
+    from domains.blocks.layout import BlockSpec, Layout
     from icarus.env import Action, Status
-    from icarus.layout import BlockSpec, Layout
     from robot import actions
 
     world = mj.MujocoWorld(Layout("edge", (BlockSpec("b1", -0.575, 0.275),
@@ -270,8 +269,8 @@ def test_unstable_mujoco_is_an_error_and_writes_no_log(tmp_path, monkeypatch, ti
     failure), whether MuJoCo warns (QACC) or a block silently falls through the table while
     settling; and no MUJOCO_LOG.TXT in the working directory."""
     mj = pytest.importorskip("robot.world")
+    from domains.blocks.layout import BlockSpec, Layout
     from icarus.env import Action
-    from icarus.layout import BlockSpec, Layout
 
     monkeypatch.chdir(tmp_path)
     lay = Layout("one", (BlockSpec("b1", 0.0, 0.0),))

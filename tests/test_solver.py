@@ -158,8 +158,8 @@ def test_skill_chaining_learns_recursive_skill_and_rerun_needs_no_solving(tmp_pa
 
 def test_depth_limit_ends_run_with_reason():
     """A depth limit too small for the problem: the run ends with the reason, no loop."""
+    from domains.blocks.world import KinematicWorld
     from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.blocksworld import KinematicWorld
     from icarus.knowledge import parse_goal
     from icarus.runner import run_episode
     from tests.core_helpers import knowledge
@@ -219,8 +219,8 @@ def test_unknown_variant_is_an_error_listing_variants():
 
 def test_backtracks_to_another_binding_set_when_a_subgoal_fails():
     """If the world refuses the first placement, the solver backtracks and still succeeds."""
+    from domains.blocks.world import KinematicWorld
     from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.blocksworld import KinematicWorld
     from icarus.knowledge import parse_goal
     from icarus.runner import run_episode
     from tests.core_helpers import knowledge

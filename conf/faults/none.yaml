@@ -1,2 +1,2 @@
-# No fault injected (the default). Other choices: push, slip, noise (icarus/faults.py).
+# No fault injected (the default). Other choices: push, slip, noise (domains/blocks/faults.py).
 kind: none

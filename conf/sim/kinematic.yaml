@@ -1,2 +1,2 @@
-# Instant, exact moves (icarus.blocksworld.KinematicWorld): tests and fast sweeps.
+# Instant, exact moves (domains.blocks.world.KinematicWorld): tests and fast sweeps.
 kind: kinematic

@@ -11,7 +11,12 @@ import random
 import re
 from dataclasses import dataclass, field
 
-from .errors import LayoutError
+from icarus.errors import IcarusError
+from icarus.terms import Var
+
+
+class LayoutError(IcarusError):
+    """A layout is invalid: names the block and what is wrong."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,8 +133,6 @@ def check_goal_blocks(layout: Layout, goal, concepts, source: str = "layout",
     percept). A goal argument is a block where the clause binds its head variable by a
     ``(block ?v ...)`` percept; of several clauses (a disjunction) the one needing fewest
     blocks counts."""
-    from .terms import Var
-
     shown = goal_text or f"({goal.pred} ...)"
     names = {b.name for b in layout.blocks}
     need = None

@@ -3,7 +3,7 @@
 Implements :class:`icarus.env.Environment` with the percept vocabulary of the MuJoCo
 world (see :mod:`icarus.env`). ``*grasp`` lifts a block off the table into the gripper;
 ``*release`` puts the held block down with its centre at (x, y) on the table top. A put-down
-off the table, out of reach (as :func:`icarus.layout.off_table` and ``out_of_reach`` define
+off the table, out of reach (as :func:`domains.blocks.layout.off_table` and ``out_of_reach`` define
 them), or onto another block fails with a reason.
 """
 
@@ -12,8 +12,9 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from .env import Action, ActionStatus, Percept, Status
-from .errors import ActionError
+from icarus.env import Action, ActionStatus, Percept, Status
+from icarus.errors import ActionError
+
 from .layout import REST_SLACK, TABLE_SLACK, Layout, off_table, out_of_reach, validate
 
 CARRY_HEIGHT = 0.20  # [m] above the table top, where a held block is
@@ -92,7 +93,7 @@ class KinematicWorld:
     def block_positions(self) -> dict[str, tuple[float, float, float]]:
         return dict(sorted(self.blocks.items()))
 
-    # -- faults (icarus.faults) -----------------------------------------------------------
+    # -- faults (domains.blocks.faults) ------------------------------------------------
 
     def displace_block(self, name: str, x: float, y: float) -> None:
         """Put block ``name`` (on the table, not held) down at (x, y): a push."""
@@ -168,7 +169,7 @@ class KinematicWorld:
         return ""
 
     def _unplaceable(self, x: float, y: float, slack: float = TABLE_SLACK) -> str:
-        """Why a block centre at (x, y) is not on the table in reach (icarus.layout), or ''."""
+        """Why a block centre at (x, y) is not on the table in reach (domains.blocks.layout), or ''."""
         why = off_table(self.layout.table, self.w, x, y, slack) or out_of_reach(
             self.layout.reach, x, y, slack)
         return f"({x:.3f}, {y:.3f}) is {why}" if why else ""

@@ -26,7 +26,7 @@ import math
 import random
 from dataclasses import dataclass
 
-from .env import Action, ActionStatus, Percept, Status
+from icarus.env import Action, ActionStatus, Percept, Status
 
 KINDS = ("none", "push", "slip", "noise")
 SLIP_SPREAD = 0.02  # [m] a slipped block lands within this of where it was picked up
