@@ -37,16 +37,17 @@ ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from domains.blocks import DOMAIN as BLOCKS  # noqa: E402
+from domains.blocks import free_order as _free_order  # noqa: E402
+from domains.blocks import select_extended  # noqa: E402
 from domains.blocks.layout import BlockSpec, Layout, from_mapping  # noqa: E402
 from domains.blocks.world import KinematicWorld  # noqa: E402
 from icarus.agent import Agent, AgentConfig, SolverConfig  # noqa: E402
-from icarus.bindings import select_extended  # noqa: E402
 from icarus.infer import Inference  # noqa: E402
 from icarus.knowledge import load_knowledge, parse_goal  # noqa: E402
 from icarus.match import PerceptIndex  # noqa: E402
 from icarus.optimal import select_optimal  # noqa: E402
 from icarus.runner import run_episode  # noqa: E402
-from icarus.solver import _free_order  # noqa: E402
 
 K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
 DEFAULT_OUT = ROOT / "recordings" / "benchmark"
@@ -238,7 +239,7 @@ def episode(quick: bool, repeats: int) -> dict:
         out = {}
 
         def run(v=variant, g=grounding, out=out):
-            a = Agent(k, goal, AgentConfig(SolverConfig(v, g)))
+            a = Agent(k, goal, AgentConfig(SolverConfig(v, g)), BLOCKS)
             for _ in run_episode(a, KinematicWorld(lay), 400):
                 pass
             out["a"] = a
@@ -299,7 +300,7 @@ def moves(quick: bool, repeats: int) -> dict:
     goal_t = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
 
     def count(lay, goal, variant, grounding="none", seed=0):
-        a = Agent(k, parse_goal(goal), AgentConfig(SolverConfig(variant, grounding, seed)))
+        a = Agent(k, parse_goal(goal), AgentConfig(SolverConfig(variant, grounding, seed)), BLOCKS)
         for _ in run_episode(a, KinematicWorld(lay), 800):
             pass
         return a.moves if a.success else "fail"

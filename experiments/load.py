@@ -121,6 +121,7 @@ def crowded(count: int = 100):
 
 def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     """Inference and a letter-T episode per solver on ``count`` blocks (medians)."""
+    from domains.blocks import DOMAIN as BLOCKS
     from domains.blocks.world import KinematicWorld
     from icarus.agent import Agent, AgentConfig, SolverConfig
     from icarus.infer import Inference
@@ -143,7 +144,8 @@ def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     for variant, grounding in SOLVERS:
         walls, agent, recs = [], None, []
         for _ in range(repeats):
-            agent = Agent(k, parse_goal(T_GOAL), AgentConfig(SolverConfig(variant, grounding, 0)))
+            agent = Agent(k, parse_goal(T_GOAL), AgentConfig(SolverConfig(variant, grounding, 0)),
+                          BLOCKS)
             t = time.perf_counter()
             recs = list(run_episode(agent, KinematicWorld(lay), 400))
             walls.append(time.perf_counter() - t)

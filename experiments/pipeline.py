@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks.layout import Layout, check_goal_blocks, from_mapping
 from icarus.errors import IcarusError, LocatedError
 from icarus.textfile import read_text_file
@@ -157,7 +158,7 @@ def build_agent(spec: RunSpec):
     config = AgentConfig(
         solver=solver, tolerance=float(c["tolerance"]), learning=bool(c["learning"])
     )
-    return Agent(knowledge, goal, config)
+    return Agent(knowledge, goal, config, BLOCKS)
 
 
 def check_goal(goal, knowledge, text: str) -> None:

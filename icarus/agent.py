@@ -13,17 +13,17 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass, field
 
-from . import learning
+from . import learning, strategies
 from .bindings import clause_objects
 from .budget import DEFAULT_BUDGET, Budget
+from .domain import NEUTRAL, Domain
 from .env import Action, Environment, Status
 from .execute import Executor, Path, holds
 from .goals import as_goals
 from .infer import Inference
-from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, substitute
 from .record import CycleRecord
-from .solver import VARIANTS, Frame, ProblemSolver
+from .solver import Frame, ProblemSolver
 from .terms import Knowledge, Literal, Skill, Var
 from .unparse import literal_text, skill_text, term_text
 
@@ -62,14 +62,13 @@ def end_of(success: bool, reason: str) -> tuple[str, str]:
 
 @dataclass(frozen=True)
 class SolverConfig:
-    variant: str = "extended"  # original | extended | optimal
+    variant: str = "extended"  # a registered strategy (icarus.strategies): original | extended | ...
     grounding: str = "none"  # none | name | random: bind goal variables up front
     seed: int = 0  # for grounding=random
     depth_limit: int = 12
 
     def __post_init__(self):
-        if self.variant not in VARIANTS:
-            raise ValueError(f"unknown solver variant {self.variant!r}; known: {', '.join(VARIANTS)}")
+        strategies.get(self.variant)  # a registered strategy, or ValueError listing them
         if self.grounding not in GROUNDINGS:
             raise ValueError(f"unknown grounding {self.grounding!r}; known: {', '.join(GROUNDINGS)}")
         if self.depth_limit < 1:
@@ -79,7 +78,7 @@ class SolverConfig:
 @dataclass(frozen=True)
 class AgentConfig:
     solver: SolverConfig = field(default_factory=SolverConfig)
-    tolerance: float = DEFAULT_TOLERANCE  # [m] numeric comparisons in :tests
+    tolerance: float | None = None  # numeric comparisons in :tests; None: the domain's
     learning: bool = True
     # join rows one cycle's matching (inference and skill matching) may explore; more is an
     # icarus.budget.InferenceBudgetError naming the concept (see icarus.budget)
@@ -91,20 +90,22 @@ class AgentConfig:
 
 class Agent:
     def __init__(self, knowledge: Knowledge, goal: Literal | tuple[Literal, ...] | None = None,
-                 config: AgentConfig = AgentConfig()):
+                 config: AgentConfig = AgentConfig(), domain: Domain = NEUTRAL):
         """``goal``: one literal, a sequence of literals (a conjunction), or None for the
-        knowledge's ``create-goals``."""
+        knowledge's ``create-goals``. ``domain``: what the solver may ask of the domain."""
         self.knowledge = knowledge
         self.config = config
+        self.domain = domain
+        tol = self.tolerance = domain.tolerance if config.tolerance is None else config.tolerance
         self.goals: tuple[Literal, ...] = as_goals(goal, knowledge.goals)
         self.goal = self.goals[0]  # the first goal (the only one, as most runs have)
         # (goal text, holds) per goal, in the last cycle's state
         self.goal_status: tuple[tuple[str, bool], ...] = ()
-        self.inference = Inference(knowledge.concepts, config.tolerance, config.inference_budget)
-        self.executor = Executor(knowledge, config.tolerance)
+        self.inference = Inference(knowledge.concepts, tol, config.inference_budget)
+        self.executor = Executor(knowledge, tol)
         self.solver = ProblemSolver(
             self.executor, knowledge.concepts, config.solver.variant,
-            config.solver.depth_limit, config.tolerance, self._learn,
+            config.solver.depth_limit, tol, self._learn, domain,
         )
         self.cycle = 0
         self.moves = 0
@@ -143,7 +144,7 @@ class Agent:
         if not self._handled and status.action == self._last_action:
             if status.status is Status.SUCCEEDED:
                 self._handled = True
-                if self._last_action and self._last_action.name == "*release":
+                if self._last_action and self.domain.is_move(self._last_action.name):
                     self.moves += 1
                 events.append({"kind": "action-succeeded", "action": self._last_action.to_sexpr()})
             elif status.status is Status.FAILED:
@@ -242,7 +243,7 @@ class Agent:
         if not self._failed_in:
             return
         now = _attrs(percepts)
-        tol = self.config.tolerance
+        tol = self.tolerance
         for ban, state in list(self._failed_in.items()):
             if _changed(state, now, tol):
                 del self._failed_in[ban]
@@ -271,7 +272,7 @@ class Agent:
         for goal in self.goals:
             if goal.vars() and not goal.negated and sc.grounding != "none":
                 goal = self._ground(goal, pi, bi, sc, events)
-            elif goal.vars() and not goal.negated and sc.variant == "original":
+            elif goal.vars() and not goal.negated and self.solver.strategy.constants:
                 consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
                 self._constants += tuple(str(v) for v in dict.fromkeys(goal.vars()))
                 events.append({
@@ -287,7 +288,8 @@ class Agent:
     def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
                 events) -> Literal:
         """Bind the goal's variables up front: objects of each type in name order (or a seeded
-        shuffle), those out of the robot's reach (no ``in-reach`` belief) last."""
+        shuffle), those without the domain's ``preferred`` belief last; a variable of no
+        percept type gets an object of the domain's first interchangeable type."""
         types = {}  # goal variable -> percept type, from the goal concept's first clause
         c = next((c for c in self.knowledge.concepts if c.head.pred == goal.pred), None)
         if c is not None:
@@ -296,7 +298,8 @@ class Agent:
                 if isinstance(g, Var) and h in objects:
                     types[g] = objects[h]
         used = {a for a in goal.args if not isinstance(a, Var)}
-        reach = {a[0] for a in bi.facts.get("in-reach", ())}
+        reach = {a[0] for a in bi.facts.get(self.domain.preferred, ())}
+        default = self.domain.objects[0] if self.domain.objects else ""
         pool: dict[str, list[str]] = {}
         for p in pi.percepts:
             if p.name not in used:
@@ -308,7 +311,7 @@ class Agent:
             names.sort(key=lambda n: n not in reach)  # stable: keeps the order otherwise
         b: dict[Var, object] = {}
         for v in dict.fromkeys(goal.vars()):
-            names = pool.get(types.get(v, "block"), [])
+            names = pool.get(types.get(v, default), [])
             if names:
                 b[v] = names.pop(0)
         grounded = substitute(goal, b)

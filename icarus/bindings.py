@@ -2,8 +2,8 @@
 
 ``extended``: the binding sets that satisfy the most subgoals at once, consistent with the
 goal (distinct objects, constants kept) and with the state (the satisfied subgoals form one
-connected part of the goal; when the goal has a spatial shape, the placement they imply
-fits on the table, within reach, on cells no other block covers). This is the paper's
+connected part of the goal; when the domain gives the goal a spatial shape, the
+placement they imply is one the world allows: :class:`icarus.domain.Placer`). This is the paper's
 "leave out 0, 1, 2, ... subgoals until a binding set exists": the connected sets of subgoals
 that hold under one binding are grown outward through shared variables (each look-up after
 the first constrained by a bound object), then tried largest first, so neither the n!/(n-k)!
@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from .geometry import Placement, Scene, shape
+from .domain import Placement, Placements
 from .match import BeliefIndex, PerceptIndex
 from .terms import Concept, Literal, Var
 
@@ -68,20 +68,22 @@ def select_extended(
     free_order: Sequence[str],
     tol: float,
     exclude: frozenset = frozenset(),
+    placements: Placements | None = None,
 ) -> Selection:
     """``exclude``: binding tuples already tried (backtracking); the search then finds the
-    best of the rest, leaving out more subgoals if it must."""
+    best of the rest, leaving out more subgoals if it must. ``placements``: the domain's
+    oracle (:attr:`icarus.domain.Domain.placements`), None for no spatial shapes."""
     subgoals = subgoals_of(concept)
     types = clause_objects(concept)
-    cells = shape(concept)
-    scene = Scene(pi, tol) if cells is not None else None
+    placer = placements(concept, pi, tol) if placements is not None else None
+    cells = placer.variables if placer is not None else None
     n = len(subgoals)
     found: list[BindingSet] = []
 
     def accept(b: dict, sat: tuple[int, ...]) -> list[BindingSet]:
         if not _connected(subgoals, sat):
             return []
-        if cells is None:
+        if placer is None:
             full = _fill(concept, b, types, pi, free_order)
             if full is None:
                 return []
@@ -91,20 +93,17 @@ def select_extended(
         anchored = {v: fixed[v] for i in sat for v in subgoals[i].vars()}
         if anchored:
             v0 = min(anchored, key=lambda v: v.name)
-            x, y = scene.pos[anchored[v0]]
-            origins = [(v0, anchored[v0], x - cells[v0][0] * scene.w, y - cells[v0][1] * scene.w)]
+            origins = [(v0, anchored[v0])]
         else:  # nothing holds yet: anchor the shape on one free object that stays
             origins = [
-                (v, o, scene.pos[o][0] - cells[v][0] * scene.w,
-                 scene.pos[o][1] - cells[v][1] * scene.w)
-                for v in _var_order(concept) if v in cells and v not in fixed
-                for o in free_order if o in scene.pos and o not in fixed.values()
+                (v, o) for v in _var_order(concept) if v in cells and v not in fixed
+                for o in free_order if placer.locates(o) and o not in fixed.values()
             ]
         out = []
-        for v0, o0, ox, oy in origins:
+        for v0, o0 in origins:
             fx = dict(fixed)
             fx[v0] = o0
-            p = scene.evaluate(cells, ox, oy, fx)
+            p = placer.anchored(v0, o0, fx)
             if p is None:
                 continue
             bs = bind_placement(concept, fx, p, free_order, sat, pi)
@@ -222,7 +221,7 @@ def bind_placement(
     concept: Concept, fixed: dict, p: Placement, free_order: Sequence[str],
     sat: tuple[int, ...] | None = None, pi: PerceptIndex | None = None,
 ) -> BindingSet | None:
-    """Bindings for a placement: blocks in place keep their cells, the rest are free."""
+    """Bindings for a placement: objects in place keep their cells, the rest are free."""
     b: dict[Var, object] = dict(fixed)
     b.update(dict(p.in_place))
     anchors = sorted(o for _, o in p.in_place)
@@ -245,23 +244,32 @@ def _binding_set(concept, full, sat, n, anchors) -> BindingSet:
 
 
 def _fill(concept, b: dict, types, pi: PerceptIndex | None, free_order: Sequence[str]) -> dict | None:
-    """Bind the remaining object variables to free objects of their type: blocks in
-    ``free_order``, other objects by name."""
+    """Bind the remaining object variables to free objects of their type: the domain's
+    interchangeable objects in ``free_order``, objects of other types by name."""
     full = dict(b)
     used = set(full.values())
-    pools: dict[str, list[str]] = {"block": [o for o in free_order if o not in used]}
+    pools: dict[str, list[str]] = {}
     for v in _var_order(concept):
         if v in full or v not in types:
             continue
         t = types[v]
         if t not in pools:
-            names = sorted({p.name for p in pi.percepts if p.type == t}) if pi else []
-            pools[t] = [o for o in names if o not in used]
+            pools[t] = _pool(t, pi, free_order, used)
         if not pools[t]:
             return None
         full[v] = pools[t].pop(0)
         used.add(full[v])
     return full
+
+
+def _pool(t: str, pi: PerceptIndex | None, free_order: Sequence[str], used: set) -> list[str]:
+    """Unused objects of type ``t``: those in ``free_order`` in its order, else by name."""
+    if pi is None:
+        return [o for o in free_order if o not in used]
+    ranked = [o for o in free_order if o not in used and (t, o) in pi.by_name]
+    if ranked:
+        return ranked
+    return [o for o in sorted({p.name for p in pi.percepts if p.type == t}) if o not in used]
 
 
 def _connected(subgoals: Sequence[Literal], sat: tuple[int, ...]) -> bool:

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .bindings import BindingSet, Selection, select_extended
+from .bindings import BindingSet, Selection
 from .execute import holds, unify_head
-from .geometry import shape
 from .goals import universal_vars
-from .match import BeliefIndex, PerceptIndex, substitute
-from .optimal import select_optimal
+from .match import BeliefIndex, substitute
+from .strategies import Request
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
@@ -55,7 +54,7 @@ class Frame:
 
 class ConceptChaining:
     """The concept-chaining half of :class:`icarus.solver.ProblemSolver` (a mixin: it uses
-    the solver's stack, executor, concepts, variant, memo and failure handling)."""
+    the solver's stack, executor, concepts, strategy, domain, memo and failure handling)."""
 
     def _unmet_parts(self, lit: Literal, bi) -> int:
         """How far an unmet literal is from holding: the fewest unmet relations of a clause
@@ -111,16 +110,15 @@ class ConceptChaining:
     def _select(self, c: Concept, initial, goal: Literal, pi, bi,
                 exclude: frozenset = frozenset()) -> Selection:
         ground = not any(isinstance(a, Var) for a in goal.args)
-        free = _free_order(pi, bi)
+        free = self.domain.instantiation_order(pi, bi)
         if ground and all(v in initial for r in c.relations for v in r.vars()):
             b = _sorted_items(initial)
             rels = [r for r in c.relations if not r.negated]
             sat = tuple(i for i, r in enumerate(rels) if holds(substitute(r, initial), bi))
             left = tuple(i for i in range(len(rels)) if i not in sat)
             return Selection(BindingSet(b, sat, left), ())
-        if self.variant == "optimal" and shape(c) is not None:  # else: no placement to count
-            return select_optimal(c, initial, pi, self.tol, free, exclude)
-        return select_extended(c, initial, pi, bi, free, self.tol, exclude)
+        return self.strategy.select(Request(c, initial, pi, bi, free, self.tol, self.domain,
+                                            exclude))
 
     def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
         b = chosen.as_dict()
@@ -178,7 +176,7 @@ class ConceptChaining:
             if any(not holds(sg, bi) for sg in top.subgoals):
                 return self._fail(top, "every remaining subgoal failed", pi, bi, events)
             return self._fail(top, "all subgoals hold but the goal does not", pi, bi, events)
-        if self.variant != "original":
+        if self.strategy.anchored:
             # work outward from what stays in place: a subgoal joining an anchored object
             # to a free one first; one with no anchored object only when none is left
             # (a relation that holds outside the chosen consistent part is in the wrong
@@ -244,15 +242,6 @@ def _pred_counts(lits) -> dict[str, int]:
     for r in lits:
         out[r.pred] = out.get(r.pred, 0) + 1
     return out
-
-
-def _free_order(pi: PerceptIndex, bi: BeliefIndex) -> list[str]:
-    """Objects for instantiation: free ones (in no relation) first, then by name; blocks
-    out of the robot's reach (no ``in-reach`` belief) after all the others."""
-    names = sorted({p.name for p in pi.percepts if p.type == "block"})
-    free = {a[0] for a in bi.facts.get("free", ())}
-    reach = {a[0] for a in bi.facts.get("in-reach", ())}
-    return sorted(names, key=lambda n: (n not in reach, n not in free))
 
 
 def _sorted_items(b: dict) -> tuple:

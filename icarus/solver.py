@@ -8,13 +8,10 @@ clause that fails gives way to the concept's next clause). A negated goal is cha
 skills that delete it or onto a concept whose definition excludes it. Several top-level
 goals form a root frame: a goal with an executable path is executed as it is; when none
 has one, one of them is pushed (the Sussman anomaly is solved by working again on a goal
-that a later one undid). The variants differ only in how a decomposed goal's variables get
-their bindings:
-
-- ``original``: goal variables are constants (the published solver), so an
-  underspecified goal is unsatisfiable; ``grounding`` binds them up front instead.
-- ``extended``: the paper's Section III-B (:func:`icarus.bindings.select_extended`).
-- ``optimal``: fewest moves over placements of the letter (:mod:`icarus.optimal`).
+that a later one undid). The variants are binding strategies registered by name
+(:mod:`icarus.strategies`): how a decomposed goal's variables get their bindings, and
+whether the paper's extension keeps objects in place. What the solver needs of the domain
+comes through :class:`icarus.domain.Domain`.
 
 Every decision is an event (a plain dict with ``kind``); the solver never does I/O.
 """
@@ -24,16 +21,17 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .concept_chaining import ConceptChaining, Frame, _free_order, _has_vars
+from . import strategies
+from .concept_chaining import ConceptChaining, Frame, _has_vars
+from .domain import NEUTRAL, Domain
 from .execute import Executor, Path, holds
 from .goals import excluders, goals_text
 from .match import BeliefIndex, PerceptIndex, substitute
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
-__all__ = ["VARIANTS", "Frame", "Outcome", "ProblemSolver", "_free_order"]
+__all__ = ["Frame", "Outcome", "ProblemSolver"]
 
-VARIANTS = ("original", "extended", "optimal")
 MAX_DECISIONS = 200  # per cycle, before the solver yields
 
 
@@ -55,12 +53,15 @@ class ProblemSolver(ConceptChaining):
         depth_limit: int,
         tol: float,
         learn: Callable[[Frame, PerceptIndex, BeliefIndex, list], None],
+        domain: Domain = NEUTRAL,
     ):
         self.ex = executor
         self.concepts: dict[str, list[Concept]] = {}
         for c in concepts:
             self.concepts.setdefault(c.head.pred, []).append(c)
         self.variant = variant
+        self.strategy = strategies.get(variant)
+        self.domain = domain
         self.depth_limit = depth_limit
         self.tol = tol
         self.learn = learn
@@ -186,7 +187,7 @@ class ProblemSolver(ConceptChaining):
             parent = self.stack[-1]
             if parent.kind in ("concept", "goals"):
                 parent.achieved.append((f.goal, tuple(f.pre)))
-                if parent.binding is not None and self.variant != "original" \
+                if parent.binding is not None and self.strategy.anchored \
                         and not parent.unprotected:
                     parent.protected = parent.protected | {
                         a for a in f.goal.args if isinstance(a, str)}
@@ -206,7 +207,7 @@ class ProblemSolver(ConceptChaining):
             if self._skill_chain(top, pi, bi, events) or self._exclude_chain(top, events):
                 return ""
             return self._fail(top, self._no_way(top, "excludes"), pi, bi, events)
-        if self.variant != "original" and not top.concept_tried and _has_vars(top.goal):
+        if self.strategy.anchored and not top.concept_tried and _has_vars(top.goal):
             # An underspecified goal: skill chaining would bind its variables by percept
             # order (a learned letter skill's start conditions on b1, b2, ...), which is the
             # grounding the extension replaces; decompose with chosen bindings first.
@@ -349,7 +350,7 @@ class ProblemSolver(ConceptChaining):
         parent = self.stack[-1]
         if parent.kind in ("concept", "goals"):
             parent.failed_sub.add(f.goal)
-            if self.variant != "original" and parent.binding is not None:
+            if self.strategy.anchored and parent.binding is not None:
                 # every subgoal is needed: these bindings cannot succeed; choose others now
                 return self._fail(parent, f"subgoal {literal_text(f.goal)} failed: {reason}",
                                   pi, bi, events)

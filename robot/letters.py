@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks.layout import Layout, from_mapping
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
@@ -135,7 +136,7 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
     k = k or knowledge()
     concept = letter_concept(k, letter)
     agent = Agent(k, parse_goal(goal_text(concept)),
-                  AgentConfig(solver or SolverConfig("extended")))
+                  AgentConfig(solver or SolverConfig("extended")), BLOCKS)
     t0 = time.perf_counter()
     if world == "mujoco":
         from .world import MujocoConfig, MujocoWorld

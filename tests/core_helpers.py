@@ -6,9 +6,11 @@ from pathlib import Path
 
 import yaml
 
+from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks.layout import from_mapping
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
+from icarus.env import ActionStatus, Status
 from icarus.knowledge import load_knowledge, parse_goal
 from icarus.runner import run_episode
 
@@ -55,7 +57,7 @@ def episode(lay, goal=T_GOAL, variant="extended", grounding="none", seed=0, file
     """Run a kinematic episode; returns (agent, records, world)."""
     k = knowledge(files, extra)
     agent = Agent(k, parse_goal(goal), AgentConfig(SolverConfig(variant, grounding, seed),
-                                                   learning=learning))
+                                                   learning=learning), BLOCKS)
     world = KinematicWorld(lay)
     recs = list(run_episode(agent, world, max_cycles))
     return agent, recs, world
@@ -69,3 +71,21 @@ def events(recs, kind=None):
 def failed_actions(recs):
     return [r for r in recs if r.action_status.get("status") == "failed"] + events(
         recs, "action-failed")
+
+
+class StepWorld:
+    """The bookkeeping of a small test world: the last action's status, one time step per
+    :meth:`advance`. Subclasses set ``self._status`` in ``start``."""
+
+    _status = ActionStatus(None, Status.IDLE)
+    _t = 0
+
+    def status(self):
+        return self._status
+
+    def advance(self):
+        self._t += 1
+
+    @property
+    def sim_time(self):
+        return float(self._t)

@@ -7,13 +7,14 @@ import random
 
 import pytest
 
+from domains.blocks import free_order as _free_order
+from domains.blocks import select_extended
 from domains.blocks.layout import BlockSpec, Layout
 from domains.blocks.world import KinematicWorld
-from icarus.bindings import select_extended, subgoals_of
+from icarus.bindings import subgoals_of
 from icarus.execute import holds
 from icarus.infer import Inference
 from icarus.match import PerceptIndex, substitute
-from icarus.solver import _free_order
 from tests.core_helpers import knowledge
 
 TOL = 0.005

@@ -2,6 +2,7 @@
 
 import pytest
 
+from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig
 from icarus.env import ActionStatus, Status
@@ -87,7 +88,7 @@ class SlowWorld(KinematicWorld):
 def test_long_actions_span_cycles():
     """While an action is ongoing the agent issues nothing new; it then carries on."""
     world = SlowWorld(blocks(*T_MINUS_ONE))
-    agent = Agent(knowledge(), parse_goal("(next-on-x-axis b1 b2)"), AgentConfig())
+    agent = Agent(knowledge(), parse_goal("(next-on-x-axis b1 b2)"), AgentConfig(), BLOCKS)
     recs = list(run_episode(agent, world, 50))
     assert agent.success and agent.moves == 1
     assert len(world.started) == 2 and len(recs) == 7
@@ -103,7 +104,7 @@ def test_failed_action_is_a_status_not_an_exception():
             return "gripper jammed"
 
     world = Blocked(blocks(*T_MINUS_ONE))
-    agent = Agent(knowledge(), parse_goal("(next-on-x-axis b1 b2)"), AgentConfig())
+    agent = Agent(knowledge(), parse_goal("(next-on-x-axis b1 b2)"), AgentConfig(), BLOCKS)
     recs = list(run_episode(agent, world, 40))
     assert [e["reason"] for e in events(recs, "action-failed")][:1] == ["gripper jammed"]
     assert recs[-1].done
@@ -141,7 +142,7 @@ def test_requires_hold_throughout_start_only_at_selection():
                 self.blocks[held] = (x, y, self.z0)
 
     world = Drops(blocks(*T_MINUS_ONE))
-    agent = Agent(knowledge(), parse_goal("(next-on-x-axis b1 b2)"), AgentConfig())
+    agent = Agent(knowledge(), parse_goal("(next-on-x-axis b1 b2)"), AgentConfig(), BLOCKS)
     recs = list(run_episode(agent, world, 40))
     grasps = [a for r in recs for a in r.actions if a.startswith("(*grasp")]
     assert agent.success and agent.moves == 1 and len(grasps) == 2

@@ -276,6 +276,7 @@ def test_mujoco_noise_1mm_completes_in_three_moves(tmp_path):
 
 # -- faults on other layouts and letters --------------------------------------------------
 def _letter_run(letter, seed, fault: FaultConfig, variant):
+    from domains.blocks import DOMAIN as BLOCKS
     from domains.blocks.layout import from_mapping
     from icarus.agent import Agent, AgentConfig, SolverConfig
     from icarus.knowledge import parse_goal
@@ -285,7 +286,7 @@ def _letter_run(letter, seed, fault: FaultConfig, variant):
     lay = from_mapping({"name": "r", "generator": {
         "kind": "random", "count": LETTERS[letter] + seed % 4, "seed": seed}}, "r")
     agent = Agent(knowledge(), parse_goal(letter_goal(letter)),
-                  AgentConfig(SolverConfig(variant, "none", seed)))
+                  AgentConfig(SolverConfig(variant, "none", seed)), BLOCKS)
     list(run_episode(agent, FaultyWorld(KinematicWorld(lay), fault), 600))
     return agent
 

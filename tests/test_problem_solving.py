@@ -13,6 +13,7 @@ from icarus.errors import ActionError
 from icarus.parser import parse_knowledge
 from icarus.runner import run_episode
 from icarus.terms import Knowledge, Literal, Skill
+from tests.core_helpers import StepWorld
 from tests.test_domain_stacking import goal
 
 KNOWLEDGE = """
@@ -40,7 +41,7 @@ UNLOCK = """
 """
 
 
-class Switches:
+class Switches(StepWorld):
     """Switches (off, some locked), one key to take, a panel that shows ``done`` when
     every switch is on. ``*flip S K`` needs the key held and S unlocked."""
 
@@ -79,16 +80,6 @@ class Switches:
         self.moves += not reason
         self._status = ActionStatus(action, Status.FAILED if reason else Status.SUCCEEDED,
                                     reason)
-
-    def status(self):
-        return self._status
-
-    def advance(self):
-        self._t += 1
-
-    @property
-    def sim_time(self):
-        return float(self._t)
 
 
 def run(goals, extra="", variant="extended", knowledge=None, locked=(), learned=""):

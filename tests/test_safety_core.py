@@ -8,6 +8,7 @@ from contextlib import contextmanager
 
 import pytest
 
+from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig
 from icarus.budget import DEFAULT_BUDGET, Budget, InferenceBudgetError
@@ -87,7 +88,7 @@ def test_agent_run_ends_with_the_budget_error():
     k = knowledge().merge(load_text(SIX, "six.lisp"))
     world = KinematicWorld(blocks(*[(-0.5 + 0.1 * (i % 10), -0.2 + 0.1 * (i // 10))
                                     for i in range(30)]))
-    agent = Agent(k, parse_goal(T_GOAL), AgentConfig(inference_budget=100_000))
+    agent = Agent(k, parse_goal(T_GOAL), AgentConfig(inference_budget=100_000), BLOCKS)
     with pytest.raises(InferenceBudgetError, match=r"concept \(six .*more than 100000"):
         agent.step(world)
     with pytest.raises(ValueError, match="inference_budget must be a positive whole number"):
@@ -103,7 +104,7 @@ def test_skill_matching_shares_the_budget():
        :actions ((*grasp ?a ?g cube))))""", "skill.lisp"))
     world = KinematicWorld(blocks(*[(-0.5 + 0.1 * (i % 10), -0.2 + 0.1 * (i // 10))
                                     for i in range(30)]))
-    agent = Agent(k, parse_goal("(done g-right)"), AgentConfig(inference_budget=200_000))
+    agent = Agent(k, parse_goal("(done g-right)"), AgentConfig(inference_budget=200_000), BLOCKS)
     with pytest.raises(InferenceBudgetError, match=r"skill.lisp:4:7: .*skill \(done \?g\)"):
         agent.step(world)
 

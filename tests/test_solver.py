@@ -2,6 +2,7 @@
 
 import pytest
 
+from domains.blocks import DOMAIN as BLOCKS
 from icarus.errors import IcarusError
 from icarus.knowledge import load_text
 from icarus.learning import canonical
@@ -165,7 +166,7 @@ def test_depth_limit_ends_run_with_reason():
     from tests.core_helpers import knowledge
 
     agent = Agent(knowledge(PRIMITIVE), parse_goal(T_GOAL),
-                  AgentConfig(SolverConfig("extended", depth_limit=1)))
+                  AgentConfig(SolverConfig("extended", depth_limit=1)), BLOCKS)
     recs = list(run_episode(agent, KinematicWorld(layout("partial_L")), 100))
     assert agent.success is False and recs[-1].done
     assert "depth limit 1" in agent.failure_reason or "failed" in agent.failure_reason
@@ -237,7 +238,7 @@ def test_backtracks_to_another_binding_set_when_a_subgoal_fails():
             return super()._release(args)
 
     lay = layout({"name": "scattered", "generator": {"kind": "scattered", "count": 7}})
-    agent = Agent(knowledge(), parse_goal(T_GOAL), AgentConfig(SolverConfig("extended")))
+    agent = Agent(knowledge(), parse_goal(T_GOAL), AgentConfig(SolverConfig("extended")), BLOCKS)
     recs = list(run_episode(agent, Refuses(lay), 300))
     assert events(recs, "action-failed")
     assert events(recs, "backtrack")

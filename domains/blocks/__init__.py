@@ -1,5 +1,53 @@
 """The blocks world of the paper: letters built from blocks on a table, by a humanoid.
 
 Layouts (:mod:`.layout`), the kinematic world (:mod:`.world`; the MuJoCo world is in
-``robot/``), faults injected into either (:mod:`.faults`). Knowledge: ``conf/knowledge/``.
+``robot/``), faults injected into either (:mod:`.faults`), the letters' shapes and where the
+world allows them (:mod:`.placement`). Knowledge: ``conf/knowledge/``. :data:`DOMAIN` is
+what the solver may ask of it (:class:`icarus.domain.Domain`); importing this package
+registers its ``optimal`` solver variant (:class:`Optimal`).
 """
+
+from __future__ import annotations
+
+from icarus import bindings, strategies
+from icarus.domain import Domain
+from icarus.geometry import shape
+from icarus.optimal import select_optimal
+
+from .placement import placements
+
+TOLERANCE = 0.005  # [m] numbers within this are equal (physics never repeats a coordinate)
+
+DOMAIN = Domain(
+    name="blocks",
+    objects=("block",),  # interchangeable: any block may fill a letter's cell
+    free="free",  # a block in no relation
+    preferred="in-reach",  # blocks the robot cannot reach go last
+    placements=placements,
+    moves=frozenset({"*release"}),  # a move ends when a block is put down
+    tolerance=TOLERANCE,
+)
+
+free_order = DOMAIN.instantiation_order
+
+
+def select_extended(concept, initial, pi, bi, free, tol, exclude=frozenset()):
+    """:func:`icarus.bindings.select_extended` with the blocks world's placements."""
+    return bindings.select_extended(concept, initial, pi, bi, free, tol, exclude, placements)
+
+
+class Optimal(strategies.Strategy):
+    """``optimal`` (beyond the paper): the fewest moves over the placements of a letter
+    (:func:`icarus.optimal.select_optimal`); a goal with no shape as ``extended``."""
+
+    name = "optimal"
+
+    def select(self, req: strategies.Request) -> bindings.Selection:
+        if shape(req.concept) is None:  # no placement to count
+            return super().select(req)
+        return select_optimal(req.concept, req.initial, req.pi, req.tol, req.free, req.exclude)
+
+
+strategies.register(Optimal())
+
+__all__ = ["DOMAIN", "TOLERANCE", "Optimal", "free_order", "select_extended"]
