@@ -35,6 +35,14 @@ class OverBudget(IcarusError):
     """A match ran out of its cycle's :class:`Budget`; callers say what was being matched."""
 
 
+def charge(budget: Budget, rows: int = 1) -> None:
+    """Spend ``rows`` of ``budget`` (a binding search's work, :mod:`icarus.bindings`):
+    :class:`OverBudget` once it is exceeded."""
+    budget.spent += rows
+    if budget.spent > budget.limit:
+        raise OverBudget(f"join budget of {budget.limit} rows per cycle exhausted")
+
+
 class InferenceBudgetError(IcarusError):
     """One cycle's matching explored more join rows than its budget allows."""
 

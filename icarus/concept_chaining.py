@@ -118,7 +118,7 @@ class ConceptChaining:
             left = tuple(i for i in range(len(rels)) if i not in sat)
             return Selection(BindingSet(b, sat, left), ())
         return self.strategy.select(Request(c, initial, pi, bi, free, self.tol, self.domain,
-                                            exclude))
+                                            exclude, self.ex.budget))
 
     def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
         b = chosen.as_dict()

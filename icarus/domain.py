@@ -31,9 +31,11 @@ from .terms import Concept, Var
 
 class Placement(Protocol):
     """A feasible placement of a goal's shape: the variables whose cells an object already
-    fills (those objects stay where they are)."""
+    fills (those objects stay where they are), and those whose cells an object is moved into
+    (one in the way, which must move anyway)."""
 
     in_place: tuple[tuple[Var, str], ...]
+    movers: tuple[tuple[Var, str], ...]
 
 
 class Placer(Protocol):

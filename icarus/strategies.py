@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from .bindings import Selection, select_extended
+from .budget import Budget
 from .domain import Domain
 from .match import BeliefIndex, PerceptIndex
 from .terms import Concept, Var
@@ -35,6 +36,7 @@ class Request:
     tol: float
     domain: Domain
     exclude: frozenset = frozenset()  # binding tuples already tried
+    budget: Budget | None = None  # the cycle's work budget (icarus.budget)
 
 
 class Strategy:
@@ -50,7 +52,7 @@ class Strategy:
 
     def select(self, req: Request) -> Selection:
         return select_extended(req.concept, req.initial, req.pi, req.bi, req.free, req.tol,
-                               req.exclude, req.domain.placements)
+                               req.exclude, req.budget, req.domain.placements)
 
 
 class Original(Strategy):

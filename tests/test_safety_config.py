@@ -16,7 +16,7 @@ import pytest
 
 from experiments import cliguard, schemacheck, userfiles
 from tests.core_helpers import ROOT
-from tests.exp_helpers import compose_cfg, run_clis
+from tests.exp_helpers import compose_cfg, run_cli, run_clis
 
 OPEN_W = "{_target_: builtins.open, file: VICTIM, mode: w}"
 
@@ -129,6 +129,9 @@ def test_no_route_runs_code(tmp_path):
     ("solver@hydra.callbacks=extended", "'@package' is not allowed"),
     ("+layout=partial_L", "select a layout option with layout=OPTION"),
     ("~solver", "no +, ++, ~ or @package"),
+    ("~goal", "deleting a setting is not supported"),
+    ("~sim.timestep", "deleting a setting is not supported"),
+    ("~run_id", "deleting a setting is not supported"),
     ("+layout._target_=os.system", "key '_target_' is not allowed"),
     ("+sim.scene._args_=[1]", "key '_args_' is not allowed"),
     ("+layout.generator.x={a:{_target_:os.system}}", "layout.generator.x.a._target_"),
@@ -161,7 +164,7 @@ def test_argv_whitelist_allows(tmp_path):
             "goal='(letter-l ?a b1)'", "layout=scattered", "layout.generator.count=11",
             "sim.timestep=0.001,0.002", "sim.settle_time=0", "++tolerance=0.004",
             "+layout.table={xmin:-0.5}", "solver=optimal,extended",
-            f"hydra.searchpath=[file://{tmp_path}]", "~run_id"]
+            f"hydra.searchpath=[file://{tmp_path}]"]
     out = cliguard.check_argv(args)
     assert out == [a for a in args if not a.startswith("hydra.searchpath")]
     assert userfiles.search_dirs() == (str(tmp_path.resolve()),)
@@ -374,3 +377,17 @@ def test_refusals_are_one_line_and_nothing_is_written(tmp_path):
     assert not rec.exists()
     assert (sorted(stage.iterdir()) if stage.is_dir() else []) == staged
     assert math.isfinite(userfiles.MAX_BYTES)
+
+
+@pytest.mark.parametrize("arg,needle", [
+    ("solver=nonexistent", "Could not find 'solver/nonexistent' (available: extended, "),
+    ("layout=nope", "Could not find 'layout/nope' (available: complete_T, partial_L"),
+])
+def test_hydra_composition_errors_are_one_line(arg, needle, tmp_path):
+    """An option Hydra cannot find: one error line listing the options, not Hydra's
+    multi-line report; nothing written."""
+    r = run_cli("experiments/run.py", "sim=kinematic", f"output_root={tmp_path / 'o'}", arg)
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    assert r.returncode == 1 and len(lines) == 1, r.stderr
+    assert lines[0].startswith("error: ") and needle in lines[0], lines[0]
+    assert not (tmp_path / "o").exists()

@@ -31,9 +31,10 @@ DOMAIN = Domain(
 free_order = DOMAIN.instantiation_order
 
 
-def select_extended(concept, initial, pi, bi, free, tol, exclude=frozenset()):
+def select_extended(concept, initial, pi, bi, free, tol, exclude=frozenset(), budget=None):
     """:func:`icarus.bindings.select_extended` with the blocks world's placements."""
-    return bindings.select_extended(concept, initial, pi, bi, free, tol, exclude, placements)
+    return bindings.select_extended(concept, initial, pi, bi, free, tol, exclude, budget,
+                                    placements)
 
 
 class Optimal(strategies.Strategy):
@@ -45,7 +46,8 @@ class Optimal(strategies.Strategy):
     def select(self, req: strategies.Request) -> bindings.Selection:
         if shape(req.concept) is None:  # no placement to count
             return super().select(req)
-        return select_optimal(req.concept, req.initial, req.pi, req.tol, req.free, req.exclude)
+        return select_optimal(req.concept, req.initial, req.pi, req.tol, req.free, req.exclude,
+                              req.budget)
 
 
 strategies.register(Optimal())
