@@ -41,12 +41,12 @@ from domains.blocks import DOMAIN as BLOCKS  # noqa: E402
 from domains.blocks import free_order as _free_order  # noqa: E402
 from domains.blocks import select_extended  # noqa: E402
 from domains.blocks.layout import BlockSpec, Layout, from_mapping  # noqa: E402
+from domains.blocks.optimal import select_optimal  # noqa: E402
 from domains.blocks.world import KinematicWorld  # noqa: E402
 from icarus.agent import Agent, AgentConfig, SolverConfig  # noqa: E402
 from icarus.infer import Inference  # noqa: E402
 from icarus.knowledge import load_knowledge, parse_goal  # noqa: E402
 from icarus.match import PerceptIndex  # noqa: E402
-from icarus.optimal import select_optimal  # noqa: E402
 from icarus.runner import run_episode  # noqa: E402
 
 K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]

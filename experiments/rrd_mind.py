@@ -25,7 +25,7 @@ from typing import Any
 import pyarrow as pa
 import rerun as rr
 
-from icarus.geometry import OFFSETS
+from domains.blocks.geometry import OFFSETS
 
 ROLE_COLORS = {
     "anchored": (60, 110, 220),  # stays where it is (bound by a satisfied subgoal)

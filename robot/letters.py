@@ -22,10 +22,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks.geometry import shape
 from domains.blocks.layout import Layout, from_mapping
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
-from icarus.geometry import shape
 from icarus.knowledge import load_knowledge, parse_goal
 from icarus.runner import run_episode
 from icarus.terms import Concept, Knowledge
@@ -97,7 +97,7 @@ def goal_text(concept: Concept) -> str:
 
 def ideal_offsets(concept: Concept, width: float) -> tuple[tuple[float, float], ...]:
     """Ideal (x, y) [m] of each head argument relative to the first, from the relations
-    (the letter's shape, as the optimal solver sees it: :func:`icarus.geometry.shape`)."""
+    (the letter's shape, as the optimal solver sees it: :func:`domains.blocks.geometry.shape`)."""
     cells = shape(concept)
     if cells is None:
         raise ValueError(f"{concept.head.pred}: its relations are not one rigid shape")

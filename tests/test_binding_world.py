@@ -18,15 +18,15 @@ import pytest
 
 from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks import select_extended
+from domains.blocks.geometry import links, shape, stray_order
 from domains.blocks.layout import Layout, Table, off_table, out_of_reach, random_layout
+from domains.blocks.optimal import placements, select_optimal
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
 from icarus.budget import Budget, InferenceBudgetError
-from icarus.geometry import links, shape, stray_order
 from icarus.infer import Inference
 from icarus.knowledge import parse_goal
 from icarus.match import PerceptIndex
-from icarus.optimal import placements, select_optimal
 from icarus.terms import Var
 from tests.core_helpers import ROOT, blocks, episode, knowledge, letter_goal
 from tests.test_safety_core import deadline

@@ -4,7 +4,7 @@ import itertools
 
 import pytest
 
-from icarus.geometry import shape
+from domains.blocks.geometry import shape
 from tests.core_helpers import LETTERS, episode, failed_actions, knowledge, layout, letter_goal
 
 W = 0.05
@@ -22,9 +22,9 @@ def final_checks(agent, recs, world, letter):
 
 
 def predicted(lay, letter) -> int:
+    from domains.blocks.optimal import placements
     from domains.blocks.world import KinematicWorld
     from icarus.match import PerceptIndex
-    from icarus.optimal import placements
 
     c = next(c for c in knowledge().concepts if c.head.pred == f"letter-{letter}")
     return placements(c, {}, PerceptIndex(KinematicWorld(lay).percepts()), 0.005)[0].moves

@@ -5,9 +5,9 @@ import random
 
 import pytest
 
-from icarus.geometry import shape
+from domains.blocks.geometry import shape
+from domains.blocks.optimal import placements
 from icarus.match import PerceptIndex
-from icarus.optimal import placements
 from tests.core_helpers import blocks, episode, failed_actions, knowledge, layout, letter_goal
 
 TOL = 0.005

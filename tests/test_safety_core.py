@@ -202,8 +202,8 @@ def test_validator_put_down_solver_and_grasp_agree_kinematic():
     """Kinematic world: what the validator accepts, the solver's placement test accepts and
     the put-down accepts are the same points; each can be grasped, and so can a block that
     came to rest up to REST_SLACK beyond; the agent's tolerance does not widen the solver's."""
+    from domains.blocks.geometry import Scene
     from domains.blocks.layout import REST_SLACK, TABLE_SLACK, BlockSpec, Layout, LayoutError, validate
-    from icarus.geometry import Scene
 
     pi = PerceptIndex(KinematicWorld(Layout("e", (BlockSpec("b1", 0.0, 0.0),))).percepts())
     for x, y in _edge_points():

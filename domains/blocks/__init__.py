@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from icarus import bindings, strategies
 from icarus.domain import Domain
-from icarus.geometry import shape
-from icarus.optimal import select_optimal
 
+from .geometry import shape
+from .optimal import select_optimal
 from .placement import placements
 
 TOLERANCE = 0.005  # [m] numbers within this are equal (physics never repeats a coordinate)
@@ -39,7 +39,7 @@ def select_extended(concept, initial, pi, bi, free, tol, exclude=frozenset(), bu
 
 class Optimal(strategies.Strategy):
     """``optimal`` (beyond the paper): the fewest moves over the placements of a letter
-    (:func:`icarus.optimal.select_optimal`); a goal with no shape as ``extended``."""
+    (:func:`domains.blocks.optimal.select_optimal`); a goal with no shape as ``extended``."""
 
     name = "optimal"
 

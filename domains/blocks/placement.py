@@ -1,13 +1,14 @@
 """The blocks domain's placement oracle (:class:`icarus.domain.Placer`): a letter's cells
-on the table, feasible as both worlds' put-downs decide (:mod:`icarus.geometry`)."""
+on the table, feasible as both worlds' put-downs decide (:mod:`domains.blocks.geometry`)."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-from icarus.geometry import Placement, Scene, shape
 from icarus.match import PerceptIndex
 from icarus.terms import Concept, Var
+
+from .geometry import Placement, Scene, shape
 
 
 class ScenePlacer:

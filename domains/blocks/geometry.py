@@ -14,11 +14,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from domains.blocks.layout import Reach, Table, off_table, out_of_reach
+from icarus.budget import Budget, charge
+from icarus.match import PerceptIndex
+from icarus.terms import Concept, Var
 
-from .budget import Budget, charge
-from .match import PerceptIndex
-from .terms import Concept, Var
+from .layout import Reach, Table, off_table, out_of_reach
 
 # relation -> (dx, dy) of its first argument from its second, in block widths
 OFFSETS: Mapping[str, tuple[int, int]] = {"next-on-x-axis": (1, 0), "next-on-y-axis": (0, 1)}

@@ -7,8 +7,8 @@ sitting in it, must be moved off it (S moves); one move can do both, by putting 
 into an empty cell. So a placement costs ``max(E, S)`` moves. The letter's skills put blocks
 only into its own cells, so a stray can only leave by filling an empty cell: placements
 with ``S > E``, or whose strays block each other's cells with no order that clears them
-(:func:`icarus.geometry.stray_order`), are skipped, and the rest cost ``E = cells -
-in_place``. Infeasible placements (see :mod:`icarus.geometry`) are skipped. The best
+(:func:`domains.blocks.geometry.stray_order`), are skipped, and the rest cost ``E = cells -
+in_place``. Infeasible placements (see :mod:`domains.blocks.geometry`) are skipped. The best
 placement gives the bindings (strays bound to the cells they fill, the other empty cells
 to free blocks); of equally short ones, one whose cells can be filled in any order (the
 solver picks the order of its subgoals) goes first. The other placements are the rivals.
@@ -18,11 +18,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from .bindings import BindingSet, Selection, bind_placement, bounded
-from .budget import Budget
-from .geometry import Placement, Scene, charge, links, shape
-from .match import PerceptIndex
-from .terms import Concept, Var
+from icarus.bindings import BindingSet, Selection, bind_placement, bounded
+from icarus.budget import Budget, charge
+from icarus.match import PerceptIndex
+from icarus.terms import Concept, Var
+
+from .geometry import Placement, Scene, links, shape
 
 MAX_ALTERNATIVES = 50
 
