@@ -3,11 +3,11 @@ injected faults (nothing runs here; :mod:`experiments.pipeline` runs the episode
 
 from __future__ import annotations
 
-from icarus.blocksworld import KinematicWorld
+from domains.blocks.faults import FaultConfig, FaultyWorld
+from domains.blocks.layout import Layout, from_mapping
+from domains.blocks.world import KinematicWorld
 from icarus.errors import IcarusError
 from icarus.execute import check_actions
-from icarus.faults import FaultConfig, FaultyWorld
-from icarus.layout import Layout, from_mapping
 
 from . import domain_registry
 from . import spec as spec_mod

@@ -19,6 +19,7 @@ import re
 import sys
 from pathlib import Path
 
+from . import strategies
 from .agent import Agent, AgentConfig, SolverConfig
 from .env import Environment
 from .errors import IcarusError
@@ -26,7 +27,6 @@ from .events import EndCause, EventKind
 from .execute import check_actions
 from .knowledge import DEFAULT_MAX_BYTES, check_knowledge, load_knowledge, parse_goals
 from .runner import run_episode
-from .solver import VARIANTS
 from .terms import Knowledge
 from .unparse import skill_text
 
@@ -66,8 +66,10 @@ def add_run_parser(verbs) -> None:
                      help="one literal '(tower disk3 pegc)' or a list as in create-problems "
                      "'((on a b) (on b c))', '((not (on ?any a)))'; default: the knowledge's "
                      "create-goals, else its create-problems in order")
-    run.add_argument("--solver", choices=VARIANTS, default="extended",
-                     help="problem-solver variant (default extended)")
+    run.add_argument("--solver", default="extended", metavar="NAME",
+                     help="problem-solver variant: a registered strategy (icarus.strategies): "
+                     "original, extended, or one the world's own package registers (such as "
+                     "optimal); default extended")
     run.add_argument("--max-cycles", type=_cycles, default=DEFAULT_CYCLES, metavar="N",
                      help=f"stop after N cognitive cycles (1..{MAX_CYCLES}, default "
                      f"{DEFAULT_CYCLES})")
@@ -118,7 +120,10 @@ def run(args: argparse.Namespace) -> tuple[dict, str]:
     if args.record:
         _check_record_dir(args.record)
     k = load_knowledge(args.files, args.max_bytes)
-    cls = world_class(args.world)
+    cls = world_class(args.world)  # (its package may register solver variants)
+    if args.solver not in strategies.registered():
+        raise RunError(f"--solver: invalid choice {args.solver!r} (registered: "
+                       f"{', '.join(strategies.registered())})")
     kwargs = world_args(args.world_arg)
     goals = _goals(args.goal, k) if args.goal is not None else None
     if goals is None and not (k.goals or k.problems):

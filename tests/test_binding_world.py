@@ -16,16 +16,17 @@ from collections import deque
 
 import pytest
 
+from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks import select_extended
+from domains.blocks.geometry import links, shape, stray_order
+from domains.blocks.layout import Layout, Table, off_table, out_of_reach, random_layout
+from domains.blocks.optimal import placements, select_optimal
+from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
-from icarus.bindings import select_extended
-from icarus.blocksworld import KinematicWorld
 from icarus.budget import Budget, InferenceBudgetError
-from icarus.geometry import links, shape, stray_order
 from icarus.infer import Inference
 from icarus.knowledge import parse_goal
-from icarus.layout import Layout, Table, off_table, out_of_reach, random_layout
 from icarus.match import PerceptIndex
-from icarus.optimal import placements, select_optimal
 from icarus.terms import Var
 from tests.core_helpers import ROOT, blocks, episode, knowledge, letter_goal
 from tests.test_safety_core import deadline
@@ -266,7 +267,8 @@ def test_hostile_letter_ends_with_the_budget_error(tmp_path):
     """Through the agent (extended): the first cycle ends with the budget error naming the
     concept and where it is defined, within seconds, not minutes."""
     k, goal = snake(tmp_path)
-    agent = Agent(k, goal, AgentConfig(SolverConfig("extended"), inference_budget=2_000_000))
+    agent = Agent(k, goal, AgentConfig(SolverConfig("extended"), inference_budget=2_000_000),
+                  BLOCKS)
     with deadline(60), pytest.raises(InferenceBudgetError) as e:
         agent.step(KinematicWorld(blocks(*GRID)))
     msg = str(e.value)

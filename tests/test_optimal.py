@@ -5,9 +5,9 @@ import random
 
 import pytest
 
-from icarus.geometry import shape
+from domains.blocks.geometry import shape
+from domains.blocks.optimal import placements
 from icarus.match import PerceptIndex
-from icarus.optimal import placements
 from tests.core_helpers import blocks, episode, failed_actions, knowledge, layout, letter_goal
 
 TOL = 0.005
@@ -67,7 +67,7 @@ def small_layouts():
 @pytest.mark.parametrize("lay", small_layouts(), ids=lambda lay: lay.name)
 def test_optimal_matches_brute_force(lay):
     """The best placement's move count equals brute force; the episode makes that many."""
-    from icarus.blocksworld import KinematicWorld
+    from domains.blocks.world import KinematicWorld
 
     pi = PerceptIndex(KinematicWorld(lay).percepts())
     for pred in ("letter-i",):
