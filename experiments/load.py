@@ -105,7 +105,7 @@ def hydra_sweep(jobs: int, log=print) -> dict:
 def crowded(count: int = 100):
     """The paper's partial L at the right and ``count - 4`` blocks on a 6 cm grid at the
     left (1 cm gaps: no relation between them)."""
-    from icarus.layout import from_mapping
+    from domains.blocks.layout import from_mapping
 
     xy = [(0.30, 0.10), (0.35, 0.10), (0.35, 0.05), (0.35, 0.0)]
     grid = [(round(-0.55 + 0.06 * i, 3), round(-0.25 + 0.06 * j, 3))
@@ -119,8 +119,9 @@ def crowded(count: int = 100):
 
 def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     """Inference and a letter-T episode per solver on ``count`` blocks (medians)."""
+    from domains.blocks import DOMAIN as BLOCKS
+    from domains.blocks.world import KinematicWorld
     from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.blocksworld import KinematicWorld
     from icarus.infer import Inference
     from icarus.knowledge import load_knowledge, parse_goal
     from icarus.runner import run_episode
@@ -141,7 +142,8 @@ def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     for variant, grounding in SOLVERS:
         walls, agent, recs = [], None, []
         for _ in range(repeats):
-            agent = Agent(k, parse_goal(T_GOAL), AgentConfig(SolverConfig(variant, grounding, 0)))
+            agent = Agent(k, parse_goal(T_GOAL), AgentConfig(SolverConfig(variant, grounding, 0)),
+                          BLOCKS)
             t = time.perf_counter()
             recs = list(run_episode(agent, KinematicWorld(lay), 400))
             walls.append(time.perf_counter() - t)

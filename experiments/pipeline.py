@@ -21,11 +21,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks.layout import Layout, check_goal_blocks
 from icarus.agent import Agent, AgentConfig, SolverConfig
+from icarus.domain import NEUTRAL
 from icarus.errors import IcarusError, LocatedError
 from icarus.events import Fault
 from icarus.knowledge import load_knowledge, parse_goal, parse_goals
-from icarus.layout import Layout, check_goal_blocks
 from icarus.runner import run_episode
 from icarus.textfile import read_text_file
 
@@ -152,7 +154,8 @@ def build_agent(spec: RunSpec):
     config = AgentConfig(
         solver=solver, tolerance=float(c["tolerance"]), learning=bool(c["learning"])
     )
-    return Agent(knowledge, goal, config)
+    # a domain run's world declares nothing to the solver (icarus.domain.NEUTRAL)
+    return Agent(knowledge, goal, config, NEUTRAL if "domain" in c else BLOCKS)
 
 
 def check_goal(goal, knowledge, text: str) -> None:

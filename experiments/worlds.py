@@ -7,11 +7,11 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-from icarus.blocksworld import KinematicWorld
+from domains.blocks.faults import FaultConfig, FaultyWorld
+from domains.blocks.layout import Layout, from_mapping
+from domains.blocks.world import KinematicWorld
 from icarus.errors import IcarusError
 from icarus.execute import check_actions
-from icarus.faults import FaultConfig, FaultyWorld
-from icarus.layout import Layout, from_mapping
 
 from . import domain_registry
 from . import spec as spec_mod

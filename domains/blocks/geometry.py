@@ -18,10 +18,11 @@ if __name__ == "__main__":  # a library module, not a script
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from .budget import Budget, OverBudget
+from icarus.budget import Budget, charge
+from icarus.match import PerceptIndex
+from icarus.terms import Concept, Var
+
 from .layout import Reach, Table, off_table, out_of_reach
-from .match import PerceptIndex
-from .terms import Concept, Var
 
 # relation -> (dx, dy) of its first argument from its second, in block widths
 OFFSETS: Mapping[str, tuple[int, int]] = {"next-on-x-axis": (1, 0), "next-on-y-axis": (0, 1)}
@@ -99,7 +100,7 @@ class Scene:
 
     def inside(self, x: float, y: float) -> bool:
         """A block can be put down at (x, y): on the table, in reach, as both worlds'
-        put-downs decide (icarus.layout.off_table, out_of_reach)."""
+        put-downs decide (domains.blocks.layout.off_table, out_of_reach)."""
         if self.table is not None and off_table(self.table, self.w, x, y):
             return False
         return self.reach is None or not out_of_reach(self.reach, x, y)
@@ -243,14 +244,6 @@ def stray_order(
 
     out = search(frozenset(strays), frozenset(in_place))
     return None if out is None else tuple(out)
-
-
-def charge(budget: Budget, rows: int = 1) -> None:
-    """Spend ``rows`` of ``budget`` (a binding search's work, :mod:`icarus.bindings`):
-    :class:`~icarus.budget.OverBudget` once it is exceeded."""
-    budget.spent += rows
-    if budget.spent > budget.limit:
-        raise OverBudget(f"join budget of {budget.limit} rows per cycle exhausted")
 
 
 def _first(pi: PerceptIndex, ptype: str):
