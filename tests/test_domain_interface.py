@@ -79,7 +79,7 @@ def test_neutral_domain_runs_the_extended_solver():
     assert agent.success, agent.failure_reason
     assert world.actions == ["(*plug l1)", "(*switch l1)"]
     assert agent.moves == 1  # the last action of the cycle's path is the one watched
-    kinds = [e["kind"] for r in recs for e in r.events]
+    kinds = [e["kind"] for r in recs for e in r.to_json()["events"]]
     assert "decompose" in kinds and "bindings" in kinds
 
 
@@ -158,7 +158,7 @@ def test_a_registered_strategy_is_used_with_no_edit_of_the_solver(monkeypatch):
     world = Lamps(lit=("l2",))
     agent, recs = run(world, variant="test-last-by-name")
     assert agent.success and world.actions == ["(*plug l4)", "(*switch l4)"]
-    assert any(e.get("variant") == "test-last-by-name" for r in recs for e in r.events)
+    assert any(e.get("variant") == "test-last-by-name" for r in recs for e in r.to_json()["events"])
 
 
 def test_stacking_runs_with_no_domain_declared():
