@@ -25,6 +25,11 @@ run_id: null
 # A run whose recording is complete (and intact) for the same config is skipped; a folder
 # holding another config's run is refused; force=true runs again, replacing the old run's files.
 force: false
+# What a single run prints: quiet=true no live lines on stderr (one per move and event), only
+# the summary at the end; json=true that summary as JSON on stdout (for scripts). Neither
+# changes the run or its recording (kept out of the config hash, like output_root).
+quiet: false
+json: false
 # Multirun jobs go to ${output_root}/sweeps/<sweep name>/<override_dirname>[+hash]/; an empty
 # sweep_name = sweep-<hash of the sweep's arguments> (experiments/sweepdirs.py).
 sweep_name: ""
@@ -46,4 +51,4 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [sweep_name, output_root, run_id, force, knowledge.files]
+        exclude_keys: [sweep_name, output_root, run_id, force, quiet, json, knowledge.files]

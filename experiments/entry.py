@@ -1,6 +1,8 @@
 """What ``run.py`` does inside a Hydra job: pick the output folder, run, report.
 
-Single run: ``<output_root>/<run-id>/``; bad inputs print one ``error:`` line and exit 1.
+Single run: ``<output_root>/<run-id>/``; one line per move and event on stderr while it runs
+(``quiet=true``: none), then a short summary on stdout (``json=true``: the summary as JSON);
+bad inputs print one ``error:`` line and exit 1.
 Multirun job: Hydra's job folder (``sweeps/<name>/<override_dirname>/``, see
 :mod:`experiments.sweepdirs`); a failure is written to that job's ``summary.json`` (unless
 the folder holds a run's summary) and the sweep goes on; the sweep callback prints one line
@@ -9,7 +11,6 @@ per job.
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 from typing import Any
@@ -19,7 +20,14 @@ from hydra.types import RunMode
 
 from icarus.errors import IcarusError
 
-from . import callbacks, pipeline, rundir, sweepdirs, userfiles  # noqa: F401 - sweepdirs: resolvers
+from . import (  # noqa: F401 - sweepdirs: resolvers
+    callbacks,
+    pipeline,
+    progress,
+    rundir,
+    sweepdirs,
+    userfiles,
+)
 from .spec import to_plain
 
 
@@ -57,14 +65,11 @@ def _layout_file(hc: Any) -> str:
     return ""
 
 
-def print_summary(summary: dict[str, Any], out: Path) -> None:
-    keys = ("run_id", "layout", "solver", "sim", "goal", "seed", "success", "moves", "cycles",
-            "problem_solving_cycles", "learned_skill_count", "sim_time", "complete", "end",
-            "end_cause", "failure_reason", "faults_injected")
-    short = {k: summary.get(k) for k in keys}
-    tag = "skipped (already complete)" if summary.get("skipped") else "recorded"
-    print(f"{tag}: {out}")
-    print(json.dumps(short, indent=2))
+def print_summary(summary: dict[str, Any], out: Path, as_json: bool = False) -> None:
+    """The end of a single run on stdout: for people (:func:`progress.summary_text`), or
+    with ``json=true`` the summary as JSON (for scripts)."""
+    text = progress.summary_json(summary, out) if as_json else progress.summary_text(summary, out)
+    print(text, flush=True)
 
 
 def failure_summary(cfg: Any, out: Path, exc: BaseException) -> dict:
@@ -115,8 +120,14 @@ def hydra_job(cfg: Any) -> dict | None:
     multirun, job_dir, search, layout_file = _hydra_context()
     if multirun:
         return _sweep_job(cfg, Path(job_dir), search, layout_file)
+    live = None if cfg.get("quiet") else progress.Progress()  # one line per move and event
     try:
-        summary = pipeline.run(cfg, search_dirs=search, layout_file=layout_file)
+        try:
+            summary = pipeline.run(cfg, search_dirs=search, layout_file=layout_file,
+                                   on_cycle=live)
+        finally:  # the live lines end before the error or the summary
+            if live is not None:
+                live.close()
     except KeyboardInterrupt:
         print("interrupted; partial recording kept (summary.json has complete: false)",
               file=sys.stderr)
@@ -125,7 +136,7 @@ def hydra_job(cfg: Any) -> dict | None:
         print(error_line(exc), file=sys.stderr)
         sys.exit(1)
     out = Path(str(cfg.output_root)) / summary["run_id"]
-    print_summary(summary, out)
+    print_summary(summary, out, as_json=bool(cfg.get("json")))
     return summary
 
 

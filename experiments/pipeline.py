@@ -49,12 +49,13 @@ def run(
     out_dir: str | Path | None = None,
     search_dirs: tuple[str, ...] = (),
     layout_file: str = "",
+    on_cycle: Callable[[dict], None] | None = None,
 ) -> dict:
     """Compose-level entry: build the spec, skip if already complete, execute, summarise.
 
     ``out_dir`` defaults to ``<output_root>/<run-id>`` (the run id checked to be a safe name
     that stays inside ``output_root``); ``layout_file`` only names the layout's file in error
-    messages. Returns the summary dict.
+    messages; ``on_cycle`` sees each cycle record (as :func:`execute`). Returns the summary.
     """
     spec = make_spec(cfg, search_dirs, layout_file=layout_file)
     root = Path(str(cfg.get("output_root", "recordings")))
@@ -63,7 +64,7 @@ def run(
     done = None if force else completed_summary(out, spec.config_hash)
     if done is not None:
         return dict(done, skipped=True)
-    return execute(spec, out, force=force)
+    return execute(spec, out, on_cycle=on_cycle, force=force)
 
 
 def completed_summary(out: Path, config_hash: str) -> dict | None:

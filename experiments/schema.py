@@ -197,6 +197,8 @@ class Config:
     force: bool = False  # run again even if a complete recording of this config exists
     run_id: Optional[str] = None  # noqa: UP045
     sweep_name: str = "default"
+    quiet: bool = False  # a single run: no live lines on stderr
+    json: bool = False  # a single run: the summary as JSON on stdout
 
 
 def register() -> None:

@@ -28,8 +28,9 @@ CONF_DIR = ROOT / "conf"
 # 3: /scene and /tf are Protobuf-encoded Foxglove messages (were JSON).
 SCHEMA_VERSION = 3
 
-# Keys that say where a run goes, not what it does: kept out of the hash and the record.
-_PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force")
+# Keys that say where a run goes or what it prints, not what it does: kept out of the hash
+# and the record.
+_PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force", "quiet", "json")
 
 
 class ConfigError(IcarusError):

@@ -26,7 +26,7 @@ from omegaconf import OmegaConf
 from .rundir import check_name
 
 # Keys that say where a run goes, not what it does (as in spec._PLACEMENT_KEYS).
-PLACEMENT = ("output_root", "run_id", "sweep_name", "force")
+PLACEMENT = ("output_root", "run_id", "sweep_name", "force", "quiet", "json")
 MAX_NAME = 200  # [bytes]: under the usual 255-byte limit of a file name
 
 

@@ -66,7 +66,7 @@ def test_layout_by_absolute_path(tmp_path):
     lay = tmp_path / "my_line.yaml"
     lay.write_text("name: my_line\nblocks:\n" + "".join(
         f"  - {{name: b{i}, x: {x}, y: 0.0}}\n" for i, x in enumerate((0.0, 0.05, 0.2, 0.3, 0.4), 1)))
-    r = run(tmp_path, f"layout={lay}", "goal=(letter-i ?a ?b ?c ?d ?e)")
+    r = run(tmp_path, f"layout={lay}", "goal=(letter-i ?a ?b ?c ?d ?e)", "json=true")
     assert r.returncode == 0, r.stdout + r.stderr
     assert '"layout": "my_line"' in r.stdout and '"success": true' in r.stdout
     r = run(tmp_path, f"layout={tmp_path / 'missing.yaml'}")

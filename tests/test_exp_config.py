@@ -105,7 +105,7 @@ def test_goal_quoting_shim():
 def test_goal_override_from_the_shell(tmp_path):
     """`goal='(letter-l ?a ... ?g)'` in a shell (the process sees goal=(letter-l ...)) runs."""
     r = run_cli("experiments/run.py", "sim=kinematic", "recording=off",
-                f"output_root={tmp_path}", "goal=(letter-l ?a ?b ?c ?d ?e ?f ?g)")
+                f"output_root={tmp_path}", "goal=(letter-l ?a ?b ?c ?d ?e ?f ?g)", "json=true")
     assert r.returncode == 0, r.stderr
     assert '"goal": "(letter-l ?a ?b ?c ?d ?e ?f ?g)"' in r.stdout
     assert '"success": true' in r.stdout
