@@ -13,6 +13,7 @@ the recording is and the commands to look at it.
 from __future__ import annotations
 
 import json
+import os
 import shlex
 import shutil
 import sys
@@ -228,8 +229,8 @@ class Progress:
 # -- the end ----------------------------------------------------------------------------------
 def _shown(path: Path) -> str:
     """``path`` relative to the current folder when under it, quoted for a shell."""
-    try:
-        p = path.resolve().relative_to(Path.cwd().resolve())
+    try:  # symlinks kept: a virtual environment's python is a link out of it
+        p = Path(os.path.abspath(path)).relative_to(os.path.abspath(os.getcwd()))
     except (ValueError, OSError):
         p = path
     return shlex.quote(str(p))
