@@ -16,10 +16,12 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY, MCAP, JOBS = "summary.json", "run.mcap", "jobs.json"
@@ -31,12 +33,17 @@ COLUMNS = ["run", "status", "problem", "source", "layout", "blocks", "solver", "
            "faults", "layout_key"]
 MAX_COUNT = 10**9  # a move or cycle count above this is damage, not a result
 MAX_SUMMARY = 1 << 26  # [byte] a summary.json larger than this is not read
+MAX_PRESET = 1 << 16  # [characters] read of a solver preset file
+_NAME = re.compile(r"[A-Za-z0-9_]{1,64}")
 COUNTS = ("moves", "cycles", "problem_solving_cycles", "learned_skill_count")
 # Summary fields and what they must be (None allowed for the optional ones).
 TYPES = {"layout": str, "solver": str, "goal": str, "sim": str, "seed": int, "success": bool,
          "complete": bool, "config": dict, "wall_clock": dict, "failure_reason": str,
          "end": str, "config_hash": str}
 COMPARED = ("moves", "cycles", "success", "complete", "problem_solving_cycles")
+# A cycle record's problem_solving flag is the agent's count from this schema version on
+# (icarus.record.CycleRecord); older recordings' flags mean something else: not counted.
+PROBLEM_SOLVING_SINCE = 4
 
 
 def _obj(x: Any) -> dict:
@@ -143,6 +150,13 @@ def _metadata_contradiction(rec: Any) -> str:
     return ""
 
 
+def _version(rec: Any) -> int:
+    try:
+        return rec.schema_version()
+    except Exception:  # noqa: BLE001 - no (readable) version: the oldest
+        return 0
+
+
 def _cycle_records(rec: Any) -> list[dict]:
     out = []
     for m in rec.topic("/icarus/cycle"):
@@ -179,7 +193,8 @@ def _from_mcap(rec: Any) -> tuple[dict, str]:
                    f"{s.get('variant')}-{grounding}") if s else None,
         "sim": _obj(c.get("sim")).get("kind"), "goal": c.get("goal"), "seed": c.get("seed"),
         "cycles": len(cycles), "moves": _count(last.get("moves")),
-        "problem_solving_cycles": sum(bool(r.get("problem_solving")) for r in cycles),
+        "problem_solving_cycles": sum(bool(r.get("problem_solving")) for r in cycles)
+        if _version(rec) >= PROBLEM_SOLVING_SINCE else None,
         "success": bool(last.get("success")), "sim_time": last.get("sim_time"),
         "failure_reason": last.get("failure_reason"),
     })
@@ -317,12 +332,29 @@ def load_run(run_dir: Path, name: str | None = None, mcap: Path | None = None) -
     return _row(name, salvaged, "broken" if problems else "ok", "; ".join(problems), source)
 
 
+def _preset(name: str) -> dict:
+    """A shipped solver preset's ``variant`` and ``grounding`` (``{}`` if there is none)."""
+    path = ROOT / "conf" / "solver" / f"{name}.yaml"
+    if not _NAME.fullmatch(name) or not path.is_file():
+        return {}
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")[:MAX_PRESET])
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return {}
+    return {k: str(data[k]) for k in ("variant", "grounding") if k in data} \
+        if isinstance(data, dict) else {}
+
+
 def _from_job_name(job: str) -> dict:
-    """Layout, solver and seed from a sweep job's ``override_dirname`` (``k=v,k=v``)."""
+    """Layout, solver and seed from a sweep job's ``override_dirname`` (``k=v,k=v``); a solver
+    preset (``solver=original_grounded``) named by its variant and grounding, as runs are."""
     kv = dict(p.split("=", 1) for p in job.split(",") if "=" in p)
     solver = kv.get("solver")
-    if solver and kv.get("solver.grounding", "none") != "none":
-        solver = f"{solver}-{kv['solver.grounding']}"
+    preset = _preset(solver) if solver else {}
+    variant = kv.get("solver.variant", preset.get("variant", solver))
+    grounding = kv.get("solver.grounding", preset.get("grounding", "none"))
+    if variant:
+        solver = variant if grounding == "none" else f"{variant}-{grounding}"
     return {"layout": kv.get("layout"), "solver": solver, "seed": kv.get("seed")}
 
 

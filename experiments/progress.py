@@ -210,7 +210,8 @@ class Progress:
 
     def _flush_repeats(self) -> None:
         if self.repeats:
-            self._write(f"  (the line above {self.repeats} more times, to cycle "
+            times = "time" if self.repeats == 1 else "times"
+            self._write(f"  (the line above {self.repeats} more {times}, to cycle "
                         f"{self.repeat_cycle})")
         self.repeats = 0
 
@@ -280,6 +281,8 @@ def summary_text(summary: dict, out: Path) -> str:
     what = [f"{k} {summary[k]}" for k in ("domain", "layout", "solver", "sim") if summary.get(k)]
     lines.append(", ".join(what) + f", goal {summary.get('goal')}")
     lines.append(outcome_line(summary))
+    if summary.get("world") is not None:  # a domain run: what its world reports at the end
+        lines.append(f"world: {clean(json.dumps(summary['world'], sort_keys=True))}")
     files = set(summary.get("files") or ())
     if "run.mcap" not in files:
         lines.append(f"no recording (recording.mcap=false); the summary: {_shown(out / 'summary.json')}")

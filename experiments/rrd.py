@@ -191,7 +191,7 @@ def _log_cycles(
                 if block_transforms:
                     stream.log(path, rr.Transform3D(translation=[b["x"], b["y"], b["z"]]))
             mind.cycle(c, blocks, table)
-            if c.get("events") or c.get("impasse"):
+            if c.get("problem_solving"):  # the record's flag: icarus.record.CycleRecord
                 ps_cycles += 1
             stream.log("metrics/moves", rr.Scalars(float(c.get("moves", 0))))
             stream.log("metrics/cycles", rr.Scalars(float(n + 1)))

@@ -161,12 +161,29 @@ def goal_errors(text: str) -> list[str]:
         return []
     if len(forms) != 1 or not isinstance(forms[0], SList):
         return []
+    items = forms[0].items
+    if (items and isinstance(items[0], SList)) or _is_not(forms[0]):
+        # a conjunction ((on a b) (not (on ?x c))), or one negated literal: each literal
+        for g in (items if isinstance(items[0], SList) else [forms[0]]):
+            lit = g.items[1] if _is_not(g) else g
+            errors = goal_errors(_form_text(lit)) if isinstance(lit, SList) else []
+            if errors:
+                return errors
+        return []
     for i, a in enumerate(forms[0].items[1:], 1):
         if not isinstance(a, Atom) or not a.is_symbol:
             kind = "a list" if isinstance(a, SList) else "a number"
             return [f"goal {text!r}: argument {i} must be a symbol or a ?variable, got "
                     f"{kind} ({_form_text(a)})"]
     return []
+
+
+def _is_not(form: Any) -> bool:
+    """``(not (...))``."""
+    from icarus.sexpr import Atom, SList
+
+    return (isinstance(form, SList) and len(form.items) == 2 and isinstance(form.items[0], Atom)
+            and form.items[0].value == "not" and isinstance(form.items[1], SList))
 
 
 def _form_text(a: Any) -> str:
@@ -181,6 +198,7 @@ def config_errors(data: dict[str, Any]) -> list[str]:
     """Every problem of a composed config (plain data, no ``hydra`` key): keys, values and
     the cross-field limits that need effective values (the settle time in control ticks)."""
     out = value_errors("", {k: v for k, v in data.items() if k != "hydra"})
+    out += solver_errors(data.get("solver"))
     sim = data.get("sim") or {}
     cls = mujoco_config_class()
     if not out and str(sim.get("kind")) == "mujoco" and cls is not None:
@@ -193,3 +211,22 @@ def config_errors(data: dict[str, Any]) -> list[str]:
             out.append(f"sim.settle_time: {settle:g} s is {settle / dt:.0f} control ticks of "
                        f"{dt:g} s; at most {MAX_SETTLE_TICKS} (lower it or raise the timestep)")
     return out
+
+
+GROUNDED_VARIANTS = ("original",)  # the variants that take goal bindings chosen up front
+
+
+def solver_errors(solver: Any) -> list[str]:
+    """Solver settings that are valid alone but meaningless together: grounding the goal up
+    front (``name``, ``random``) is a baseline for the ``original`` solver, which cannot bind
+    goal variables; ``extended`` and ``optimal`` exist to choose those bindings, and given a
+    grounded goal they have nothing to choose and fail on it."""
+    if not isinstance(solver, dict):
+        return []
+    variant, grounding = str(solver.get("variant")), str(solver.get("grounding", "none"))
+    if grounding in ("none", "None") or variant in GROUNDED_VARIANTS:
+        return []
+    return [f"solver.grounding: {grounding!r} is only for solver.variant original (the "
+            f"{variant} solver chooses the goal's bindings itself; grounded up front it has "
+            f"nothing to choose and fails); use solver=original_grounded or "
+            f"solver=original_random, or solver.grounding=none"]
