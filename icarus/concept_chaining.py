@@ -11,12 +11,22 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .bindings import BindingSet, Selection, select_extended
+from .bindings import BindingSet, Selection
+from .events import (
+    Backtrack,
+    Bindings,
+    Decompose,
+    EndCause,
+    Failed,
+    Failure,
+    Instantiate,
+    NoBindings,
+    Subgoal,
+)
 from .execute import holds, unify_head
-from .geometry import shape
 from .goals import universal_vars
-from .match import BeliefIndex, PerceptIndex, substitute
-from .optimal import select_optimal
+from .match import BeliefIndex, substitute
+from .strategies import Request
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
@@ -55,7 +65,7 @@ class Frame:
 
 class ConceptChaining:
     """The concept-chaining half of :class:`icarus.solver.ProblemSolver` (a mixin: it uses
-    the solver's stack, executor, concepts, variant, memo and failure handling)."""
+    the solver's stack, executor, concepts, strategy, domain, memo and failure handling)."""
 
     def _unmet_parts(self, lit: Literal, bi) -> int:
         """How far an unmet literal is from holding: the fewest unmet relations of a clause
@@ -86,17 +96,13 @@ class ConceptChaining:
                 selection = self._select(c, initial, top.goal, pi, bi)
             else:  # only negated relations: the head binds what they need
                 selection = Selection(BindingSet(_sorted_items(initial), (), ()), ())
-            ev = {"kind": "decompose", "goal": literal_text(top.goal), "variant": self.variant,
-                  "subgoals": [literal_text(r) for r in rels], "counts": _pred_counts(rels)}
-            if negs:
-                ev["negated"] = [literal_text(r) for r in negs]
-            if top.clause > 1:
-                ev["clause"] = top.clause - 1
-            events.append(ev)
+            events.append(Decompose(
+                literal_text(top.goal), self.variant, tuple(literal_text(r) for r in rels),
+                _pred_counts(rels), negated=tuple(literal_text(r) for r in negs) or None,
+                clause=top.clause - 1 if top.clause > 1 else None))
             if selection.chosen is None:
                 top.why = selection.reason
-                events.append({"kind": "no-bindings", "goal": literal_text(top.goal),
-                               "reason": selection.reason})
+                events.append(NoBindings(literal_text(top.goal), selection.reason))
                 continue
             outer = self._protected()  # (top is not a concept frame yet)
             top.kind, top.concept, top.solved = "concept", c, True
@@ -111,16 +117,15 @@ class ConceptChaining:
     def _select(self, c: Concept, initial, goal: Literal, pi, bi,
                 exclude: frozenset = frozenset()) -> Selection:
         ground = not any(isinstance(a, Var) for a in goal.args)
-        free = _free_order(pi, bi)
+        free = self.domain.instantiation_order(pi, bi)
         if ground and all(v in initial for r in c.relations for v in r.vars()):
             b = _sorted_items(initial)
             rels = [r for r in c.relations if not r.negated]
             sat = tuple(i for i, r in enumerate(rels) if holds(substitute(r, initial), bi))
             left = tuple(i for i in range(len(rels)) if i not in sat)
             return Selection(BindingSet(b, sat, left), ())
-        if self.variant == "optimal" and shape(c) is not None:  # else: no placement to count
-            return select_optimal(c, initial, pi, self.tol, free, exclude, self.ex.budget)
-        return select_extended(c, initial, pi, bi, free, self.tol, exclude, self.ex.budget)
+        return self.strategy.select(Request(c, initial, pi, bi, free, self.tol, self.domain,
+                                            exclude, self.ex.budget))
 
     def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
         b = chosen.as_dict()
@@ -133,20 +138,17 @@ class ConceptChaining:
         top.subgoals += [substitute(r, bn) for r in top.concept.relations if r.negated]
         top.initially_true = [sg for sg in top.subgoals if holds(sg, bi)]
         top.failed_sub = set()
-        ev = {
-            "kind": "bindings", "goal": literal_text(top.goal), "chosen": chosen.to_json(),
-            "satisfied": [literal_text(top.subgoals[i]) for i in chosen.satisfied],
-            "satisfied_counts": _pred_counts([rels[i] for i in chosen.satisfied]),
-            "left_out": [literal_text(top.subgoals[i]) for i in chosen.left_out],
-            "rivals": [r.to_json() for r in top.alternatives[:MAX_RIVALS_SHOWN]],
-            "rival_count": len(top.alternatives),
-        }
-        events.append(ev)
+        events.append(Bindings(
+            literal_text(top.goal), chosen,
+            satisfied=tuple(literal_text(top.subgoals[i]) for i in chosen.satisfied),
+            satisfied_counts=_pred_counts([rels[i] for i in chosen.satisfied]),
+            left_out=tuple(literal_text(top.subgoals[i]) for i in chosen.left_out),
+            rivals=tuple(top.alternatives[:MAX_RIVALS_SHOWN]),
+            rival_count=len(top.alternatives)))
         bound_by_beliefs = {v for i in chosen.satisfied for v in rels[i].vars()}
-        inst = {f"?{v.name}": o for v, o in chosen.bindings if v not in bound_by_beliefs}
+        inst = tuple((f"?{v.name}", o) for v, o in chosen.bindings if v not in bound_by_beliefs)
         if inst:
-            events.append({"kind": "instantiate", "goal": literal_text(top.goal),
-                           "free_objects": inst})
+            events.append(Instantiate(literal_text(top.goal), inst))
 
     def _next_binding(self, f: Frame, pi, bi) -> BindingSet | None:
         """Another binding set, chosen afresh in the current state, not tried before."""
@@ -161,24 +163,25 @@ class ConceptChaining:
                 return bs
         return None
 
-    def _next_subgoal(self, top: Frame, pi, bi, events) -> str:
+    def _next_subgoal(self, top: Frame, pi, bi, events) -> Failure | None:
         for sg, n in top.pushes.items():
             if n >= MAX_PUSHES and sg not in top.failed_sub:
                 top.failed_sub.add(sg)
-                events.append({"kind": "failed", "goal": literal_text(sg),
-                               "reason": f"worked on {n} times without holding"})
+                events.append(Failed(literal_text(sg), f"worked on {n} times without holding"))
         unsat = [
             (i, sg) for i, sg in enumerate(top.subgoals)
             if not holds(sg, bi) and sg not in top.failed_sub and not self._on_stack(sg)
             and sg not in self.memo
         ]
         if len(top.achieved) > 4 * len(top.subgoals) + 4:
-            return self._fail(top, "its subgoals keep undoing each other", pi, bi, events)
+            return self._fail(top, _no_skill("its subgoals keep undoing each other"),
+                              pi, bi, events)
         if not unsat:
             if any(not holds(sg, bi) for sg in top.subgoals):
-                return self._fail(top, "every remaining subgoal failed", pi, bi, events)
-            return self._fail(top, "all subgoals hold but the goal does not", pi, bi, events)
-        if self.variant != "original":
+                return self._fail(top, _no_skill("every remaining subgoal failed"), pi, bi, events)
+            return self._fail(top, _no_skill("all subgoals hold but the goal does not"),
+                              pi, bi, events)
+        if self.strategy.anchored:
             # work outward from what stays in place: a subgoal joining an anchored object
             # to a free one first; one with no anchored object only when none is left
             # (a relation that holds outside the chosen consistent part is in the wrong
@@ -199,11 +202,10 @@ class ConceptChaining:
                 choice, now = (i, sg), True
                 break
         top.pushes[choice[1]] = top.pushes.get(choice[1], 0) + 1
-        events.append({"kind": "subgoal", "goal": self.frame_text(top),
-                       "subgoal": literal_text(choice[1]), "achievable_now": now,
-                       "candidates": [literal_text(sg) for _, sg in unsat]})
+        events.append(Subgoal(self.frame_text(top), literal_text(choice[1]), now,
+                              tuple(literal_text(sg) for _, sg in unsat)))
         self._push(choice[1], top, events)
-        return ""
+        return None
 
     def _unprotect(self, f: Frame, reason: str, events) -> bool:
         """The last binding set failed while objects were kept in place: try it once more
@@ -212,8 +214,8 @@ class ConceptChaining:
         if f.unprotected or not f.protected or f.binding is None \
                 or all(r.negated for r in f.concept.relations):  # kept by the enclosing goal
             return False
-        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
-                       "next": "the same bindings, objects no longer kept in place"})
+        events.append(Backtrack(literal_text(f.goal), reason,
+                                next="the same bindings, objects no longer kept in place"))
         self.memo.difference_update(f.failed_sub)
         f.unprotected, f.protected = True, frozenset()
         f.achieved, f.pushes, f.failed_sub = [], {}, set()
@@ -223,8 +225,7 @@ class ConceptChaining:
         """Decompose a failed concept frame with the next clause of its concept."""
         if f.clause >= len(self.concepts.get(f.goal.pred, ())):
             return False
-        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
-                       "next_clause": f.clause})
+        events.append(Backtrack(literal_text(f.goal), reason, next_clause=f.clause))
         f.kind, f.binding, f.alternatives, f.tried_bindings = "new", None, [], set()
         f.achieved, f.pushes, f.failed_sub = [], {}, set()
         if self._concept_chain(f, pi, bi, events):
@@ -233,26 +234,20 @@ class ConceptChaining:
         return False
 
     def _backtrack(self, f: Frame, nxt: BindingSet, reason: str, bi, events) -> None:
-        events.append({"kind": "backtrack", "goal": literal_text(f.goal), "reason": reason,
-                       "next": nxt.to_json()})
+        events.append(Backtrack(literal_text(f.goal), reason, next=nxt))
         self._instantiate(f, nxt, bi, events)
         f.achieved = []
         f.pushes = {}
 
-def _pred_counts(lits) -> dict[str, int]:
+def _pred_counts(lits) -> tuple[tuple[str, int], ...]:
     out: dict[str, int] = {}
     for r in lits:
         out[r.pred] = out.get(r.pred, 0) + 1
-    return out
+    return tuple(out.items())
 
 
-def _free_order(pi: PerceptIndex, bi: BeliefIndex) -> list[str]:
-    """Objects for instantiation: free ones (in no relation) first, then by name; blocks
-    out of the robot's reach (no ``in-reach`` belief) after all the others."""
-    names = sorted({p.name for p in pi.percepts if p.type == "block"})
-    free = {a[0] for a in bi.facts.get("free", ())}
-    reach = {a[0] for a in bi.facts.get("in-reach", ())}
-    return sorted(names, key=lambda n: (n not in reach, n not in free))
+def _no_skill(text: str) -> Failure:
+    return Failure(text, EndCause.NO_APPLICABLE_SKILL)
 
 
 def _sorted_items(b: dict) -> tuple:

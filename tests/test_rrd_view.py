@@ -60,7 +60,7 @@ def kin_run(tmp_path_factory) -> Path:
 def test_qpos_layout_is_mujocos():
     """The joint order derived from the URDF alone is the compiled scene's qpos order."""
 
-    from icarus.layout import from_mapping
+    from domains.blocks.layout import from_mapping
     from robot.assets import talos_urdf
     from robot.scene import SceneConfig, build_spec
 
