@@ -397,7 +397,10 @@ def campaign(cases_per_class: int, seed: int, base: Path, jobs: int, log=print) 
                 log(f"  FAIL {r.case.cls:<10} {r.outcome:<9} {r.case.label}: {r.detail}")
             if done % 25 == 0:
                 log(f"  {done}/{len(cases)} cases, {time.monotonic() - start:.0f} s")
-    results += run_concurrent(ws, rng, max(2, cases_per_class // 10))
+    for r in run_concurrent(ws, rng, max(2, cases_per_class // 10)):
+        results.append(r)
+        if r.outcome in FAILURES:
+            log(f"  FAIL {r.case.cls:<10} {r.outcome:<9} {r.case.label}: {r.detail}")
     return results
 
 
