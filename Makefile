@@ -37,9 +37,11 @@ cluster: $(CLUSTER_STAMP)
 run: $(STAMP)
 	$(BIN)/python experiments/run.py layout=partial_L $(ARGS)
 
+# The suite in TEST_JOBS processes (pytest-xdist; 2 on this 2-core class of machine; 1 = serial).
+TEST_JOBS ?= 2
 test: $(CLUSTER_STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q $(ARGS)
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS) $(ARGS)
 
 # The randomized safety campaign (experiments/fuzz.py): hostile layouts, knowledge, arguments,
 # damaged recordings, concurrent runs; a table of outcomes. ARGS="--cases 100 --seed 7".
