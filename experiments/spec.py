@@ -36,8 +36,9 @@ CONF_DIR = ROOT / "conf"
 #    count; was: an impasse or a push, decompose or skill-chain event).
 SCHEMA_VERSION = 4
 
-# Keys that say where a run goes, not what it does: kept out of the hash and the record.
-_PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force")
+# Keys that say where a run goes or what it prints, not what it does: kept out of the hash
+# and the record.
+_PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force", "quiet", "json")
 
 
 class ConfigError(IcarusError):
