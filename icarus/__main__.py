@@ -14,6 +14,7 @@ if __name__ == "__main__" and not __package__:  # run as a file: relative import
     raise SystemExit("error: run this as `icarus ...` or `python -m icarus ...`")
 
 import argparse
+import os
 import sys
 
 from .cli import add_run_parser
@@ -86,7 +87,11 @@ def _counts(k: Knowledge) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
-    return args.run(args)
+    try:
+        return args.run(args)
+    except BrokenPipeError:  # `icarus run ... | head`: the reader left; no traceback
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":
