@@ -4,7 +4,8 @@ A world subclasses :class:`SymbolicWorld`, fills :attr:`ARITY` (action name -> n
 arguments) and implements ``_do(name, args) -> reason`` (``""`` = done); it provides
 ``percepts()``. The rest of :class:`icarus.env.Environment` is here: ``start`` (an unknown
 name raises :class:`icarus.errors.ActionError`, a wrong argument count or a refused action
-is a FAILED status with its reason), ``status``, ``advance`` and ``sim_time``.
+is a FAILED status with its reason); ``status``, ``advance`` and ``sim_time`` come from
+:class:`domains.stepworld.StepWorld`.
 """
 
 from __future__ import annotations
@@ -13,21 +14,19 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-from icarus.env import Action, ActionStatus, Status
+from domains.stepworld import StepWorld
+from icarus.env import Action
 from icarus.errors import ActionError
 
 CYCLE_TIME = 1.0  # [s] of simulated time per cognitive cycle
 
 
-class SymbolicWorld:
+class SymbolicWorld(StepWorld):
     ARITY: dict[str, int] = {}
 
     def __init__(self, cycle_time: float = CYCLE_TIME):
         self.cycle_time = float(cycle_time)
-        self.moves = 0  # actions that succeeded
-        self.actions_done: list[str] = []  # those actions, in order
-        self._status = ActionStatus(None, Status.IDLE)
-        self._steps = 0
+        self.actions_done: list[str] = []  # the actions that succeeded, in order
 
     @classmethod
     def action_names(cls) -> tuple[str, ...]:
@@ -45,17 +44,5 @@ class SymbolicWorld:
         else:
             reason = self._do(action.name, tuple(action.args))
         if not reason:
-            self.moves += 1
             self.actions_done.append(action.to_sexpr())
-        self._status = ActionStatus(action, Status.FAILED if reason else Status.SUCCEEDED,
-                                    reason)
-
-    def status(self) -> ActionStatus:
-        return self._status
-
-    def advance(self) -> None:
-        self._steps += 1
-
-    @property
-    def sim_time(self) -> float:
-        return self._steps * self.cycle_time
+        self._finished(action, reason)
