@@ -147,7 +147,8 @@ def _main(args: argparse.Namespace) -> int:
     res = analyse(df, out)
     if args.runs:
         print(_runs_text(df) + "\n")
-    print(table_text(res["moves"], args.fmt or "markdown"), end="")
+    text = table_text(res["moves"], args.fmt or "markdown")
+    print(text if text.endswith("\n") else text + "\n", end="", flush=True)
     print(f"{len(df)} runs, {len(broken)} broken; wrote {len(res['files'])} files to {out}",
           file=sys.stderr)
     return 0
