@@ -370,7 +370,7 @@ class Agent:
         goal = achieved(s, b, f.goal)  # a v3.1 skill: the effect chained on, not its name
         pats = [learning.object_pattern(p, b) for p in s.percepts]
         names = {o: v.name for v, o in bt if isinstance(o, str)}
-        held = learning.Snapshot(f.held_at_start)
+        held = learning.Snapshot(f.held_at_chain.get(chain, f.held_at_start))
         others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
         return learning.from_skill_chain(goal, pre, pats, objects, names, others)
 

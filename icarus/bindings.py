@@ -91,16 +91,18 @@ def select_extended(
     exclude: frozenset = frozenset(),
     budget: Budget | None = None,
     placements: Placements | None = None,
+    reserved: frozenset = frozenset(),
 ) -> Selection:
     """``exclude``: binding tuples already tried (backtracking); the search then finds the
     best of the rest, leaving out more subgoals if it must. ``budget``: the cycle's work
     budget (see the module's note). ``placements``: the domain's oracle
-    (:attr:`icarus.domain.Domain.placements`), None for no spatial shapes."""
+    (:attr:`icarus.domain.Domain.placements`), None for no spatial shapes. ``reserved``:
+    objects that serve another goal already; free variables get them last."""
     return bounded(_select_extended, concept, budget, initial, pi, bi, free_order, tol, exclude,
-                   placements)
+                   placements, reserved)
 
 
-def _select_extended(concept, initial, pi, bi, free_order, tol, exclude, placements,
+def _select_extended(concept, initial, pi, bi, free_order, tol, exclude, placements, reserved,
                      budget) -> Selection:
     subgoals = subgoals_of(concept)
     types = clause_objects(concept)
@@ -113,7 +115,7 @@ def _select_extended(concept, initial, pi, bi, free_order, tol, exclude, placeme
         if not _connected(subgoals, sat):
             return []
         if placer is None:
-            full = _fill(concept, b, types, pi, free_order)
+            full = _fill(concept, b, types, pi, free_order, reserved)
             if full is None:
                 return []
             anchors = sorted({b[v] for i in sat for v in subgoals[i].vars()})
@@ -284,9 +286,11 @@ def _binding_set(concept, full, sat, n, anchors) -> BindingSet:
                       tuple(anchors))
 
 
-def _fill(concept, b: dict, types, pi: PerceptIndex | None, free_order: Sequence[str]) -> dict | None:
+def _fill(concept, b: dict, types, pi: PerceptIndex | None, free_order: Sequence[str],
+          reserved: frozenset = frozenset()) -> dict | None:
     """Bind the remaining object variables to free objects of their type: the domain's
-    interchangeable objects in ``free_order``, objects of other types by name."""
+    interchangeable objects in ``free_order``, objects of other types by name; the
+    ``reserved`` ones (serving another goal) after all the others."""
     full = dict(b)
     used = set(full.values())
     pools: dict[str, list[str]] = {}
@@ -295,7 +299,7 @@ def _fill(concept, b: dict, types, pi: PerceptIndex | None, free_order: Sequence
             continue
         t = types[v]
         if t not in pools:
-            pools[t] = _pool(t, pi, free_order, used)
+            pools[t] = sorted(_pool(t, pi, free_order, used), key=lambda o: o in reserved)
         if not pools[t]:
             return None
         full[v] = pools[t].pop(0)

@@ -56,6 +56,7 @@ class Frame:
     alternatives: list[BindingSet] = field(default_factory=list)
     initially_true: list[Literal] = field(default_factory=list)
     held_at_start: BeliefIndex | None = None
+    held_at_chain: dict = field(default_factory=dict)  # chain -> the beliefs when it began
     failed_sub: set = field(default_factory=set)
     achieved: list[tuple[Literal, tuple[Literal, ...]]] = field(default_factory=list)
     pre: list[Literal] = field(default_factory=list)  # starts of skills first run for it
@@ -129,7 +130,7 @@ class ConceptChaining:
             left = tuple(i for i in range(len(rels)) if i not in sat)
             return Selection(BindingSet(b, sat, left), ())
         return self.strategy.select(Request(c, initial, pi, bi, free, self.tol, self.domain,
-                                            exclude, self.ex.budget))
+                                            exclude, self.ex.budget, self._reserved))
 
     def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
         b = chosen.as_dict()

@@ -76,6 +76,7 @@ class _Search:
     banned: frozenset
     protected: frozenset
     max_depth: int
+    reserved: frozenset = frozenset()  # objects the goal's own variables may not take
 
 
 class Executor:
@@ -207,15 +208,18 @@ class Executor:
         banned: frozenset = frozenset(),
         protected: frozenset = frozenset(),
         max_depth: int = 12,
+        reserved: frozenset = frozenset(),
     ) -> Path | None:
         """An executable path for ``goal``, or None (an impasse); () if it already holds.
 
         ``banned``: skill instances (index, bindings) not to use (their action failed).
-        ``protected``: objects no primitive action may act on (its first argument)."""
+        ``protected``: objects no primitive action may act on (its first argument).
+        ``reserved``: objects the goal's variables may not be bound to (they serve another
+        goal)."""
         if holds(goal, bi):
             return ()
         ctx = _Search(pi, bi, previous, {(p.index, p.bindings): k for k, p in enumerate(previous)},
-                      banned, protected, max_depth)
+                      banned, protected, max_depth, reserved)
         return self._find(goal, ctx, 0, ())
 
     def _find(self, goal: Literal, ctx: _Search, depth: int, on_path: tuple,
@@ -230,6 +234,8 @@ class Executor:
                 inst = _instance(i, s, b)
                 key = (inst.index, inst.bindings)
                 if key in ctx.banned or key in on_path:
+                    continue
+                if depth == 0 and ctx.reserved and _takes(goal, substitute(via, b), ctx.reserved):
                     continue
                 if s.primitive:
                     if ctx.protected and any(
@@ -353,15 +359,15 @@ def unify_head(head: Literal, goal: Literal) -> dict[Var, object] | None:
 
 def holds(goal: Literal, bi: BeliefIndex) -> bool:
     """Whether some belief matches ``goal`` (its variables existential)."""
+    result = witness(goal, bi) is not None
+    return (not result) if goal.negated else result
+
+
+def witness(goal: Literal, bi: BeliefIndex) -> tuple | None:
+    """The first belief (in sorted order) by which a positive ``goal`` holds, or None."""
     mask = tuple(i for i, a in enumerate(goal.args) if not isinstance(a, Var))
     key = tuple(goal.args[i] for i in mask)
-    for fact in bi.lookup(goal.pred, mask, key):
-        if _consistent(goal.args, fact):
-            result = True
-            break
-    else:
-        result = False
-    return (not result) if goal.negated else result
+    return next((f for f in bi.lookup(goal.pred, mask, key) if _consistent(goal.args, f)), None)
 
 
 def _consistent(args, fact) -> bool:
@@ -371,6 +377,12 @@ def _consistent(args, fact) -> bool:
             if seen.setdefault(a, v) != v:
                 return False
     return len(args) == len(fact)
+
+
+def _takes(goal: Literal, lit: Literal, objects: frozenset) -> bool:
+    """Whether ``lit`` binds a variable of ``goal`` to one of ``objects``."""
+    return any(isinstance(g, Var) and x in objects
+               for g, x in zip(goal.args, lit.args, strict=True))
 
 
 def _matches_goal(head: Literal, goal: Literal) -> bool:

@@ -42,7 +42,7 @@ from .events import (
     SkillChain,
     Thinking,
 )
-from .execute import Executor, Path, holds
+from .execute import Executor, Path, holds, witness
 from .goals import excluders, goals_text
 from .match import BeliefIndex, PerceptIndex, substitute
 from .terms import Concept, Literal, Var
@@ -61,7 +61,6 @@ class Outcome:
 
 
 class ProblemSolver(ConceptChaining):
-    leaf: str = ""  # the last literal that had neither a skill nor a definition
 
     def __init__(
         self,
@@ -89,6 +88,10 @@ class ProblemSolver(ConceptChaining):
         # searched again the same way, so grasp / put-back loops end
         self.memos: dict[object, set[Literal]] = {}
         self.state: object = None
+        self._reserved: frozenset = frozenset()
+        # (depth, reason) of the deepest literal that had neither a skill nor a definition:
+        # where the search came closest to a path, named when the task's goal fails
+        self.leaf: tuple[int, str] | None = None
 
     @property
     def memo(self) -> set[Literal]:
@@ -96,6 +99,7 @@ class ProblemSolver(ConceptChaining):
 
     def reset(self, goals: tuple[Literal, ...]) -> None:
         """The goal stack for a run: the goal, or a root frame over several goals."""
+        self.leaf = None
         if len(goals) == 1:
             self.stack = [Frame(goals[0], 0)]
         else:
@@ -116,6 +120,7 @@ class ProblemSolver(ConceptChaining):
     def decide(
         self, pi: PerceptIndex, bi: BeliefIndex, previous: Path, events: list[Event]
     ) -> Outcome:
+        self.reserved(bi)
         self._pop_satisfied(pi, bi, events)
         for _ in range(MAX_DECISIONS):
             if not self.stack:
@@ -159,9 +164,10 @@ class ProblemSolver(ConceptChaining):
         todo = [g for g in root.subgoals if not holds(g, bi) and g not in root.failed_sub]
         if previous:
             todo.sort(key=lambda g: g != previous[0].goal)
+        reserved = self.reserved(bi)
         for g in todo:
             path = self.ex.find_path(g, pi, bi, previous, frozenset(self.banned),
-                                     frozenset(), self.depth_limit)
+                                     reserved, self.depth_limit, reserved)
             if path:
                 return path
         return None
@@ -234,7 +240,7 @@ class ProblemSolver(ConceptChaining):
         # skills learned in this run serve execution; where the goal has a definition to
         # decompose they are chained onto last (their start holds what happened to be true
         # when they were learned, not what the goal needs)
-        split = any(c.relations for c in self.concepts.get(top.goal.pred, ()))
+        split = True
         if self._skill_chain(top, pi, bi, events, learned=False if split else None):
             return None
         if not top.concept_tried:
@@ -248,7 +254,8 @@ class ProblemSolver(ConceptChaining):
 
     def _no_way(self, top: Frame, how: str) -> Failure:
         reason = f"no skill achieves {literal_text(top.goal)} and no definition {how} it"
-        self.leaf = reason
+        if self.leaf is None or top.depth > self.leaf[0]:
+            self.leaf = (top.depth, reason)
         return Failure(reason, EndCause.NO_APPLICABLE_SKILL)
 
     def _exclude_chain(self, top: Frame, events) -> bool:
@@ -265,11 +272,30 @@ class ProblemSolver(ConceptChaining):
 
     def _protected(self) -> frozenset:
         """Objects the nearest concept-chaining frame keeps in place (its anchors and the
-        objects of subgoals achieved since)."""
+        objects of subgoals achieved since), and those serving a held top-level goal."""
+        reserved = self._reserved
         for f in reversed(self.stack):
             if f.kind == "concept" and f.binding is not None:
-                return frozenset() if f.unprotected else f.protected
-        return frozenset()
+                return reserved if f.unprotected else f.protected | reserved
+        return reserved
+
+    def reserved(self, bi: BeliefIndex) -> frozenset:
+        """The objects by which the held top-level goals with variables hold (the first
+        instance of each): a free variable of another goal gets them last, and no action
+        under another goal may act on them, so goals bound freely do not undo each other.
+        Goals that name their objects reserve nothing (the Sussman anomaly must take a
+        built relation apart)."""
+        root = self.stack[0] if self.stack else None
+        out: set = set()
+        if root is not None and root.kind == "goals":
+            for g in root.subgoals:
+                if g.negated or not _has_vars(g):
+                    continue
+                w = witness(g, bi)
+                if w is not None:
+                    out.update(a for a, x in zip(w, g.args, strict=True) if isinstance(x, Var))
+        self._reserved = frozenset(out)
+        return self._reserved
 
     def _touches_protected(self, i: int, b: dict) -> bool:
         protected = self._protected()
@@ -329,6 +355,7 @@ class ProblemSolver(ConceptChaining):
         top.kind, top.chain, top.solved = "skill", (i, bt, pre) if learnable else None, True
         if top.held_at_start is None:
             top.held_at_start = bi
+        top.held_at_chain[(i, bt, pre)] = bi
         # descend: the skill's start holds, work on its subgoal that has no path
         events.append(SkillChain(
             literal_text(top.goal), literal_text(s.head), i,
@@ -361,8 +388,8 @@ class ProblemSolver(ConceptChaining):
             self.memo.add(f.goal)
         events.append(Failed(text, reason.text))
         if not self.stack:
-            if self.leaf and self.leaf not in reason.text:
-                reason = reason.within(after=f" ({self.leaf})")
+            if self.leaf is not None and self.leaf[1] not in reason.text:
+                reason = reason.within(after=f" ({self.leaf[1]})")
             return reason.within(before=f"goal {text} failed: ")
         parent = self.stack[-1]
         if parent.kind in ("concept", "goals"):

@@ -41,6 +41,7 @@ class Request:
     domain: Domain
     exclude: frozenset = frozenset()  # binding tuples already tried
     budget: Budget | None = None  # the cycle's work budget (icarus.budget)
+    reserved: frozenset = frozenset()  # objects serving another goal: given to variables last
 
 
 class Strategy:
@@ -56,7 +57,7 @@ class Strategy:
 
     def select(self, req: Request) -> Selection:
         return select_extended(req.concept, req.initial, req.pi, req.bi, req.free, req.tol,
-                               req.exclude, req.budget, req.domain.placements)
+                               req.exclude, req.budget, req.domain.placements, req.reserved)
 
 
 class Original(Strategy):

@@ -143,14 +143,23 @@ def test_two_free_variable_goals_are_both_achieved():
     assert sorted(w.package_at.values()) == ["a", "c"]
 
 
-@pytest.mark.xfail(strict=True, reason="icarus.solver: (delivered ?q c) is bound to p1, the "
-                   "package that already serves (delivered ?p a), so the goals undo each "
-                   "other for a while (36 actions where 10 do); the rerun needs problem "
-                   "solving again")
 def test_two_free_variable_goals_rerun_needs_no_problem_solving():
     first, w, _ = run(TWO_FREE[1], TWO_FREE[0])
     again, _, _ = run(TWO_FREE[1], TWO_FREE[0], first.learned_skills_text())
     assert w.moves <= 12 and again.problem_solving_cycles == 0
+
+
+def test_a_package_serving_one_free_goal_is_not_taken_for_another():
+    """Three free-variable goals: each is bound to a package no other held goal uses (p1
+    and p3 already serve two of them where they stand); in the rerun the executor's
+    bindings keep away from them too."""
+    world = dict(roads="a-b b-c c-d", trucks="t1@a", packages="p1@d p2@b p3@c")
+    goal = "((delivered ?p a) (delivered ?q c) (delivered ?r d))"
+    first, w, _ = run(goal, world)
+    assert first.success and w.package_at == {"p1": "d", "p2": "a", "p3": "c"}
+    assert w.moves == 4
+    again, w2, _ = run(goal, world, first.learned_skills_text())
+    assert again.success and again.problem_solving_cycles == 0 and w2.moves == 4
 
 
 # -- through experiments/run.py -----------------------------------------------------------

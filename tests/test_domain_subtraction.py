@@ -138,12 +138,23 @@ def test_a_literal_with_no_skill_and_no_definition_fails_in_the_search():
         e for r in recs for e in r.to_json()["events"]]
 
 
-@pytest.mark.xfail(strict=True, reason="icarus.solver: the failure reason names the last "
-                   "literal searched, (not (unprocessed ?col)) of the all-processed "
-                   "decomposition tried after the skill chain failed, not (decremented c1)")
 def test_the_failure_reason_names_the_literal_that_blocked_the_goal():
     agent, _, _ = _without_decrement()
     assert LEAF in agent.failure_reason
+
+
+@pytest.mark.parametrize("removed, top, bottom, leaf", [
+    ("added-ten", 52, 17, "(added-ten c0)"),
+    ("top-positive", 302, 7, "(top-positive c1)"),
+])
+def test_the_failure_reason_names_the_deepest_dead_end(removed, top, bottom, leaf):
+    """Another skill removed: the reason names the literal where the search went deepest
+    (not the last one searched, the all-processed decomposition's negated subgoal)."""
+    k = load_knowledge([KNOWLEDGE])
+    k = dataclasses.replace(k, skills=tuple(s for s in k.skills if s.head.pred != removed))
+    agent, _, _ = run(top, bottom, knowledge=k)
+    assert agent.success is False
+    assert f"no skill achieves {leaf} and no definition decomposes it" in agent.failure_reason
 
 
 # -- through experiments/run.py -----------------------------------------------------------
