@@ -237,17 +237,17 @@ class ProblemSolver(ConceptChaining):
             top.concept_tried = True
             if self._concept_chain(top, pi, bi, events):
                 return None
-        # skills learned in this run serve execution; where the goal has a definition to
-        # decompose they are chained onto last (their start holds what happened to be true
-        # when they were learned, not what the goal needs)
-        split = True
-        if self._skill_chain(top, pi, bi, events, learned=False if split else None):
+        # skills learned in this run serve execution; problem solving chains onto them last,
+        # after the goal's definition (their start holds what happened to be true when they
+        # were learned, not what the goal needs: a delivery skill learned with the truck at
+        # the destination would send it there before fetching the package)
+        if self._skill_chain(top, pi, bi, events, learned=False):
             return None
         if not top.concept_tried:
             top.concept_tried = True
             if self._concept_chain(top, pi, bi, events):
                 return None
-        if split and self._skill_chain(top, pi, bi, events, learned=True):
+        if self._skill_chain(top, pi, bi, events, learned=True):
             return None
         why = Failure(top.why, EndCause.UNSATISFIABLE_GOAL) if top.why else None
         return self._fail(top, why or self._no_way(top, "decomposes"), pi, bi, events)
