@@ -22,7 +22,7 @@ seed: 0
 # goal='((on a b) (on b c))').
 max_cycles: 600  # MuJoCo needs 25-32 cycles per move (0.5 s cycles); the 11-block letters about 240
 # Agent settings.
-tolerance: 0.005  # [m] position tolerance of the percept tests
+tolerance: 0.005  # [m] position tolerance of the percept tests (blocks; a domain run: the domain's own)
 learning: true
 # Where recordings go; run_id null = derived from the config (<layout>-<solver>-<sim>-s<seed>-<hash>).
 output_root: recordings

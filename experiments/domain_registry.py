@@ -26,6 +26,7 @@ from domains.delivery import DeliveryWorld
 from domains.hanoi.world import HanoiWorld
 from domains.stacking import StackingWorld
 from domains.subtraction import SubtractionWorld
+from icarus import domain as interface
 from icarus.errors import IcarusError
 
 BLOCKS = "blocks"
@@ -33,28 +34,36 @@ ROOT = Path(__file__).resolve().parents[1]
 # keys of a domain section that are not world arguments
 RESERVED = ("name", "knowledge")
 SYMBOLIC = {"kind": "symbolic"}  # the spec's ``sim`` of a domain run: no physics
+# config groups and keys of the blocks domain alone (``tolerance``: its metres)
+BLOCKS_ONLY = ("layout", "faults", "knowledge", "tolerance")
 
 
 @dataclass(frozen=True)
 class Domain:
     """A registered domain: its world class, the world arguments it accepts (name ->
-    accepted Python types) and the folder its knowledge files are read from."""
+    accepted Python types), the folder its knowledge files are read from and what it
+    declares to the solver (moves, tolerance: :class:`icarus.domain.Domain`)."""
 
     name: str
     world: Callable[..., Any]
     args: dict[str, tuple[type, ...]]
     folder: Path
+    declares: interface.Domain = interface.NEUTRAL
 
 
 DOMAINS: dict[str, Domain] = {
     d.name: d for d in (
+        # every action that succeeds is a move (a digit written, a package loaded, a road
+        # driven, a block lifted or set down, a disk moved); numbers compare exactly
         Domain("subtraction", SubtractionWorld, {"top": (int, str), "bottom": (int, str)},
-               ROOT / "domains" / "subtraction"),
+               ROOT / "domains" / "subtraction", interface.Domain("subtraction")),
         Domain("delivery", DeliveryWorld, {"roads": (str,), "trucks": (str,),
                                            "packages": (str,), "capacity": (int,)},
-               ROOT / "domains" / "delivery"),
-        Domain("stacking", StackingWorld, {"stacks": (str,)}, ROOT / "domains" / "stacking"),
-        Domain("hanoi", HanoiWorld, {"disks": (int,), "pegs": (int,)}, ROOT / "domains" / "hanoi"),
+               ROOT / "domains" / "delivery", interface.Domain("delivery")),
+        Domain("stacking", StackingWorld, {"stacks": (str,)}, ROOT / "domains" / "stacking",
+               interface.Domain("stacking")),
+        Domain("hanoi", HanoiWorld, {"disks": (int,), "pegs": (int,)}, ROOT / "domains" / "hanoi",
+               interface.Domain("hanoi", moves=frozenset({"*move"}))),
     )
 }
 
@@ -124,9 +133,9 @@ def build_world(section: dict):
 
 
 def spec_config(config: dict) -> dict:
-    """A domain run's spec config: the composed config without the groups that apply to
-    the blocks domain only, ``sim`` recorded as symbolic."""
-    out = {k: v for k, v in config.items() if k not in ("layout", "faults", "knowledge")}
+    """A domain run's spec config: the composed config without the groups and keys that
+    apply to the blocks domain only, ``sim`` recorded as symbolic."""
+    out = {k: v for k, v in config.items() if k not in BLOCKS_ONLY}
     out["sim"] = dict(SYMBOLIC)
     section = dict(out["domain"])
     section["knowledge"] = knowledge_names(section)

@@ -24,14 +24,13 @@ from typing import Any
 from domains.blocks import DOMAIN as BLOCKS
 from domains.blocks.layout import Layout, check_goal_blocks
 from icarus.agent import Agent, AgentConfig, SolverConfig
-from icarus.domain import NEUTRAL
 from icarus.errors import IcarusError, LocatedError
 from icarus.events import Fault
 from icarus.knowledge import load_knowledge, parse_goal, parse_goals
 from icarus.runner import run_episode
 from icarus.textfile import read_text_file
 
-from . import rundir
+from . import domain_registry, rundir
 from .results import (  # noqa: F401 - final_state_hash, write_json re-exported
     McapFile,
     end_fields,
@@ -132,11 +131,12 @@ def build_agent(spec: RunSpec):
     c = spec.config
     if int(c["max_cycles"]) < 1:
         raise RunError(f"max_cycles must be at least 1, got {c['max_cycles']}")
-    if not 0 < float(c["tolerance"]) < 0.025:
+    domain_run = "domain" in c
+    if not domain_run and not 0 < float(c["tolerance"]) < 0.025:
         raise RunError(f"tolerance must be in (0, 0.025) m (under half a block), got {c['tolerance']}")
     knowledge = load_knowledge_files(spec)
     try:  # a domain run's goal may be a conjunction, with negations (create-problems form)
-        goal = parse_goals(str(c["goal"]), source="<config goal>") if "domain" in c else \
+        goal = parse_goals(str(c["goal"]), source="<config goal>") if domain_run else \
             parse_goal(str(c["goal"]), source="<config goal>")
     except IcarusError as exc:
         raise RunError(f"goal {c['goal']!r}: {exc}") from None
@@ -152,11 +152,11 @@ def build_agent(spec: RunSpec):
         )
     except ValueError as exc:
         raise RunError(f"solver: {exc}") from None
-    config = AgentConfig(
-        solver=solver, tolerance=float(c["tolerance"]), learning=bool(c["learning"])
-    )
-    # a domain run's world declares nothing to the solver (icarus.domain.NEUTRAL)
-    return Agent(knowledge, goal, config, NEUTRAL if "domain" in c else BLOCKS)
+    # a domain run: the registered domain's declarations, its tolerance among them
+    domain = domain_registry.lookup(c["domain"]).declares if domain_run else BLOCKS
+    config = AgentConfig(solver=solver, tolerance=None if domain_run else float(c["tolerance"]),
+                         learning=bool(c["learning"]))
+    return Agent(knowledge, goal, config, domain)
 
 
 def check_goal(goal, knowledge, text: str) -> None:

@@ -4,7 +4,13 @@ from the config's arguments; bad domain sections are one error line each."""
 
 import json
 
-from experiments import spec
+import pytest
+
+from analysis import runs
+from domains.hanoi.world import HanoiWorld
+from experiments import domain_registry, mcapio, pipeline, spec
+from icarus.env import Percept
+from icarus.runner import run_episode
 from tests.exp_helpers import compose_cfg, run_cli, run_clis
 
 BLOCKS_KEYS = {"layout", "solver", "sim", "knowledge", "recording", "faults", "seed", "goal",
@@ -23,7 +29,9 @@ def test_domain_blocks_is_the_default_and_not_part_of_the_spec():
 
 def test_a_domain_spec_holds_its_section_and_its_knowledge():
     s = spec.make_spec(compose_cfg(["domain=subtraction", "domain.top=1000"]))
-    assert set(s.config) == BLOCKS_KEYS - {"layout", "faults", "knowledge"} | {"domain"}
+    # tolerance is the blocks domain's (metres): a domain declares its own
+    assert set(s.config) == BLOCKS_KEYS - {"layout", "faults", "knowledge", "tolerance"} | {
+        "domain"}
     assert s.config["goal"] == "(all-processed)" and s.config["sim"] == {"kind": "symbolic"}
     assert [k.name for k in s.knowledge] == ["subtraction.lisp", "borrow.lisp"]
     assert all(k.path.endswith(f"domains/subtraction/{k.name}") for k in s.knowledge)
@@ -76,3 +84,47 @@ def test_hanoi_through_run_py(tmp_path):
     assert summary["success"] and summary["domain"] == "hanoi"
     assert summary["world"]["moves"] == summary["world"]["optimal_moves"] == 15
     assert (tmp_path / summary["run_id"] / "run.mcap").is_file()
+
+
+class MillimetreHanoi(HanoiWorld):
+    """Hanoi with disk sizes in metres, 1 mm apart: within the blocks domain's 5 mm."""
+
+    def percepts(self):
+        return tuple(Percept(p.type, p.name, tuple((k, v / 1000 if k == "size" else v)
+                                                   for k, v in p.attrs))
+                     for p in super().percepts())
+
+
+@pytest.mark.parametrize("name", ["hanoi", "subtraction", "stacking", "delivery"])
+def test_a_domain_run_compares_numbers_exactly(name):
+    """The agent a Hydra domain run builds has the domain's tolerance (exact for these),
+    not the blocks domain's 5 mm, whatever the top-level ``tolerance`` says."""
+    s = spec.make_spec(compose_cfg([f"domain={name}", "tolerance=0.02"]))
+    agent = pipeline.build_agent(s)
+    assert agent.tolerance == 0 and agent.domain is domain_registry.DOMAINS[name].declares
+
+
+def test_hanoi_with_sizes_a_millimetre_apart_is_solved():
+    """Disk sizes 0.001 .. 0.003: exact comparison tells them apart. With 0.005 no disk is
+    smaller than another, each is the largest, and one disk moved to pegc "solves" it."""
+    agent = pipeline.build_agent(spec.make_spec(compose_cfg(["domain=hanoi"])))
+    world = MillimetreHanoi(3)
+    list(run_episode(agent, world, 60))
+    assert agent.success, agent.failure_reason
+    assert world.report()["solved"] and world.moves == 7 == agent.moves
+
+
+def test_domain_moves_agree_in_summary_mcap_and_compare(tmp_path):
+    """A domain run's ``moves``: what its Domain counts as moves (Hanoi: ``*move``), the
+    same in the summary, the world's report, the MCAP's last cycle and analysis.runs."""
+    r = run_cli("experiments/run.py", "domain=hanoi", "domain.disks=3", "recording.rrd=false",
+                f"output_root={tmp_path}")
+    assert r.returncode == 0, r.stderr
+    (run_dir,) = list(tmp_path.iterdir())
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["moves"] == summary["world"]["moves"] == 7
+    cycles = [m.json() for m in mcapio.read(run_dir / "run.mcap").topic("/icarus/cycle")]
+    assert cycles[-1]["moves"] == 7 and len(cycles) == summary["cycles"]
+    assert list(runs.load(tmp_path)["moves"]) == [7]
+    (run_dir / "summary.json").unlink()  # compare.py salvages the run from the MCAP
+    assert list(runs.load(tmp_path)["moves"]) == [7]
