@@ -41,6 +41,9 @@ class BindingSet:
     satisfied: tuple[int, ...]  # subgoals that hold under these bindings
     left_out: tuple[int, ...]
     anchors: tuple[str, ...] = ()  # objects that stay where they are
+    # the variables in the order their objects must be put in place (() when any order
+    # works): the solver works on the subgoals in that order
+    order: tuple[Var, ...] = ()
 
     def as_dict(self) -> dict[Var, object]:
         return dict(self.bindings)
@@ -276,14 +279,14 @@ def bind_placement(
     stay = set(anchors)
     if sat is None:
         sat = tuple(i for i, r in enumerate(subgoals) if all(full[a] in stay for a in r.vars()))
-    return _binding_set(concept, full, sat, len(subgoals), anchors)
+    return _binding_set(concept, full, sat, len(subgoals), anchors, tuple(p.fill))
 
 
-def _binding_set(concept, full, sat, n, anchors) -> BindingSet:
+def _binding_set(concept, full, sat, n, anchors, order=()) -> BindingSet:
     vars_ = sorted(set(clause_objects(concept)) | set(concept.head.vars()), key=lambda v: v.name)
     left = tuple(i for i in range(n) if i not in sat)
     return BindingSet(tuple((v, full[v]) for v in vars_ if v in full), tuple(sat), left,
-                      tuple(anchors))
+                      tuple(anchors), order)
 
 
 def _fill(concept, b: dict, types, pi: PerceptIndex | None, free_order: Sequence[str],

@@ -199,6 +199,7 @@ class ConceptChaining:
 
             best = min(category(sg) for _, sg in unsat)
             unsat = [(i, sg) for i, sg in unsat if category(sg) == best]
+        unsat = self._in_fill_order(top, unsat)
         choice = unsat[0]
         now = False
         for i, sg in unsat:
@@ -211,6 +212,24 @@ class ConceptChaining:
                               tuple(literal_text(sg) for _, sg in unsat)))
         self._push(choice[1], top, events)
         return None
+
+    @staticmethod
+    def _in_fill_order(top: Frame, unsat: list) -> list:
+        """Where the binding set says in which order its objects must be put in place (a
+        placement whose strays must move one after the other), only the subgoals that come
+        first: a subgoal's place is that of its variable filled last."""
+        order = top.binding.order if top.binding is not None else ()
+        if not order:
+            return unsat
+        rels = [r for r in top.concept.relations if not r.negated]
+        rank = {v: k for k, v in enumerate(order)}
+
+        def place(i: int) -> int:
+            return max((rank.get(v, -1) for v in rels[i].vars()), default=-1) \
+                if i < len(rels) else len(order)
+
+        best = min(place(i) for i, _ in unsat)
+        return [(i, sg) for i, sg in unsat if place(i) == best]
 
     def _unprotect(self, f: Frame, reason: str, events) -> bool:
         """The last binding set failed while objects were kept in place: try it once more

@@ -35,11 +35,13 @@ from .terms import Concept, Var
 
 class Placement(Protocol):
     """A feasible placement of a goal's shape: the variables whose cells an object already
-    fills (those objects stay where they are), and those whose cells an object is moved into
-    (one in the way, which must move anyway)."""
+    fills (those objects stay where they are), those whose cells an object is moved into
+    (one in the way, which must move anyway), and the order the empty cells must be filled
+    in when only one order works (() when any does)."""
 
     in_place: tuple[tuple[Var, str], ...]
     movers: tuple[tuple[Var, str], ...]
+    fill: tuple[Var, ...]  # the empty cells' variables in the order they must be filled, or ()
 
 
 class Placer(Protocol):

@@ -141,8 +141,9 @@ def test_optimal_with_strays_needs_the_fewest_moves(seed):
     is related to, so no move parks a block out of the way: where parking a stray would save
     a move (several strays over one empty cell) the optimum is over moves into the letter,
     and brute force with parking is never worse. Where the only fewest-moves placements need
-    their strays moved in one order (a cell covered by two strays), the solver, which picks
-    the order of its subgoals itself, may try another first. Learning is off: a skill learned from
+    their strays moved in one order (a cell covered by two strays: seeds 0, 5, 10, 31, 38),
+    the binding set carries the fill order and the solver works on the subgoals in it.
+    Learning is off: a skill learned from
     moving a block that covered its own target cell lacks the cell's spot-open start
     condition and later misleads (see the report), which is not a binding choice."""
     letter, lay = stray_layout(seed)
@@ -153,15 +154,12 @@ def test_optimal_with_strays_needs_the_fewest_moves(seed):
     got = placements(c, {}, PerceptIndex(KinematicWorld(lay).percepts()), TOL)
     assert got and got[0].moves == best
     agent, _, _ = episode(lay, small_goal(letter), variant="optimal", extra=SMALL, learning=False)
-    assert agent.success
-    if not got[0].ordered:
-        assert agent.moves == best
-    else:  # the strays must go in one order, the solver may try another first (see report)
-        assert agent.moves >= best
-        ORDERED.append(seed)
-
-
-ORDERED: list[int] = []
+    assert agent.success and agent.moves == best
+    assert bool(got[0].fill) == got[0].ordered
+    if got[0].ordered:  # every empty cell, the strays' in their order
+        assert len(got[0].fill) == got[0].moves
+        assert [v for v in got[0].fill if v in dict(got[0].movers)] == [
+            v for v, _ in got[0].movers]
 
 
 def test_stray_fills_the_cell_it_covers():

@@ -37,6 +37,8 @@ class Placement:
     # variable -> stray block moved into its cell, in an order that keeps each cell clear
     movers: tuple[tuple[Var, str], ...] = ()
     ordered: bool = False  # the strays must be moved in the order of ``movers``
+    # ordered: every empty cell's variable in the order the cells must be filled
+    fill: tuple[Var, ...] = ()
 
 
 def shape(concept: Concept, offsets: Mapping[str, tuple[int, int]] = OFFSETS):
@@ -142,19 +144,20 @@ class Scene:
         if any(u != v and n == o for v, o in fixed.items() for u, n in in_place.items()):
             return None
         movers: tuple[tuple[Var, str], ...] = ()
-        ordered = False
+        fill: tuple[Var, ...] = ()
         if covers:
             empty = [v for v, _, _ in targets if v not in in_place]
             movers = stray_order(in_place, empty, covers, strays, fixed, budget=budget,
                                  any_order=True)
             if movers is None:
-                ordered = True
-                movers = stray_order(in_place, empty, covers, strays, fixed, budget=budget)
-            if movers is None:
-                return None
+                steps = fill_order(in_place, empty, covers, strays, fixed, budget=budget)
+                if steps is None:
+                    return None
+                movers = _movers(steps, covers)
+                fill = tuple(v for v, _ in steps)
         return Placement(
             len(cells) - len(in_place), tuple(targets),
-            tuple(sorted(in_place.items(), key=lambda kv: kv[0].name)), movers, ordered,
+            tuple(sorted(in_place.items(), key=lambda kv: kv[0].name)), movers, bool(fill), fill,
         )
 
     def _cell(self, x: float, y: float) -> tuple[str | None, set[str]]:
@@ -189,11 +192,27 @@ def stray_order(
     linked: Mapping[Var, set[Var]], fixed: Mapping[Var, object], limit: int = MAX_ORDER_STEPS,
     budget: Budget | None = None, any_order: bool = False,
 ) -> tuple[tuple[Var, str], ...] | None:
-    """Each stray (a block covering part of an empty cell) bound to an empty cell it is moved
+    """The strays' part of :func:`fill_order`: ``((variable, stray), ...)`` in fill order."""
+    steps = fill_order(in_place, empty, covers, linked, fixed, limit, budget, any_order)
+    return None if steps is None else _movers(steps, covers)
+
+
+def _movers(steps, covers: Mapping[Var, set[str]]) -> tuple[tuple[Var, str], ...]:
+    strays = set().union(*covers.values())
+    return tuple((v, c) for v, c in steps if c in strays)
+
+
+def fill_order(
+    in_place: Mapping[Var, str], empty: list[Var], covers: Mapping[Var, set[str]],
+    linked: Mapping[Var, set[Var]], fixed: Mapping[Var, object], limit: int = MAX_ORDER_STEPS,
+    budget: Budget | None = None, any_order: bool = False,
+) -> tuple[tuple[Var, object], ...] | None:
+    """Every empty cell in fill order, ``((variable, block or None), ...)`` (None: a free
+    block). Each stray (a block covering part of an empty cell) bound to an empty cell it is moved
     into, such that the empty cells can be filled one at a time, each next to a filled cell
     it is ``linked`` to (as the letter's skills put blocks down) and clear when filled (no
-    stray but its own block still covers it): ``((variable, stray), ...)`` in fill order, or
-    None if there is no such order within ``limit`` search steps. A stray must move anyway;
+    stray but its own block still covers it), or None if there is no such order within
+    ``limit`` search steps. A stray must move anyway;
     filling an empty cell is the only move the letter's skills make, so a placement with more
     strays than empty cells, or whose strays block each other's cells, is not built (it would
     need a move that parks a block elsewhere). ``fixed`` strays go to their own variable's
@@ -238,7 +257,7 @@ def stray_order(
                 else:
                     rest = search(left - {c}, filled | {v})
                 if rest is not None:
-                    return [(v, c), *rest] if c in strays else rest
+                    return [(v, c), *rest]
         refuted.add((left, filled))
         return None
 

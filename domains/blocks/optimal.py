@@ -11,7 +11,10 @@ with ``S > E``, or whose strays block each other's cells with no order that clea
 in_place``. Infeasible placements (see :mod:`domains.blocks.geometry`) are skipped. The best
 placement gives the bindings (strays bound to the cells they fill, the other empty cells
 to free blocks); of equally short ones, one whose cells can be filled in any order (the
-solver picks the order of its subgoals) goes first. The other placements are the rivals.
+solver picks the order of its subgoals) goes first; a placement whose cells must be filled
+in one order (a cell covered by two strays) gives its binding set that order
+(:attr:`icarus.bindings.BindingSet.order`), and the solver works on its subgoals in it. The
+other placements are the rivals.
 """
 
 from __future__ import annotations
