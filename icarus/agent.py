@@ -17,11 +17,9 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-import random
 from dataclasses import dataclass, field
 
-from . import learning, strategies
-from .bindings import clause_objects
+from . import strategies
 from .budget import DEFAULT_BUDGET, Budget
 from .domain import NEUTRAL, Domain
 from .env import Action, Environment, Status
@@ -33,18 +31,18 @@ from .events import (
     EventKind,
     Failure,
     Grounded,
-    Learned,
     Loop,
     Problem,
     RetryLimit,
     VariablesAsConstants,
 )
-from .execute import Executor, Path, achieved, holds
-from .goals import as_goals, goals_text
+from .execute import Executor, Path, holds
+from .goals import as_goals, goals_text, ground
 from .infer import Inference
-from .match import BeliefIndex, PerceptIndex, substitute
+from .learning import Learner
+from .match import BeliefIndex, PerceptIndex
 from .record import ActionReport, CycleRecord, PathStep
-from .solver import Frame, ProblemSolver
+from .solver import Outcome, ProblemSolver
 from .terms import Knowledge, Literal, Skill, Var
 from .unparse import literal_text, skill_text, term_text
 
@@ -104,14 +102,14 @@ class Agent:
         self.goal_status: tuple[tuple[str, bool], ...] = ()
         self.inference = Inference(knowledge.concepts, tol, config.inference_budget)
         self.executor = Executor(knowledge, tol)
+        self.learner = Learner(self.executor, config.learning)
         self.solver = ProblemSolver(
             self.executor, knowledge.concepts, config.solver.variant,
-            config.solver.depth_limit, tol, self._learn, domain,
+            config.solver.depth_limit, tol, self.learner, domain,
         )
         self.cycle = 0
         self.moves = 0
         self.problem_solving_cycles = 0
-        self.learned_skills: tuple[Skill, ...] = ()
         self.done = False
         self.success: bool | None = None
         self.failure_reason = ""
@@ -126,9 +124,15 @@ class Agent:
         self._failures: dict = {}  # action key -> failures so far
         self._failed_in: dict = {}  # banned (index, bindings) -> the state it failed in
 
+    @property
+    def learned_skills(self) -> tuple[Skill, ...]:
+        return self.learner.learned
+
     # -- the cycle ------------------------------------------------------------------------
 
     def step(self, env: Environment) -> CycleRecord:
+        """One cognitive cycle: perceive and infer, take in how the last action went, then
+        (unless an action is under way or the run is over) decide and act."""
         self.cycle += 1
         percepts = env.percepts()
         status = env.status()
@@ -136,73 +140,91 @@ class Agent:
         budget = Budget(self.config.inference_budget)
         self.executor.budget = budget
         bi = self.inference.infer(pi, budget)
-        self.solver.state = percepts
+        self.solver.observe(percepts)
         events: list[Event] = []
         learned_before = len(self.learned_skills)
-        actions: tuple[Action, ...] = ()
-        impasse = None
-        waiting = False
-        solving = False
         self._lift_bans(percepts)
-        if not self._handled and status.action == self._last_action:
-            if status.status is Status.SUCCEEDED:
-                self._handled = True
-                if self._last_action and self.domain.is_move(self._last_action.name):
-                    self.moves += 1
-                events.append(ActionSucceeded(self._last_action.to_sexpr()))
-            elif status.status is Status.FAILED:
-                self._handled = True
-                self._path = ()
-                events.append(ActionFailed(self._last_action.to_sexpr(), status.reason))
-                self._action_failed(percepts, status.reason, events, pi, bi)
-            elif status.status is Status.ONGOING:
-                waiting = True
+        waiting = self._action_outcome(status, percepts, events, pi, bi)
         if not self._started:
             self._start(pi, bi, events)
-        later = tuple(g for p in self.problems[self.problem + 1:] for g in p)
-        self.goal_status = tuple(dict.fromkeys(
-            (literal_text(g), holds(g, bi)) for g in self._finished_goals + self.goals + later))
-        if self.done:
-            pass
-        elif waiting:
+        self._report_goals(bi)
+        actions: tuple[Action, ...] = ()
+        solving = False
+        n_before = len(events)
+        if self.done or waiting:
             pass
         elif all(holds(g, bi) for g in self.goals):
             self.solver.decide(pi, bi, self._path, events)  # pops frames, learns
             if not self._next_problem(events):
                 self._finish(True, "", EndCause.GOAL_ACHIEVED)
         else:
-            n_before = len(events)
-            outcome = self.solver.decide(pi, bi, self._path, events)
-            if outcome.failure is not None:
-                failure = outcome.failure
-                if self._constants:
-                    failure = Failure(
-                        "goal unsatisfiable: the original problem solver treats the goal's "
-                        f"variables ({' '.join(self._constants)}) as constants, and no objects "
-                        f"have those names ({failure.text})", EndCause.UNSATISFIABLE_GOAL)
-                self._finish(False, failure.text, failure.cause)
-            elif outcome.done and not self._next_problem(events):
-                self._finish(True, "", EndCause.GOAL_ACHIEVED)
-            elif outcome.path and self._looping(percepts, outcome.path[-1], events):
-                self._path = ()
-            elif outcome.path:
-                self._path = outcome.path
-                inst = outcome.path[-1]
-                actions = self.executor.actions(inst)
-                for a in actions:
-                    env.start(a)
-                if actions:
-                    self._last_action, self._last_inst, self._handled = actions[-1], inst, False
+            actions = self._act(self.solver.decide(pi, bi, self._path, events), percepts, env,
+                                events)
             solving = any(e.kind.decision for e in events[n_before:])
             if solving:
                 self.problem_solving_cycles += 1
-                impasse = next((e.goal for e in events if e.kind is EventKind.IMPASSE), None)
+        impasse = next((e.goal for e in events if e.kind is EventKind.IMPASSE), None) \
+            if solving else None
+        return self._record(env, percepts, bi, status, actions, events, learned_before,
+                            impasse, solving)
+
+    def _action_outcome(self, status, percepts, events: list[Event], pi, bi) -> bool:
+        """Take in the world's report on the last action started (once); whether it is
+        still under way."""
+        if self._handled or status.action != self._last_action:
+            return False
+        if status.status is Status.SUCCEEDED:
+            self._handled = True
+            if self._last_action and self.domain.is_move(self._last_action.name):
+                self.moves += 1
+            events.append(ActionSucceeded(self._last_action.to_sexpr()))
+        elif status.status is Status.FAILED:
+            self._handled = True
+            self._path = ()
+            events.append(ActionFailed(self._last_action.to_sexpr(), status.reason))
+            self._action_failed(percepts, status.reason, events, pi, bi)
+        return status.status is Status.ONGOING
+
+    def _report_goals(self, bi: BeliefIndex) -> None:
+        later = tuple(g for p in self.problems[self.problem + 1:] for g in p)
+        self.goal_status = tuple(dict.fromkeys(
+            (literal_text(g), holds(g, bi)) for g in self._finished_goals + self.goals + later))
+
+    def _act(self, outcome: Outcome, percepts, env: Environment,
+             events: list[Event]) -> tuple[Action, ...]:
+        """What the solver decided: end the run, go on to the next problem, or start the
+        path's actions (none when the path loops)."""
+        if outcome.failure is not None:
+            failure = outcome.failure
+            if self._constants:
+                failure = Failure(
+                    "goal unsatisfiable: the original problem solver treats the goal's "
+                    f"variables ({' '.join(self._constants)}) as constants, and no objects "
+                    f"have those names ({failure.text})", EndCause.UNSATISFIABLE_GOAL)
+            self._finish(False, failure.text, failure.cause)
+        elif outcome.done and not self._next_problem(events):
+            self._finish(True, "", EndCause.GOAL_ACHIEVED)
+        elif outcome.path and self._looping(percepts, outcome.path[-1], events):
+            self._path = ()
+        elif outcome.path:
+            self._path = outcome.path
+            inst = outcome.path[-1]
+            actions = self.executor.actions(inst)
+            for a in actions:
+                env.start(a)
+            if actions:
+                self._last_action, self._last_inst, self._handled = actions[-1], inst, False
+            return actions
+        return ()
+
+    def _record(self, env, percepts, bi, status, actions, events, learned_before, impasse,
+                solving) -> CycleRecord:
         return CycleRecord(
             cycle=self.cycle,
             sim_time=env.sim_time,
             percepts=tuple((p.type, p.name, p.attrs) for p in percepts),
             beliefs=tuple(_belief_text(p, a) for p, a in bi.sorted_items()),
-            goal_stack=tuple(self.solver.frame_text(f) for f in self.solver.stack),
+            goal_stack=self.solver.goal_stack(),
             skill_path=tuple(self._path_steps(self._path)),
             impasse=impasse,
             actions=tuple(a.to_sexpr() for a in actions),
@@ -234,8 +256,7 @@ class Agent:
         if n == MAX_ACTION_ATTEMPTS - 1:
             self.solver.action_failed(pi, bi, reason, events)
         ban = (inst.index, inst.bindings)
-        if ban not in self.solver.banned:
-            self.solver.banned.add(ban)
+        if self.solver.ban(ban):
             self._failed_in[ban] = _attrs(percepts)
 
     def _lift_bans(self, percepts) -> None:
@@ -249,7 +270,7 @@ class Agent:
         for ban, state in list(self._failed_in.items()):
             if _changed(state, now, tol):
                 del self._failed_in[ban]
-                self.solver.banned.discard(ban)
+                self.solver.unban(ban)
 
     def _looping(self, percepts, inst, events: list[Event]) -> bool:
         """The same primitive skill instance started again in the same world state (to the
@@ -260,7 +281,7 @@ class Agent:
         self._starts[key] = n
         if n < MAX_REPEATS:
             return False
-        self.solver.banned.add((inst.index, inst.bindings))
+        self.solver.ban((inst.index, inst.bindings))
         events.append(Loop(literal_text(inst.goal), n,
                            "same action in the same state again; instance banned"))
         return True
@@ -273,7 +294,12 @@ class Agent:
         goals = []
         for goal in self.goals:
             if goal.vars() and not goal.negated and sc.grounding != "none":
-                goal = self._ground(goal, pi, bi, sc, events)
+                grounded, b = ground(goal, self.knowledge.concepts, pi, bi, self.domain,
+                                     sc.seed if sc.grounding == "random" else None)
+                events.append(Grounded(literal_text(goal), sc.grounding,
+                                       tuple((str(k), v) for k, v in b.items()),
+                                       literal_text(grounded)))
+                goal = grounded
             elif goal.vars() and not goal.negated and self.solver.strategy.constants:
                 consts = tuple(str(a) if isinstance(a, Var) else a for a in goal.args)
                 self._constants += tuple(str(v) for v in dict.fromkeys(goal.vars()))
@@ -297,39 +323,9 @@ class Agent:
         events.append(Problem(self.problem, goals_text(self.goals)))
         return True
 
-    def _ground(self, goal: Literal, pi: PerceptIndex, bi: BeliefIndex, sc: SolverConfig,
-                events: list[Event]) -> Literal:
-        """Bind the goal's variables up front: objects of each type in name order (or a seeded
-        shuffle), those without the domain's ``preferred`` belief last; a variable of no
-        percept type gets an object of the domain's first interchangeable type."""
-        types = {}  # goal variable -> percept type, from the goal concept's first clause
-        c = next((c for c in self.knowledge.concepts if c.head.pred == goal.pred), None)
-        if c is not None:
-            objects = clause_objects(c)
-            for h, g in zip(c.head.args, goal.args, strict=True):
-                if isinstance(g, Var) and h in objects:
-                    types[g] = objects[h]
-        used = {a for a in goal.args if not isinstance(a, Var)}
-        reach = {a[0] for a in bi.facts.get(self.domain.preferred, ())}
-        default = self.domain.objects[0] if self.domain.objects else ""
-        pool: dict[str, list[str]] = {}
-        for p in pi.percepts:
-            if p.name not in used:
-                pool.setdefault(p.type, []).append(p.name)
-        for names in pool.values():
-            names.sort()
-            if sc.grounding == "random":
-                random.Random(sc.seed).shuffle(names)
-            names.sort(key=lambda n: n not in reach)  # stable: keeps the order otherwise
-        b: dict[Var, object] = {}
-        for v in dict.fromkeys(goal.vars()):
-            names = pool.get(types.get(v, default), [])
-            if names:
-                b[v] = names.pop(0)
-        grounded = substitute(goal, b)
-        events.append(Grounded(literal_text(goal), sc.grounding,
-                               tuple((str(k), v) for k, v in b.items()), literal_text(grounded)))
-        return grounded
+    def stop(self, reason: str, cause: EndCause) -> None:
+        """End the run unsuccessfully from outside (the runner's cycle limit)."""
+        self._finish(False, reason, cause)
 
     def _finish(self, success: bool, reason: str, cause: EndCause) -> None:
         self.done, self.success, self.failure_reason = True, success, reason
@@ -340,46 +336,6 @@ class Agent:
         for inst in path:
             yield PathStep(literal_text(inst.goal), inst.index,
                            tuple((str(v), _jsonable(x)) for v, x in inst.bindings))
-
-    # -- learning -------------------------------------------------------------------------
-
-    def _learn(self, f: Frame, pi: PerceptIndex, bi: BeliefIndex, events: list[Event]) -> None:
-        if not self.config.learning:
-            return
-        objects = {p.name: p.type for p in pi.percepts}
-        if f.kind == "skill" and (f.chain or f.chains):
-            # one skill per chaining step whose precondition came true, the last one last
-            chains = [c for c in f.chains if c != f.chain] + ([f.chain] if f.chain else [])
-            for chain in chains:
-                self._add_learned(self._from_chain(f, chain, objects), events)
-            return
-        if f.kind == "concept" and f.binding is not None:
-            b = f.binding.as_dict()
-            goal = substitute(f.concept.head, b)
-            names = {o: v.name for v, o in f.binding.bindings if isinstance(o, str)}
-            held = f.held_at_start
-            new = learning.from_concept_chain(
-                goal, f.achieved, learning.Snapshot(held), f.initially_true, objects, names
-            )
-            self._add_learned(new, events)
-
-    def _from_chain(self, f: Frame, chain: tuple, objects: dict) -> Skill:
-        i, bt, pre = chain
-        s = self.executor.skills[i]
-        b = dict(bt)
-        goal = achieved(s, b, f.goal)  # a v3.1 skill: the effect chained on, not its name
-        pats = [learning.object_pattern(p, b) for p in s.percepts]
-        names = {o: v.name for v, o in bt if isinstance(o, str)}
-        held = learning.Snapshot(f.held_at_chain.get(chain, f.held_at_start))
-        others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
-        return learning.from_skill_chain(goal, pre, pats, objects, names, others)
-
-    def _add_learned(self, new: Skill, events: list[Event]) -> None:
-        if not new.subgoals or learning.is_known(new, self.executor.skills):
-            return
-        self.executor.add(new)
-        self.learned_skills = self.learned_skills + (new,)
-        events.append(Learned(skill_text(new)))
 
     def learned_skills_text(self) -> str:
         if not self.learned_skills:

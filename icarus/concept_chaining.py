@@ -13,8 +13,6 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-from dataclasses import dataclass, field
-
 from .bindings import BindingSet, Selection
 from .events import (
     Backtrack,
@@ -28,44 +26,15 @@ from .events import (
     Subgoal,
 )
 from .execute import holds, unify_head
+from .frames import Agenda, Decomposition, Frame, GoalFrame
 from .goals import universal_vars
-from .match import BeliefIndex, substitute
+from .match import substitute
 from .strategies import Request
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
 MAX_RIVALS_SHOWN = 10
 MAX_PUSHES = 3  # a subgoal pushed this often without coming to hold counts as failed
-
-
-@dataclass(eq=False)
-class Frame:
-    goal: Literal
-    depth: int
-    kind: str = "new"  # new | skill | concept | goals (the root of several goals)
-    # skill chaining
-    chain: tuple | None = None  # (skill index, bindings tuple, precondition): to learn from
-    chains: list = field(default_factory=list)  # earlier chains whose precondition came true
-    tried: set = field(default_factory=set)
-    concept_tried: bool = False
-    clause: int = 0  # the next clause of the goal's concept to decompose with
-    # concept chaining
-    concept: Concept | None = None
-    subgoals: list[Literal] = field(default_factory=list)
-    binding: BindingSet | None = None
-    alternatives: list[BindingSet] = field(default_factory=list)
-    initially_true: list[Literal] = field(default_factory=list)
-    held_at_start: BeliefIndex | None = None
-    held_at_chain: dict = field(default_factory=dict)  # chain -> the beliefs when it began
-    failed_sub: set = field(default_factory=set)
-    achieved: list[tuple[Literal, tuple[Literal, ...]]] = field(default_factory=list)
-    pre: list[Literal] = field(default_factory=list)  # starts of skills first run for it
-    protected: frozenset = frozenset()
-    tried_bindings: set = field(default_factory=set)
-    pushes: dict = field(default_factory=dict)  # subgoal -> times pushed
-    why: str = ""  # why decomposition found no bindings, for the failure reason
-    unprotected: bool = False  # its binding retried without keeping objects in place
-    solved: bool = False  # problem solving worked on this frame
 
 
 class ConceptChaining:
@@ -83,7 +52,7 @@ class ConceptChaining:
                 best = n if best is None else min(best, n)
         return max(best or 1, 1)
 
-    def _concept_chain(self, top: Frame, pi, bi, events) -> bool:
+    def _concept_chain(self, top: GoalFrame, pi, bi, events) -> bool:
         """Decompose the goal with the next clause of its concept that has bindings (the
         clauses of a disjunctive concept in order, from ``top.clause``)."""
         clauses = self.concepts.get(top.goal.pred, ())
@@ -109,13 +78,12 @@ class ConceptChaining:
                 top.why = selection.reason
                 events.append(NoBindings(literal_text(top.goal), selection.reason))
                 continue
-            outer = self._protected()  # (top is not a concept frame yet)
-            top.kind, top.concept, top.solved = "concept", c, True
-            top.alternatives = list(selection.rivals)
-            top.held_at_start = bi
-            self._instantiate(top, selection.chosen, bi, events, selection)
+            outer = self._protected()  # (top is not decomposed yet)
+            d = Decomposition(concept=c, alternatives=list(selection.rivals), held_at_start=bi)
+            top.work, top.solved = d, True
+            self._instantiate(top, d, selection.chosen, bi, events)
             if not rels:  # no anchors of its own: what the enclosing goal keeps stays kept
-                top.protected = outer
+                d.protected = outer
             return True
         return False
 
@@ -132,74 +100,68 @@ class ConceptChaining:
         return self.strategy.select(Request(c, initial, pi, bi, free, self.tol, self.domain,
                                             exclude, self.ex.budget, self._reserved))
 
-    def _instantiate(self, top: Frame, chosen: BindingSet, bi, events, selection=None) -> None:
+    def _instantiate(self, top: GoalFrame, d: Decomposition, chosen: BindingSet, bi,
+                     events) -> None:
         b = chosen.as_dict()
-        rels = [r for r in top.concept.relations if not r.negated]
-        top.binding = chosen
-        top.protected = frozenset(chosen.anchors)
-        top.subgoals = [substitute(r, b) for r in rels]
-        univ = universal_vars(top.concept)  # stay universal: no instance may hold
+        rels = [r for r in d.concept.relations if not r.negated]
+        d.binding = chosen
+        d.protected = frozenset(chosen.anchors)
+        d.subgoals = [substitute(r, b) for r in rels]
+        univ = universal_vars(d.concept)  # stay universal: no instance may hold
         bn = {v: x for v, x in b.items() if v not in univ}
-        top.subgoals += [substitute(r, bn) for r in top.concept.relations if r.negated]
-        top.initially_true = [sg for sg in top.subgoals if holds(sg, bi)]
-        top.failed_sub = set()
+        d.subgoals += [substitute(r, bn) for r in d.concept.relations if r.negated]
+        d.initially_true = [sg for sg in d.subgoals if holds(sg, bi)]
+        d.failed_sub = set()
         events.append(Bindings(
             literal_text(top.goal), chosen,
-            satisfied=tuple(literal_text(top.subgoals[i]) for i in chosen.satisfied),
+            satisfied=tuple(literal_text(d.subgoals[i]) for i in chosen.satisfied),
             satisfied_counts=_pred_counts([rels[i] for i in chosen.satisfied]),
-            left_out=tuple(literal_text(top.subgoals[i]) for i in chosen.left_out),
-            rivals=tuple(top.alternatives[:MAX_RIVALS_SHOWN]),
-            rival_count=len(top.alternatives)))
+            left_out=tuple(literal_text(d.subgoals[i]) for i in chosen.left_out),
+            rivals=tuple(d.alternatives[:MAX_RIVALS_SHOWN]),
+            rival_count=len(d.alternatives)))
         bound_by_beliefs = {v for i in chosen.satisfied for v in rels[i].vars()}
         inst = tuple((f"?{v.name}", o) for v, o in chosen.bindings if v not in bound_by_beliefs)
         if inst:
             events.append(Instantiate(literal_text(top.goal), inst))
 
-    def _next_binding(self, f: Frame, pi, bi) -> BindingSet | None:
+    def _next_binding(self, f: GoalFrame, pi, bi) -> BindingSet | None:
         """Another binding set, chosen afresh in the current state, not tried before."""
-        f.tried_bindings.add(f.binding.bindings)
-        if all(r.negated for r in f.concept.relations):
+        d = f.decomposition
+        d.tried_bindings.add(d.binding.bindings)
+        if all(r.negated for r in d.concept.relations):
             return None  # the head's bindings were the only ones
-        initial = unify_head(f.concept.head, f.goal) or {}
-        sel = self._select(f.concept, initial, f.goal, pi, bi, frozenset(f.tried_bindings))
+        initial = unify_head(d.concept.head, f.goal) or {}
+        sel = self._select(d.concept, initial, f.goal, pi, bi, frozenset(d.tried_bindings))
         for bs in ((sel.chosen,) if sel.chosen else ()) + sel.rivals:
-            if bs.bindings not in f.tried_bindings:
-                f.alternatives = [r for r in sel.rivals if r.bindings not in f.tried_bindings]
+            if bs.bindings not in d.tried_bindings:
+                d.alternatives = [r for r in sel.rivals if r.bindings not in d.tried_bindings]
                 return bs
         return None
 
     def _next_subgoal(self, top: Frame, pi, bi, events) -> Failure | None:
-        for sg, n in top.pushes.items():
-            if n >= MAX_PUSHES and sg not in top.failed_sub:
-                top.failed_sub.add(sg)
+        """Push the next subgoal of a decomposed goal or of the root (the ones achievable
+        now first, in the strategy's order), or fail the frame when none is left."""
+        agenda = top.agenda
+        for sg, n in agenda.pushes.items():
+            if n >= MAX_PUSHES and sg not in agenda.failed_sub:
+                agenda.failed_sub.add(sg)
                 events.append(Failed(literal_text(sg), f"worked on {n} times without holding"))
         unsat = [
-            (i, sg) for i, sg in enumerate(top.subgoals)
-            if not holds(sg, bi) and sg not in top.failed_sub and not self._on_stack(sg)
+            (i, sg) for i, sg in enumerate(agenda.subgoals)
+            if not holds(sg, bi) and sg not in agenda.failed_sub and not self._on_stack(sg)
             and sg not in self.memo
         ]
-        if len(top.achieved) > 4 * len(top.subgoals) + 4:
+        if len(agenda.achieved) > 4 * len(agenda.subgoals) + 4:
             return self._fail(top, _no_skill("its subgoals keep undoing each other"),
                               pi, bi, events)
         if not unsat:
-            if any(not holds(sg, bi) for sg in top.subgoals):
+            if any(not holds(sg, bi) for sg in agenda.subgoals):
                 return self._fail(top, _no_skill("every remaining subgoal failed"), pi, bi, events)
             return self._fail(top, _no_skill("all subgoals hold but the goal does not"),
                               pi, bi, events)
         if self.strategy.anchored:
-            # work outward from what stays in place: a subgoal joining an anchored object
-            # to a free one first; one with no anchored object only when none is left
-            # (a relation that holds outside the chosen consistent part is in the wrong
-            # place: its objects are not anchors, it will be broken and redone)
-            anch = set(top.protected)
-
-            def category(sg):
-                n = sum(1 for a in sg.args if a in anch)
-                return 0 if n == 1 else (1 if n == 0 else 2)
-
-            best = min(category(sg) for _, sg in unsat)
-            unsat = [(i, sg) for i, sg in unsat if category(sg) == best]
-        unsat = self._in_fill_order(top, unsat)
+            unsat = _outward(agenda, unsat)
+        unsat = _in_fill_order(top.decomposition, unsat)
         choice = unsat[0]
         now = False
         for i, sg in unsat:
@@ -207,61 +169,76 @@ class ConceptChaining:
                                  self.depth_limit):
                 choice, now = (i, sg), True
                 break
-        top.pushes[choice[1]] = top.pushes.get(choice[1], 0) + 1
-        events.append(Subgoal(self.frame_text(top), literal_text(choice[1]), now,
+        agenda.pushes[choice[1]] = agenda.pushes.get(choice[1], 0) + 1
+        events.append(Subgoal(top.text(), literal_text(choice[1]), now,
                               tuple(literal_text(sg) for _, sg in unsat)))
         self._push(choice[1], top, events)
         return None
 
-    @staticmethod
-    def _in_fill_order(top: Frame, unsat: list) -> list:
-        """Where the binding set says in which order its objects must be put in place (a
-        placement whose strays must move one after the other), only the subgoals that come
-        first: a subgoal's place is that of its variable filled last."""
-        order = top.binding.order if top.binding is not None else ()
-        if not order:
-            return unsat
-        rels = [r for r in top.concept.relations if not r.negated]
-        rank = {v: k for k, v in enumerate(order)}
-
-        def place(i: int) -> int:
-            return max((rank.get(v, -1) for v in rels[i].vars()), default=-1) \
-                if i < len(rels) else len(order)
-
-        best = min(place(i) for i, _ in unsat)
-        return [(i, sg) for i, sg in unsat if place(i) == best]
-
-    def _unprotect(self, f: Frame, reason: str, events) -> bool:
+    def _unprotect(self, f: GoalFrame, reason: str, events) -> bool:
         """The last binding set failed while objects were kept in place: try it once more
         letting achieved subgoals be undone and redone (goal interactions such as the
         Sussman anomaly need a built relation taken apart)."""
-        if f.unprotected or not f.protected or f.binding is None \
-                or all(r.negated for r in f.concept.relations):  # kept by the enclosing goal
+        d = f.decomposition
+        if d.unprotected or not d.protected or d.binding is None \
+                or all(r.negated for r in d.concept.relations):  # kept by the enclosing goal
             return False
         events.append(Backtrack(literal_text(f.goal), reason,
                                 next="the same bindings, objects no longer kept in place"))
-        self.memo.difference_update(f.failed_sub)
-        f.unprotected, f.protected = True, frozenset()
-        f.achieved, f.pushes, f.failed_sub = [], {}, set()
+        self.memo.difference_update(d.failed_sub)
+        d.unprotected, d.protected = True, frozenset()
+        d.restart()
         return True
 
-    def _next_clause(self, f: Frame, reason: str, pi, bi, events) -> bool:
+    def _next_clause(self, f: GoalFrame, reason: str, pi, bi, events) -> bool:
         """Decompose a failed concept frame with the next clause of its concept."""
         if f.clause >= len(self.concepts.get(f.goal.pred, ())):
             return False
         events.append(Backtrack(literal_text(f.goal), reason, next_clause=f.clause))
-        f.kind, f.binding, f.alternatives, f.tried_bindings = "new", None, [], set()
-        f.achieved, f.pushes, f.failed_sub = [], {}, set()
+        failed, f.work = f.work, None
         if self._concept_chain(f, pi, bi, events):
             return True
-        f.kind = "concept"
+        f.work = failed
         return False
 
-    def _backtrack(self, f: Frame, nxt: BindingSet, reason: str, bi, events) -> None:
+    def _backtrack(self, f: GoalFrame, nxt: BindingSet, reason: str, bi, events) -> None:
         events.append(Backtrack(literal_text(f.goal), reason, next=nxt))
-        self._instantiate(f, nxt, bi, events)
-        f.achieved = []
-        f.pushes = {}
+        self._instantiate(f, f.decomposition, nxt, bi, events)
+        f.decomposition.restart()
+
+
+def _outward(agenda: Agenda, unsat: list) -> list:
+    """Work outward from what stays in place: a subgoal joining an anchored object to a free
+    one first; one with no anchored object only when none is left (a relation that holds
+    outside the chosen consistent part is in the wrong place: its objects are not anchors,
+    it will be broken and redone)."""
+    anch = set(agenda.protected)
+
+    def category(sg):
+        n = sum(1 for a in sg.args if a in anch)
+        return 0 if n == 1 else (1 if n == 0 else 2)
+
+    best = min(category(sg) for _, sg in unsat)
+    return [(i, sg) for i, sg in unsat if category(sg) == best]
+
+
+def _in_fill_order(d: Decomposition | None, unsat: list) -> list:
+    """Where the binding set says in which order its objects must be put in place (a
+    placement whose strays must move one after the other), only the subgoals that come
+    first: a subgoal's place is that of its variable filled last."""
+    order = d.binding.order if d is not None and d.binding is not None else ()
+    if not order:
+        return unsat
+    rels = [r for r in d.concept.relations if not r.negated]
+    rank = {v: k for k, v in enumerate(order)}
+
+    def place(i: int) -> int:
+        return max((rank.get(v, -1) for v in rels[i].vars()), default=-1) \
+            if i < len(rels) else len(order)
+
+    best = min(place(i) for i, _ in unsat)
+    return [(i, sg) for i, sg in unsat if place(i) == best]
+
 
 def _pred_counts(lits) -> tuple[tuple[str, int], ...]:
     out: dict[str, int] = {}

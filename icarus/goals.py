@@ -12,9 +12,12 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
+import random
 from collections.abc import Iterable, Mapping, Sequence
 
-from .match import substitute
+from .bindings import clause_objects
+from .domain import Domain
+from .match import BeliefIndex, PerceptIndex, substitute
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
@@ -88,3 +91,36 @@ def _cover(r: Literal, goal: Literal, univ: set[Var], head: set[Var]) -> dict | 
     if len(set(goal_vars)) != len(goal_vars):  # one goal variable, two clause variables
         return None
     return {v: x for v, x in m.items() if v in head}
+
+
+def ground(goal: Literal, concepts: Iterable[Concept], pi: PerceptIndex, bi: BeliefIndex,
+           domain: Domain, shuffle_seed: int | None = None) -> tuple[Literal, dict[Var, object]]:
+    """Bind the goal's variables up front (the published solver's grounding): objects of
+    each type in name order (or, with ``shuffle_seed``, a seeded shuffle), those without the
+    domain's ``preferred`` belief last; a variable of no percept type gets an object of the
+    domain's first interchangeable type. Returns the grounded goal and the bindings."""
+    types = {}  # goal variable -> percept type, from the goal concept's first clause
+    c = next((c for c in concepts if c.head.pred == goal.pred), None)
+    if c is not None:
+        objects = clause_objects(c)
+        for h, g in zip(c.head.args, goal.args, strict=True):
+            if isinstance(g, Var) and h in objects:
+                types[g] = objects[h]
+    used = {a for a in goal.args if not isinstance(a, Var)}
+    reach = {a[0] for a in bi.facts.get(domain.preferred, ())}
+    default = domain.objects[0] if domain.objects else ""
+    pool: dict[str, list[str]] = {}
+    for p in pi.percepts:
+        if p.name not in used:
+            pool.setdefault(p.type, []).append(p.name)
+    for names in pool.values():
+        names.sort()
+        if shuffle_seed is not None:
+            random.Random(shuffle_seed).shuffle(names)
+        names.sort(key=lambda n: n not in reach)  # stable: keeps the order otherwise
+    b: dict[Var, object] = {}
+    for v in dict.fromkeys(goal.vars()):
+        names = pool.get(types.get(v, default), [])
+        if names:
+            b[v] = names.pop(0)
+    return substitute(goal, b), b

@@ -9,7 +9,8 @@
   held from the start also enter P (the learned ordering relies on them). A subgoal
   achieved more than once is ordered by its last achievement.
 Object constants become variables; a skill equal to a known one up to variable renaming
-is not added twice.
+is not added twice. :class:`Learner` applies these rules to a goal-stack frame the problem
+solver achieved (:mod:`icarus.frames`) and adds the new skills to the skill memory.
 """
 
 from __future__ import annotations
@@ -20,9 +21,12 @@ if __name__ == "__main__":  # a library module, not a script
 
 from collections.abc import Iterable, Mapping, Sequence
 
-from .execute import holds
-from .match import BeliefIndex
+from .events import Event, Learned
+from .execute import Executor, achieved, holds
+from .frames import Chain, Decomposition, GoalFrame, SkillStep
+from .match import BeliefIndex, PerceptIndex, substitute
 from .terms import Literal, PerceptPattern, Skill, Var
+from .unparse import skill_text
 
 
 class Snapshot:
@@ -163,3 +167,49 @@ def canonical(s: Skill) -> Skill:
 def is_known(s: Skill, known: Iterable[Skill]) -> bool:
     c = canonical(s)
     return any(canonical(k) == c for k in known)
+
+
+class Learner:
+    """Learns from the frames the problem solver achieved into ``executor``'s skill memory;
+    ``learned``: the skills learned so far, in order."""
+
+    def __init__(self, executor: Executor, enabled: bool = True):
+        self.executor = executor
+        self.enabled = enabled
+        self.learned: tuple[Skill, ...] = ()
+
+    def __call__(self, f: GoalFrame, pi: PerceptIndex, bi: BeliefIndex,
+                 events: list[Event]) -> None:
+        if not self.enabled:
+            return
+        objects = {p.name: p.type for p in pi.percepts}
+        if isinstance(f.work, SkillStep) and (f.chain or f.chains):
+            # one skill per chaining step whose precondition came true, the last one last
+            chains = [c for c in f.chains if c != f.chain] + ([f.chain] if f.chain else [])
+            for chain in chains:
+                self._add(self._from_chain(f, chain, objects), events)
+        elif isinstance(f.work, Decomposition) and f.work.binding is not None:
+            d = f.work
+            goal = substitute(d.concept.head, d.binding.as_dict())
+            names = {o: v.name for v, o in d.binding.bindings if isinstance(o, str)}
+            new = from_concept_chain(goal, d.achieved, Snapshot(d.held_at_start),
+                                     d.initially_true, objects, names)
+            self._add(new, events)
+
+    def _from_chain(self, f: GoalFrame, chain: Chain, objects: dict) -> Skill:
+        i, bt, pre = chain
+        s = self.executor.skills[i]
+        b = dict(bt)
+        goal = achieved(s, b, f.goal)  # a v3.1 skill: the effect chained on, not its name
+        pats = [object_pattern(p, b) for p in s.percepts]
+        names = {o: v.name for v, o in bt if isinstance(o, str)}
+        held = Snapshot(f.held_at_chain.get(chain))
+        others = [x for x in (substitute(c, b) for c in s.start) if x != pre and x in held]
+        return from_skill_chain(goal, pre, pats, objects, names, others)
+
+    def _add(self, new: Skill, events: list[Event]) -> None:
+        if not new.subgoals or is_known(new, self.executor.skills):
+            return
+        self.executor.add(new)
+        self.learned = self.learned + (new,)
+        events.append(Learned(skill_text(new)))

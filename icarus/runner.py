@@ -24,8 +24,8 @@ def run_episode(agent: Agent, env: Environment, max_cycles: int) -> Iterator[Cyc
             yield rec
             return
         if agent.cycle >= max_cycles:
-            agent._finish(False, f"max_cycles ({max_cycles}) reached before the goal held",
-                          EndCause.MAX_CYCLES)
+            agent.stop(f"max_cycles ({max_cycles}) reached before the goal held",
+                       EndCause.MAX_CYCLES)
             yield _with_end(rec, agent)
             return
         yield rec

@@ -27,24 +27,23 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import strategies
-from .concept_chaining import ConceptChaining, Frame, _has_vars
+from .concept_chaining import ConceptChaining, _has_vars
 from .domain import NEUTRAL, Domain
 from .events import (
     Achieved,
     EndCause,
     Event,
-    Exclude,
     Failed,
     Failure,
     Impasse,
     Popped,
     Push,
-    SkillChain,
     Thinking,
 )
 from .execute import Executor, Path, holds, witness
-from .goals import excluders, goals_text
+from .frames import Agenda, Frame, GoalFrame, RootFrame, SkillStep
 from .match import BeliefIndex, PerceptIndex, substitute
+from .skill_chaining import SkillChaining
 from .terms import Concept, Literal, Var
 from .unparse import literal_text
 
@@ -60,7 +59,10 @@ class Outcome:
     failure: Failure | None = None
 
 
-class ProblemSolver(ConceptChaining):
+class ProblemSolver(SkillChaining, ConceptChaining):
+    """The goal stack and its decisions. Its public face (what the agent uses):
+    :meth:`reset`, :meth:`observe`, :meth:`decide`, :meth:`action_failed`, :meth:`ban`,
+    :meth:`unban`, :meth:`goal_stack` and :attr:`strategy`."""
 
     def __init__(
         self,
@@ -69,7 +71,7 @@ class ProblemSolver(ConceptChaining):
         variant: str,
         depth_limit: int,
         tol: float,
-        learn: Callable[[Frame, PerceptIndex, BeliefIndex, list[Event]], None],
+        learn: Callable[[GoalFrame, PerceptIndex, BeliefIndex, list[Event]], None],
         domain: Domain = NEUTRAL,
     ):
         self.ex = executor
@@ -83,7 +85,7 @@ class ProblemSolver(ConceptChaining):
         self.tol = tol
         self.learn = learn
         self.stack: list[Frame] = []
-        self.banned: set = set()
+        self.banned: set = set()  # skill instances (index, bindings) not to use
         # goals that failed, per world state (the percepts): a state seen again is not
         # searched again the same way, so grasp / put-back loops end
         self.memos: dict[object, set[Literal]] = {}
@@ -93,64 +95,60 @@ class ProblemSolver(ConceptChaining):
         # where the search came closest to a path, named when the task's goal fails
         self.leaf: tuple[int, str] | None = None
 
-    @property
-    def memo(self) -> set[Literal]:
-        return self.memos.setdefault(self.state, set())
+    # -- the public face --------------------------------------------------------------------
 
     def reset(self, goals: tuple[Literal, ...]) -> None:
         """The goal stack for a run: the goal, or a root frame over several goals."""
         self.leaf = None
         if len(goals) == 1:
-            self.stack = [Frame(goals[0], 0)]
+            self.stack = [GoalFrame(goals[0], 0)]
         else:
-            self.stack = [Frame(Literal("and", ()), 0, "goals", subgoals=list(goals))]
+            self.stack = [RootFrame(Agenda(list(goals)))]
 
-    @staticmethod
-    def frame_text(f: Frame) -> str:
-        return goals_text(f.subgoals) if f.kind == "goals" else literal_text(f.goal)
+    def observe(self, state: object) -> None:
+        """The world state of this cycle (hashable: the percepts): what failed goals are
+        remembered under."""
+        self.state = state
 
-    @staticmethod
-    def frame_holds(f: Frame, bi: BeliefIndex) -> bool:
-        if f.kind == "goals":
-            return all(holds(g, bi) for g in f.subgoals)
-        return holds(f.goal, bi)
+    def ban(self, instance: tuple) -> bool:
+        """Use skill instance ``(index, bindings)`` no more (until :meth:`unban`); whether
+        it was allowed before."""
+        new = instance not in self.banned
+        self.banned.add(instance)
+        return new
+
+    def unban(self, instance: tuple) -> None:
+        self.banned.discard(instance)
+
+    def goal_stack(self) -> tuple[str, ...]:
+        """The goal stack, bottom first, as text."""
+        return tuple(f.text() for f in self.stack)
+
+    @property
+    def memo(self) -> set[Literal]:
+        return self.memos.setdefault(self.state, set())
 
     # -- the cycle's decision -------------------------------------------------------------
 
     def decide(
         self, pi: PerceptIndex, bi: BeliefIndex, previous: Path, events: list[Event]
     ) -> Outcome:
+        """Pop what holds; then, until a path is found, the task fails or the cycle's
+        decisions run out: a path for the top goal, else one problem-solving step on it."""
         self.reserved(bi)
         self._pop_satisfied(pi, bi, events)
         for _ in range(MAX_DECISIONS):
             if not self.stack:
                 return Outcome(done=True)
             top = self.stack[-1]
-            if self.frame_holds(top, bi):
+            if top.holds(bi):
                 self._achieved(pi, bi, events)
                 continue
-            if top.kind == "goals":
-                path = self._root_path(top, pi, bi, previous)
-                if path:
-                    return Outcome(path=path)
-                if len(self.stack) == 1:
-                    events.append(Impasse(self.frame_text(top)))
-                failure = self._next_subgoal(top, pi, bi, events)
-                if failure is not None:
-                    return Outcome(failure=failure)
-                continue
-            path = self.ex.find_path(
-                top.goal, pi, bi, previous, frozenset(self.banned), self._protected(),
-                self.depth_limit,
-            )
+            path = self._path_for(top, pi, bi, previous)
             if path:
-                if not top.pre:
-                    first = self.ex.skills[path[0].index]
-                    b = path[0].binding_dict()
-                    top.pre = [substitute(x, b) for x in first.start]
                 return Outcome(path=path)
-            if len(self.stack) == 1 and top.kind == "new" and not top.solved:
-                events.append(Impasse(literal_text(top.goal)))
+            if len(self.stack) == 1 and _fresh(top):  # the task's goal has no path
+                events.append(Impasse(top.text()))
             failure = self._solve_step(top, pi, bi, events)
             if failure is not None:
                 return Outcome(failure=failure)
@@ -158,10 +156,24 @@ class ProblemSolver(ConceptChaining):
                                "skill; continuing next cycle"))
         return Outcome()
 
-    def _root_path(self, root: Frame, pi, bi, previous: Path) -> Path | None:
+    def _path_for(self, top: Frame, pi, bi, previous: Path) -> Path | None:
+        """An executable path for the top frame's goal (the root: for one of its goals); a
+        goal's first path records the start conditions of its first skill."""
+        if isinstance(top, RootFrame):
+            return self._root_path(top, pi, bi, previous)
+        path = self.ex.find_path(top.goal, pi, bi, previous, frozenset(self.banned),
+                                 self._protected(), self.depth_limit)
+        if path and not top.pre:
+            first = self.ex.skills[path[0].index]
+            b = path[0].binding_dict()
+            top.pre = [substitute(x, b) for x in first.start]
+        return path
+
+    def _root_path(self, root: RootFrame, pi, bi, previous: Path) -> Path | None:
         """Execution over several goals: a path for the first unsatisfied goal that has one
         (the current path's goal first, so a path under way is kept)."""
-        todo = [g for g in root.subgoals if not holds(g, bi) and g not in root.failed_sub]
+        agenda = root.agenda
+        todo = [g for g in agenda.subgoals if not holds(g, bi) and g not in agenda.failed_sub]
         if previous:
             todo.sort(key=lambda g: g != previous[0].goal)
         reserved = self.reserved(bi)
@@ -179,49 +191,52 @@ class ProblemSolver(ConceptChaining):
         ground goal) nothing changes: the action is retried up to the agent's limit."""
         for i in range(len(self.stack) - 1, -1, -1):
             f = self.stack[i]
-            if f.kind == "concept" and f.binding is not None:
+            if _binding(f) is not None:
                 nxt = self._next_binding(f, pi, bi)
                 if nxt is None:
                     return
                 while len(self.stack) > i + 1:
                     g = self.stack.pop()
-                    events.append(Popped(literal_text(g.goal), "an action under it failed again"))
+                    events.append(Popped(g.text(), "an action under it failed again"))
                 self._backtrack(f, nxt, f"an action failed again: {reason}", bi, events)
                 return
 
     def _pop_satisfied(self, pi, bi, events) -> None:
         for i, f in enumerate(self.stack):
-            if self.frame_holds(f, bi):
+            if f.holds(bi):
                 while len(self.stack) > i + 1:
-                    if self.frame_holds(self.stack[-1], bi):
+                    if self.stack[-1].holds(bi):
                         self._achieved(pi, bi, events)
                         continue
                     g = self.stack.pop()
-                    events.append(Popped(literal_text(g.goal), "an enclosing goal holds"))
+                    events.append(Popped(g.text(), "an enclosing goal holds"))
                 return
 
     def _achieved(self, pi, bi, events) -> None:
+        """The top frame's goal holds: pop it, learn from it, tell its parent."""
         f = self.stack.pop()
-        events.append(Achieved(self.frame_text(f), f.depth))
+        events.append(Achieved(f.text(), f.depth))
         if f.solved:
             self.learn(f, pi, bi, events)
-        if self.stack:
-            parent = self.stack[-1]
-            if parent.kind in ("concept", "goals"):
-                parent.achieved.append((f.goal, tuple(f.pre)))
-                if parent.binding is not None and self.strategy.anchored \
-                        and not parent.unprotected:
-                    parent.protected = parent.protected | {
-                        a for a in f.goal.args if isinstance(a, str)}
-            parent.pre.extend(p for p in f.pre if p not in parent.pre)
-            if parent.kind == "skill" and parent.chain and parent.chain[2] == f.goal \
-                    and parent.chain not in parent.chains:
-                parent.chains.append(parent.chain)
+        if not self.stack:
+            return
+        parent = self.stack[-1]
+        agenda = parent.agenda
+        if agenda is not None:
+            agenda.achieved.append((f.goal, tuple(f.pre)))
+            d = parent.decomposition
+            if d is not None and d.binding is not None and self.strategy.anchored \
+                    and not d.unprotected:
+                d.protected = d.protected | {a for a in f.goal.args if isinstance(a, str)}
+        parent.pre.extend(p for p in f.pre if p not in parent.pre)
+        chain = parent.chain if isinstance(parent, GoalFrame) else None
+        if chain and chain[2] == f.goal and chain not in parent.chains:
+            parent.chains.append(chain)
 
     # -- one problem-solving step on the top frame ----------------------------------------
 
     def _solve_step(self, top: Frame, pi, bi, events) -> Failure | None:
-        if top.kind in ("concept", "goals"):
+        if top.agenda is not None:
             return self._next_subgoal(top, pi, bi, events)
         if top.depth >= self.depth_limit:
             return self._fail(top, Failure(f"depth limit {self.depth_limit} reached",
@@ -252,31 +267,20 @@ class ProblemSolver(ConceptChaining):
         why = Failure(top.why, EndCause.UNSATISFIABLE_GOAL) if top.why else None
         return self._fail(top, why or self._no_way(top, "decomposes"), pi, bi, events)
 
-    def _no_way(self, top: Frame, how: str) -> Failure:
+    def _no_way(self, top: GoalFrame, how: str) -> Failure:
         reason = f"no skill achieves {literal_text(top.goal)} and no definition {how} it"
         if self.leaf is None or top.depth > self.leaf[0]:
             self.leaf = (top.depth, reason)
         return Failure(reason, EndCause.NO_APPLICABLE_SKILL)
-
-    def _exclude_chain(self, top: Frame, events) -> bool:
-        """A negated goal: push a concept instance whose definition excludes it."""
-        for lit in excluders(top.goal, self.concepts):
-            if self._on_stack(lit) or lit in self.memo or ("exclude", lit) in top.tried:
-                continue
-            top.tried.add(("exclude", lit))
-            top.kind, top.chain, top.solved = "skill", None, True
-            events.append(Exclude(literal_text(top.goal), literal_text(lit)))
-            self._push(lit, top, events)
-            return True
-        return False
 
     def _protected(self) -> frozenset:
         """Objects the nearest concept-chaining frame keeps in place (its anchors and the
         objects of subgoals achieved since), and those serving a held top-level goal."""
         reserved = self._reserved
         for f in reversed(self.stack):
-            if f.kind == "concept" and f.binding is not None:
-                return reserved if f.unprotected else f.protected | reserved
+            d = f.decomposition
+            if d is not None and d.binding is not None:
+                return reserved if d.unprotected else d.protected | reserved
         return reserved
 
     def reserved(self, bi: BeliefIndex) -> frozenset:
@@ -287,8 +291,8 @@ class ProblemSolver(ConceptChaining):
         built relation apart)."""
         root = self.stack[0] if self.stack else None
         out: set = set()
-        if root is not None and root.kind == "goals":
-            for g in root.subgoals:
+        if isinstance(root, RootFrame):
+            for g in root.agenda.subgoals:
                 if g.negated or not _has_vars(g):
                     continue
                 w = witness(g, bi)
@@ -297,94 +301,22 @@ class ProblemSolver(ConceptChaining):
         self._reserved = frozenset(out)
         return self._reserved
 
-    def _touches_protected(self, i: int, b: dict) -> bool:
-        protected = self._protected()
-        if not protected:
-            return False
-        s = self.ex.skills[i]
-        for a in s.actions:
-            arg = a.args[0] if a.args else None
-            if isinstance(arg, Var):
-                arg = b.get(arg)
-            if arg in protected:
-                return True
-        return False
-
     def _on_stack(self, lit: Literal) -> bool:
-        return any(f.goal == lit for f in self.stack if f.kind != "goals")
-
-    def _skill_chain(self, top: Frame, pi, bi, events, learned: bool | None = None) -> bool:
-        """Push an unmet start condition of a skill for the goal; for a skill whose start
-        holds but whose first unsatisfied subgoal has no path, push that subgoal (only when
-        no skill has an unmet start condition to push). Among the skills and bindings, the
-        one with the fewest unmet start conditions goes first (then the fewest unmet parts of
-        them by their definitions, then skill order, then binding order): the closest to
-        executable. ``learned``: only the skills learned in
-        this run (True), only the others (False), or all (None)."""
-        options = []
-        for i, via in self.ex.retrieve(top.goal):
-            if learned is not None and (i >= self.ex.given) != learned:
-                continue
-            s = self.ex.skills[i]
-            if not s.start and s.primitive:
-                continue
-            for n, b in enumerate(self.ex.percept_matches(i, top.goal, pi, bi, via)):
-                if n >= 16:
-                    break
-                if s.primitive and self._touches_protected(i, b):
-                    continue
-                bt = tuple(sorted(b.items(), key=lambda kv: kv[0].name))
-                unmet = [substitute(c, b) for c in s.start]
-                unmet = [c for c in unmet if not holds(c, bi)]
-                descend = not unmet and not s.primitive
-                if descend:  # its next subgoal (a v3.1 skill: its next call's effect)
-                    unmet = self.ex.pending(i, b, bi)
-                for pre in unmet:
-                    if self._on_stack(pre) or (i, bt, pre) in top.tried or pre in self.memo:
-                        continue
-                    far = 0 if descend else sum(self._unmet_parts(c, bi) for c in unmet)
-                    options.append((0 if descend else len(unmet), descend, far, len(options),
-                                    i, bt, pre))
-                    break
-        if not options:
-            return False
-        _, descend, _, _, i, bt, pre = min(options)
-        s = self.ex.skills[i]
-        top.tried.add((i, bt, pre))
-        learnable = not top.goal.negated  # a learned head is never negated
-        top.kind, top.chain, top.solved = "skill", (i, bt, pre) if learnable else None, True
-        if top.held_at_start is None:
-            top.held_at_start = bi
-        top.held_at_chain[(i, bt, pre)] = bi
-        # descend: the skill's start holds, work on its subgoal that has no path
-        events.append(SkillChain(
-            literal_text(top.goal), literal_text(s.head), i,
-            alternatives=sum(1 for o in options if o[1] == descend) - 1,
-            subgoal=literal_text(pre) if descend else None,
-            precondition=None if descend else literal_text(pre)))
-        self._push(pre, top, events)
-        return True
+        return any(f.goal == lit for f in self.stack if isinstance(f, GoalFrame))
 
     def _push(self, lit: Literal, parent: Frame, events) -> None:
-        self.stack.append(Frame(lit, parent.depth + 1))
+        self.stack.append(GoalFrame(lit, parent.depth + 1))
         events.append(Push(literal_text(lit), parent.depth + 1))
 
     def _fail(self, f: Frame, reason: Failure, pi, bi, events) -> Failure | None:
         """``f`` (the top frame) failed: another binding set or clause if it has one (None),
         else it is popped and its parent told; the failure of the task's goal is returned."""
         assert self.stack and self.stack[-1] is f
-        if f.kind == "concept":
-            if f.binding is not None:
-                nxt = self._next_binding(f, pi, bi)
-                if nxt is not None:
-                    self._backtrack(f, nxt, reason.text, bi, events)
-                    return None
-            if self._unprotect(f, reason.text, events) or \
-                    self._next_clause(f, reason.text, pi, bi, events):
-                return None
+        if f.decomposition is not None and self._retry(f, reason, pi, bi, events):
+            return None
         self.stack.pop()
-        text = self.frame_text(f)
-        if f.kind != "goals":
+        text = f.text()
+        if isinstance(f, GoalFrame):
             self.memo.add(f.goal)
         events.append(Failed(text, reason.text))
         if not self.stack:
@@ -392,12 +324,34 @@ class ProblemSolver(ConceptChaining):
                 reason = reason.within(after=f" ({self.leaf[1]})")
             return reason.within(before=f"goal {text} failed: ")
         parent = self.stack[-1]
-        if parent.kind in ("concept", "goals"):
-            parent.failed_sub.add(f.goal)
-            if self.strategy.anchored and parent.binding is not None:
+        if parent.agenda is not None:
+            parent.agenda.failed_sub.add(f.goal)
+            if self.strategy.anchored and _binding(parent) is not None:
                 # every subgoal is needed: these bindings cannot succeed; choose others now
                 return self._fail(parent, reason.within(f"subgoal {literal_text(f.goal)} failed: "),
                                   pi, bi, events)
-        elif parent.kind == "skill":
-            parent.kind = "new"  # try another precondition, another skill, or concepts
+        elif isinstance(parent.work, SkillStep):
+            parent.work = None  # try another precondition, another skill, or concepts
         return None
+
+    def _retry(self, f: GoalFrame, reason: Failure, pi, bi, events) -> bool:
+        """A decomposed goal failed: another binding set, the same without keeping objects
+        in place, or the concept's next clause (whether one is being tried)."""
+        if f.decomposition.binding is not None:
+            nxt = self._next_binding(f, pi, bi)
+            if nxt is not None:
+                self._backtrack(f, nxt, reason.text, bi, events)
+                return True
+        return self._unprotect(f, reason.text, events) or \
+            self._next_clause(f, reason.text, pi, bi, events)
+
+
+def _fresh(f: Frame) -> bool:
+    """Whether no problem solving has begun on ``f`` (the root: each time it is worked on)."""
+    return isinstance(f, RootFrame) or (f.work is None and not f.solved)
+
+
+def _binding(f: Frame):
+    """The binding set of a decomposed goal's frame (None for any other frame)."""
+    d = f.decomposition
+    return d.binding if d is not None else None
