@@ -22,10 +22,10 @@ from pathlib import Path
 from typing import Any
 
 from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks.events import Fault
 from domains.blocks.layout import Layout, check_goal_blocks
 from icarus.agent import Agent, AgentConfig, SolverConfig
 from icarus.errors import IcarusError, LocatedError
-from icarus.events import Fault
 from icarus.knowledge import load_knowledge, parse_goal, parse_goals
 from icarus.runner import run_episode
 from icarus.textfile import read_text_file
@@ -177,7 +177,7 @@ def check_goal(goal, knowledge, text: str) -> None:
 
 
 def episode(agent, world, max_cycles: int) -> Iterator[dict]:
-    take = getattr(world, "take_new", None)  # icarus.faults.FaultyWorld
+    take = getattr(world, "take_new", None)  # domains.blocks.faults.FaultyWorld
     for rec in run_episode(agent, world, max_cycles):
         if take is not None:  # faults injected before this cycle perceived, as events
             rec = replace(rec, events=tuple(Fault.from_log(f) for f in take()) + rec.events)

@@ -39,11 +39,11 @@ from typing import IO, Any, Literal
 import numpy as np
 from mcap.writer import CompressionType, Writer
 
-from icarus.events import AnyEvent
 from icarus.jsonform import fields_of, object_schema, record_schema
 from icarus.record import CycleRecord
 
 from . import foxglove
+from .eventtypes import RecordedCycle, RecordedEvent
 from .spec import SCHEMA_VERSION, RunSpec, canonical_json
 
 LIBRARY = "icarus-mahru-recorder/1 (mcap-python 1.6.0)"
@@ -75,11 +75,11 @@ _CYCLE = {name: hint for _, name, hint, _ in fields_of(CycleRecord)}
 _MUJOCO_TICK = {"tick": int, "time": float}  # time [s]
 # topic -> the JSON Schema (draft 2020-12) of its messages
 SCHEMAS: dict[str, dict] = {
-    "/icarus/cycle": record_schema(CycleRecord, ICARUS_CHANNELS["/icarus/cycle"]),
+    "/icarus/cycle": record_schema(RecordedCycle, ICARUS_CHANNELS["/icarus/cycle"]),
     **{topic: object_schema(ICARUS_CHANNELS[topic], fields) for topic, fields in (
         ("/icarus/goal_stack", {"cycle": int, "goal_stack": _CYCLE["goal_stack"]}),
         ("/icarus/beliefs", {"cycle": int, "beliefs": _CYCLE["beliefs"]}),
-        ("/icarus/events", {"cycle": int, "index": int, "event": AnyEvent}),
+        ("/icarus/events", {"cycle": int, "index": int, "event": RecordedEvent}),
         ("/icarus/learned", {"cycle": int, "skills": _CYCLE["learned"]}),
         ("/icarus/action/start", {"cycle": int, "action": str}),
         ("/icarus/action/end", {"cycle": int, "action": str | None,

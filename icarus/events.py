@@ -4,6 +4,9 @@
 Every field is typed and immutable (tuples, :data:`~icarus.jsonform.Pairs` for mappings); an
 optional field (default ``None``) is left out of the JSON while ``None``. The JSON form
 (``{"kind": ..., field: value, ...}``) and its schema come from :mod:`icarus.jsonform`.
+A domain's world may report events of its own (the blocks domain's injected faults:
+:mod:`domains.blocks.events`), subclasses of :class:`Event` with a kind of their own; the
+experiment layer records them beside these (:mod:`experiments.eventtypes`).
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ if __name__ == "__main__":  # a library module, not a script
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
 import enum
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import ClassVar
 
 from .bindings import BindingSet
@@ -42,7 +45,6 @@ class EventKind(enum.StrEnum):
     BINDINGS = "bindings"
     INSTANTIATE = "instantiate"
     BACKTRACK = "backtrack"
-    FAULT = "fault"  # injected by icarus.faults (added by the experiment layer)
     PROBLEM = "problem"  # the next of the knowledge's create-problems is started
 
     @property
@@ -286,41 +288,9 @@ class Backtrack(Event):
     next_clause: int | None = None  # or the next clause of the concept
 
 
-@_event
-class Fault(Event):
-    """A fault :class:`icarus.faults.FaultyWorld` injected (its log entry, typed)."""
-
-    KIND = EventKind.FAULT
-    fault: str  # noise | push | slip
-    cycle: int
-    sim_time: float  # [s]
-    std: float | None = None  # [m] noise
-    z: bool | None = None  # noise on z too
-    skipped: str | None = None  # why nothing was pushed
-    block: str | None = None
-    from_: tuple[float, ...] | None = field(default=None, metadata={"json": "from"})  # [m]
-    to: tuple[float, ...] | None = None  # [m]
-    distance: float | None = None  # [m]
-    after_move: int | None = None
-    move: int | None = None
-
-    @classmethod
-    def from_log(cls, entry: dict) -> Fault:
-        """From an entry of ``FaultyWorld.injected`` (``{"kind", "cycle", ...}``); a key
-        this class does not know is a ValueError (a new fault field needs a field here)."""
-        known = {"kind": "fault", "from": "from_", "to": "to"}
-        args = {}
-        for k, v in entry.items():
-            name = known.get(k, k)
-            if name not in cls.__dataclass_fields__:
-                raise ValueError(f"fault log entry: unknown field {k!r}")
-            args[name] = tuple(v) if isinstance(v, list) else v
-        return cls(**args)
-
-
 EVENT_TYPES = (ActionSucceeded, ActionFailed, RetryLimit, Loop, VariablesAsConstants, Grounded,
                Learned, Impasse, Thinking, Popped, Achieved, Exclude, SkillChain, Push, Failed,
-               Subgoal, Decompose, NoBindings, Bindings, Instantiate, Backtrack, Fault)
+               Subgoal, Decompose, NoBindings, Bindings, Instantiate, Backtrack)
 AnyEvent = (ActionSucceeded | ActionFailed | RetryLimit | Loop | VariablesAsConstants | Grounded
             | Learned | Impasse | Thinking | Popped | Achieved | Exclude | SkillChain | Push
-            | Failed | Subgoal | Decompose | NoBindings | Bindings | Instantiate | Backtrack | Fault)
+            | Failed | Subgoal | Decompose | NoBindings | Bindings | Instantiate | Backtrack)

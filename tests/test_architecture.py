@@ -76,11 +76,6 @@ def test_no_blocks_module_in_the_core():
 @pytest.mark.parametrize("path", CORE, ids=lambda p: p.name)
 def test_core_code_names_no_domain_word(path):
     text = code_text(path)
-    if path.name == "events.py":
-        # Known leftover: the Fault event types the blocks domain's fault log, whose field
-        # "block" is kept so recordings stay byte-identical (to move with the fault events
-        # into domains/blocks when the record schema is next bumped)
-        text = text.replace("block: str | None = None", "")
     words = sorted({m.group(0) for m in DOMAIN_WORDS.finditer(text)})
     assert not words, f"{path.name}: {words}"
 
