@@ -97,3 +97,51 @@ def test_the_checks_catch_what_they_look_for(tmp_path):
     assert [m.group(0) for m in DOMAIN_WORDS.finditer(code)] == ["blocks", "*release"]
     assert not DOMAIN_WORDS.search("an unterminated block comment, a block device")
     assert DOMAIN_WORDS.search("pool('block')") and DOMAIN_WORDS.search("'in-reach'")
+
+
+# -- the agent, the solver and their sizes (issue 14) -----------------------------------------
+
+SOLVER_PRIVATE = {"stack", "banned", "state", "memo", "memos", "leaf", "_reserved"}
+SIZED = ("solver.py", "agent.py", "execute.py", "concept_chaining.py", "skill_chaining.py",
+         "frames.py", "learning.py")
+
+
+def _attribute_chains(path: Path):
+    """(object, attribute) of every ``x.y.z`` in the module, as the text of ``x.y`` and z."""
+    tree = ast.parse(path.read_text(), str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):
+            yield ast.unparse(node.value), node.attr
+
+
+@pytest.mark.parametrize("name", ["agent.py", "runner.py", "cli.py"])
+def test_callers_use_the_solvers_and_agents_public_api(name):
+    """The agent and the runner use the solver and the agent through their public methods:
+    no ``solver.stack`` / ``.banned`` / ``.state`` / ``._x``, no ``agent._finish``."""
+    bad = [f"{obj}.{attr}" for obj, attr in _attribute_chains(ROOT / "icarus" / name)
+           if (obj.endswith("solver") and (attr in SOLVER_PRIVATE or attr.startswith("_")))
+           or (obj == "agent" and attr.startswith("_"))]
+    assert not bad, f"{name}: {bad}"
+
+
+def test_frames_have_no_kind_string():
+    """The solver's frames are one class per kind: no ``kind`` field, no ``.kind ==``."""
+    frames = ast.parse((ROOT / "icarus" / "frames.py").read_text())
+    fields = {t.target.id for n in ast.walk(frames) if isinstance(n, ast.ClassDef)
+              for t in n.body if isinstance(t, ast.AnnAssign) and isinstance(t.target, ast.Name)}
+    assert "kind" not in fields
+    for name in ("solver.py", "skill_chaining.py", "concept_chaining.py", "learning.py"):
+        assert ".kind ==" not in code_text(ROOT / "icarus" / name), name
+
+
+@pytest.mark.parametrize("name", SIZED)
+def test_solver_and_agent_pieces_are_small(name):
+    """Functions under 60 lines; the agent and the solver modules under 400."""
+    path = ROOT / "icarus" / name
+    tree = ast.parse(path.read_text())
+    long = [(n.name, n.end_lineno - n.lineno + 1) for n in ast.walk(tree)
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and n.end_lineno - n.lineno + 1 > 60]
+    assert not long, f"{name}: {long}"
+    if name in ("agent.py", "solver.py"):
+        assert len(path.read_text().splitlines()) <= 400
