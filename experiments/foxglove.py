@@ -1,5 +1,7 @@
 """Foxglove well-known schemas, Protobuf encoding: ``foxglove.SceneUpdate`` with the table and
-blocks as cubes, ``foxglove.FrameTransforms`` with one ``world -> block/<name>`` frame per block.
+blocks as cubes, ``foxglove.FrameTransforms`` with one ``world -> block/<name>`` frame per block,
+``foxglove.Log`` for the problem-solving events and action outcomes (the robot's channels,
+``foxglove.JointStates`` among them, are in ``foxglove_robot.py``).
 
 Protobuf (not JSON) because Rerun's MCAP importer (``rerun mcap convert``, rerun-sdk 0.41)
 decodes only the Protobuf Foxglove schemas into archetypes: ``foxglove.FrameTransforms``
@@ -24,7 +26,9 @@ from foxglove_schemas_protobuf.Color_pb2 import Color
 from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from foxglove_schemas_protobuf.KeyValuePair_pb2 import KeyValuePair
+from foxglove_schemas_protobuf.Log_pb2 import Log
 from foxglove_schemas_protobuf.Pose_pb2 import Pose
 from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
@@ -46,8 +50,11 @@ TABLE_THICKNESS = 0.04  # [m] drawn below the top surface
 
 # Schema name (the message's full name, as Foxglove and Rerun expect) -> message class.
 MESSAGES: dict[str, type[Message]] = {
-    m.DESCRIPTOR.full_name: m for m in (SceneUpdate, FrameTransforms)
+    m.DESCRIPTOR.full_name: m for m in (SceneUpdate, FrameTransforms, Log, JointStates)
 }
+LOG_NAME = "icarus"  # foxglove.Log.name: the process that logged
+LOG_LEVELS = {"DEBUG": Log.DEBUG, "INFO": Log.INFO, "WARN": Log.WARNING, "ERROR": Log.ERROR}
+IDENTITY = (0.0, 0.0, 0.0, 1.0)  # quaternion x, y, z, w
 
 
 def file_descriptor_set(descriptor: Descriptor) -> bytes:
@@ -92,18 +99,24 @@ def stamp(time_ns: int) -> Timestamp:
     return Timestamp(seconds=time_ns // 1_000_000_000, nanos=time_ns % 1_000_000_000)
 
 
+def pose(xyz: Any, quat: Any = IDENTITY) -> Pose:
+    """A Pose of a position [m] and a quaternion (x, y, z, w)."""
+    return Pose(position=Vector3(x=xyz[0], y=xyz[1], z=xyz[2]),
+                orientation=Quaternion(x=quat[0], y=quat[1], z=quat[2], w=quat[3]))
+
+
 def _cube(x: float, y: float, z: float, sx: float, sy: float, sz: float,
-          color: dict) -> CubePrimitive:
+          color: dict, quat: Any = IDENTITY) -> CubePrimitive:
     return CubePrimitive(
-        pose=Pose(position=Vector3(x=x, y=y, z=z),
-                  orientation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
+        pose=pose((x, y, z), quat),
         size=Vector3(x=sx, y=sy, z=sz),
         color=Color(**color),
     )
 
 
 def scene_update(time_ns: int, blocks: list[dict], table: dict | None) -> SceneUpdate:
-    """Blocks (dicts name/x/y/z/width [m]) and the table top as cube entities in ``world``."""
+    """Blocks (dicts name/x/y/z/width [m], optionally ``quat`` x/y/z/w) and the table top as
+    cube entities in ``world``."""
     entities = []
     if table is not None:
         cx = (table["xmin"] + table["xmax"]) / 2
@@ -138,14 +151,15 @@ def scene_update(time_ns: int, blocks: list[dict], table: dict | None) -> SceneU
                 lifetime=Duration(seconds=0, nanos=0),
                 frame_locked=False,
                 metadata=[KeyValuePair(key="name", value=b["name"])],
-                cubes=[_cube(b["x"], b["y"], b["z"], w, w, w, BLOCK_COLOR)],
+                cubes=[_cube(b["x"], b["y"], b["z"], w, w, w, BLOCK_COLOR,
+                             b.get("quat", IDENTITY))],
             )
         )
     return SceneUpdate(entities=entities)
 
 
 def frame_transforms(time_ns: int, blocks: list[dict]) -> FrameTransforms:
-    """One ``world -> block/<name>`` transform per block (blocks never rotate here)."""
+    """One ``world -> block/<name>`` transform per block (rotation ``quat`` x/y/z/w, if given)."""
     return FrameTransforms(
         transforms=[
             FrameTransform(
@@ -153,8 +167,18 @@ def frame_transforms(time_ns: int, blocks: list[dict]) -> FrameTransforms:
                 parent_frame_id=WORLD_FRAME,
                 child_frame_id=f"block/{b['name']}",
                 translation=Vector3(x=b["x"], y=b["y"], z=b["z"]),
-                rotation=Quaternion(x=0.0, y=0.0, z=0.0, w=1.0),
+                rotation=quaternion(b.get("quat", IDENTITY)),
             )
             for b in blocks
         ]
     )
+
+
+def quaternion(q: Any) -> Quaternion:
+    return Quaternion(x=q[0], y=q[1], z=q[2], w=q[3])
+
+
+def log(time_ns: int, level: str, message: str) -> Log:
+    """One line of the Foxglove log panel (``level``: DEBUG, INFO, WARN, ERROR)."""
+    return Log(timestamp=stamp(time_ns), level=LOG_LEVELS[level], message=message,
+               name=LOG_NAME)

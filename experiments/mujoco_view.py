@@ -22,57 +22,20 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-import re
 import sys
 import tempfile
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import rerun as rr
 
+from .urdfmodel import RobotViewError, moving_joints, view_urdf
+
+__all__ = ["RobotView", "RobotViewError", "moving_joints", "view_urdf"]
+
 PREFIX = "world"  # the URDF loader puts the robot at world/<robot name>
 WORLD_FRAME = "tf#/world"  # the implicit frame of the ``world`` entity
-MOVING = ("revolute", "continuous", "prismatic")
-
-
-class RobotViewError(ValueError):
-    """The recorded states cannot pose the robot (the view is drawn without it)."""
-
-
-def view_urdf(text: str) -> str:
-    """The URDF text for the view: visual geometry only (collision meshes and the MuJoCo
-    compiler hints dropped)."""
-    text = re.sub(r"<collision\b.*?</collision>", "", text, flags=re.S)
-    return re.sub(r"<mujoco>.*?</mujoco>", "", text, flags=re.S)
-
-
-def moving_joints(text: str) -> tuple[str, tuple[str, ...]]:
-    """(root link, the 1-DoF joints in depth-first tree order, children in file order)."""
-    robot = ET.fromstring(text)
-    children: dict[str, list[tuple[str, str, str]]] = {}
-    child_links = set()
-    for j in robot.iter("joint"):
-        parent, child = j.find("parent"), j.find("child")
-        if parent is None or child is None:
-            continue
-        entry = (str(j.get("name")), str(j.get("type")), str(child.get("link")))
-        children.setdefault(str(parent.get("link")), []).append(entry)
-        child_links.add(entry[2])
-    roots = [str(k.get("name")) for k in robot.iter("link") if k.get("name") not in child_links]
-    if len(roots) != 1:
-        raise RobotViewError(f"the URDF has {len(roots)} root links, expected one")
-    order: list[str] = []
-    stack = list(reversed(children.get(roots[0], ())))  # pre-order: a joint, then its subtree
-    while stack:
-        name, kind, child = stack.pop()
-        if kind in MOVING:
-            order.append(name)
-        elif kind != "fixed":
-            raise RobotViewError(f"joint {name}: type {kind} has no one-value pose")
-        stack.extend(reversed(children.get(child, ())))
-    return roots[0], tuple(order)
 
 
 class RobotView:

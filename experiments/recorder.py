@@ -16,9 +16,13 @@ schema is generated from the record types, :data:`SCHEMAS`, so it says what the 
 - ``/icarus/action/end``       ``{cycle, action, status, reason}`` when an action finishes
 - ``/mujoco/state``            ``{tick, time, state}``: ``mj_getState(mjSTATE_INTEGRATION)``
 - ``/mujoco/ctrl``             ``{tick, time, ctrl}``
-- ``/scene`` (``foxglove.SceneUpdate``), ``/tf`` (``foxglove.FrameTransforms``): ``protobuf``
-  messages, the schema data a ``FileDescriptorSet`` (see ``foxglove.py``), so that Foxglove and
-  Rerun's MCAP importer both recognise them
+- ``/scene`` (``foxglove.SceneUpdate``), ``/tf`` (``foxglove.FrameTransforms``): the table and
+  the blocks, per cycle (kinematic) or per control tick (MuJoCo, from the simulated state);
+  ``/log`` (``foxglove.Log``): the problem-solving events and action outcomes, with levels;
+  ``protobuf`` messages, the schema data a ``FileDescriptorSet`` (see ``foxglove.py``), so that
+  Foxglove and Rerun's MCAP importer both recognise them
+- MuJoCo runs only: ``/robot/scene``, ``/robot/tf_static`` (once), ``/robot/tf``,
+  ``/robot/joint_states`` (every tick), see ``foxglove_robot.py``
 
 Metadata records: ``icarus.run`` (schema version, run id, hash, seed), ``icarus.config``,
 ``icarus.versions``, ``icarus.knowledge`` (file texts), ``icarus.layout`` and, at the end,
@@ -44,6 +48,9 @@ from icarus.jsonform import fields_of, object_schema, record_schema
 from icarus.record import CycleRecord
 
 from . import foxglove
+from .eventtext import action_line, event_level, event_line
+from .foxglove_robot import CHANNELS as ROBOT_CHANNELS
+from .foxglove_robot import RobotScene
 from .spec import SCHEMA_VERSION, RunSpec, canonical_json
 
 LIBRARY = "icarus-mahru-recorder/1 (mcap-python 1.6.0)"
@@ -70,7 +77,8 @@ ICARUS_CHANNELS = {
     "/icarus/action/end": "icarus.ActionEnd",
 }
 MUJOCO_CHANNELS = {"/mujoco/state": "mujoco.IntegrationState", "/mujoco/ctrl": "mujoco.Controls"}
-FOXGLOVE_CHANNELS = {"/scene": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransforms"}
+FOXGLOVE_CHANNELS = {"/scene": "foxglove.SceneUpdate", "/tf": "foxglove.FrameTransforms",
+                     "/log": "foxglove.Log"}
 _CYCLE = {name: hint for _, name, hint, _ in fields_of(CycleRecord)}
 _MUJOCO_TICK = {"tick": int, "time": float}  # time [s]
 # topic -> the JSON Schema (draft 2020-12) of its messages
@@ -92,7 +100,7 @@ SCHEMAS: dict[str, dict] = {
 }
 DIALECT = "https://json-schema.org/draft/2020-12/schema"
 # Channels replay compares (everything; ticks only exist for MuJoCo runs).
-DETERMINISTIC_TOPICS = (*ICARUS_CHANNELS, *MUJOCO_CHANNELS, *FOXGLOVE_CHANNELS)
+DETERMINISTIC_TOPICS = (*ICARUS_CHANNELS, *MUJOCO_CHANNELS, *FOXGLOVE_CHANNELS, *ROBOT_CHANNELS)
 
 _COMPRESSION = {
     "zstd": CompressionType.ZSTD,
@@ -131,9 +139,11 @@ def _schema(topic: str) -> bytes:
 
 class McapRecorder:
     """Writes one run. Call :meth:`cycle` per cycle record and :meth:`tick` per control tick
-    (MuJoCo); :meth:`close` always, with the outcome."""
+    (MuJoCo); :meth:`close` always, with the outcome. ``robot``: the MuJoCo scene's robot
+    and blocks, for the Foxglove channels at control rate (None: no robot channels)."""
 
-    def __init__(self, stream: IO[bytes], spec: RunSpec, layout_blocks: list[dict], mujoco: bool):
+    def __init__(self, stream: IO[bytes], spec: RunSpec, layout_blocks: list[dict], mujoco: bool,
+                 robot: RobotScene | None = None):
         rec = spec.config["recording"]
         self._stream = stream
         self._writer = Writer(
@@ -147,6 +157,7 @@ class McapRecorder:
         self._last_status: tuple[str, str] | None = None
         self._tick = 0
         self._closed = False
+        self._robot = robot
         self._write_metadata(spec, layout_blocks)
         for topic, name in ICARUS_CHANNELS.items():
             self._register(topic, name, _schema(topic))
@@ -155,6 +166,9 @@ class McapRecorder:
                 self._register(topic, name, _schema(topic))
         for topic, name in FOXGLOVE_CHANNELS.items():
             self._register(topic, name, foxglove.schema_data(name), foxglove.ENCODING)
+        if robot is not None:
+            for topic, name in ROBOT_CHANNELS.items():
+                self._register(topic, name, foxglove.schema_data(name), foxglove.ENCODING)
         self._flush()
 
     # -- setup -------------------------------------------------------------------------
@@ -210,6 +224,12 @@ class McapRecorder:
                                        "state": _floats(state)})
         self._put("/mujoco/ctrl", t, {"tick": self._tick, "time": float(sim_time),
                                       "ctrl": _floats(ctrl)})
+        self._robot_tick(t, state)
+
+    def _robot_tick(self, t: int, state: Any) -> None:
+        if self._robot is not None:
+            for topic, msg in self._robot.tick(t, state):
+                self._put(topic, t, foxglove.encode(msg))
 
     def initial_state(self, sim_time: float, state: Any, ctrl: Any) -> None:
         """The state before the first tick (tick 0), so cycle 0 can be restored too."""
@@ -218,6 +238,10 @@ class McapRecorder:
                                        "state": _floats(state)})
         self._put("/mujoco/ctrl", t, {"tick": 0, "time": float(sim_time),
                                       "ctrl": _floats(ctrl)})
+        if self._robot is not None:
+            for topic, msg in self._robot.once(t):
+                self._put(topic, t, foxglove.encode(msg))
+        self._robot_tick(t, state)
 
     def cycle(self, rec: dict[str, Any]) -> None:
         """All channels derived from one cycle record (``CycleRecord.to_json()``)."""
@@ -228,15 +252,22 @@ class McapRecorder:
         self._put("/icarus/beliefs", t, {"cycle": n, "beliefs": rec.get("beliefs")})
         for i, event in enumerate(rec.get("events") or ()):
             self._put("/icarus/events", t, {"cycle": n, "index": i, "event": event})
+            kind = str(event.get("kind", "")) if isinstance(event, dict) else ""
+            self._log(t, event_level(kind), event_line(event))
         if rec.get("learned"):
             self._put("/icarus/learned", t, {"cycle": n, "skills": rec["learned"]})
         for action in rec.get("actions") or ():
             self._put("/icarus/action/start", t, {"cycle": n, "action": action})
+            self._log(t, *action_line(True, action))
         self._action_end(n, t, rec.get("action_status"))
-        blocks, table = blocks_and_table(rec.get("percepts") or ())
-        self._put("/scene", t, foxglove.encode(foxglove.scene_update(t, blocks, table)))
-        self._put("/tf", t, foxglove.encode(foxglove.frame_transforms(t, blocks)))
+        if self._robot is None:  # MuJoCo: the scene at every tick, from the simulated state
+            blocks, table = blocks_and_table(rec.get("percepts") or ())
+            self._put("/scene", t, foxglove.encode(foxglove.scene_update(t, blocks, table)))
+            self._put("/tf", t, foxglove.encode(foxglove.frame_transforms(t, blocks)))
         self._flush()
+
+    def _log(self, t: int, level: str, line: str) -> None:
+        self._put("/log", t, foxglove.encode(foxglove.log(t, level, line)))
 
     def _action_end(self, n: int, t: int, status: Any) -> None:
         if not isinstance(status, dict):
@@ -249,6 +280,8 @@ class McapRecorder:
                 {"cycle": n, "action": status.get("action"), "status": key[1],
                  "reason": status.get("reason", "")},
             )
+            self._log(t, *action_line(False, status.get("action"), key[1],
+                                      status.get("reason", "")))
         self._last_status = key
 
     def close(self, result: dict[str, Any]) -> None:

@@ -107,10 +107,11 @@ class McapFile:
             self.stream = open(path, "wb")  # noqa: SIM115 - closed by close()
         is_mujoco = spec.config["sim"]["kind"] == "mujoco"
         try:
-            self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco)
+            robot = _robot_scene(world, blocks) if is_mujoco else None
+            self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco, robot)
             if is_mujoco:
                 self._do(self.recorder.initial_state, world.sim_time, *initial_state(world))
-        except RunIOError:
+        except BaseException:  # an I/O error, a robot description missing
             self._close_stream()
             raise
         if is_mujoco:
@@ -150,3 +151,12 @@ class McapFile:
         except RunIOError as exc:
             return None if self.failed else exc
         return None
+
+
+def _robot_scene(world, blocks: list[dict]):
+    """The robot and blocks of a MuJoCo world for the Foxglove channels of run.mcap."""
+    from .foxglove_robot import RobotScene
+
+    t = world.layout.table
+    table = {k: float(getattr(t, k)) for k in ("xmin", "xmax", "ymin", "ymax", "height")}
+    return RobotScene.talos([b["name"] for b in blocks], table, world.layout.block_width)

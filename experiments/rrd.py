@@ -36,6 +36,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from . import mcapio, outfile
+from .eventtext import action_line
 from .mujoco_view import RobotView, RobotViewError
 from .recorder import blocks_and_table
 from .rrd_mind import ROLE_COLORS, TARGET_COLOR, MindLogger
@@ -220,11 +221,9 @@ def _log_cycles(
 def _log_action(stream: rr.RecordingStream, m: mcapio.Msg) -> None:
     a = m.json()
     _set_time(stream, int(a.get("cycle", 0)), m.log_time)
-    start = m.topic.endswith("start")
-    what = "start" if start else f"end ({a.get('status')})"
-    level = "WARN" if a.get("status") == "failed" else "DEBUG" if start else "INFO"
-    reason = f" - {a['reason']}" if a.get("reason") else ""
-    stream.log("log/actions", rr.TextLog(f"{what} {_text(a.get('action'))}{reason}", level=level))
+    level, line = action_line(m.topic.endswith("start"), a.get("action"), a.get("status"),
+                              a.get("reason"))
+    stream.log("log/actions", rr.TextLog(line, level=level))
 
 
 def _log_table(stream: rr.RecordingStream, t: dict) -> None:

@@ -1,0 +1,187 @@
+"""The robot's URDF as data for the viewers, without Rerun or MuJoCo: the link tree, its
+moving joints in MuJoCo's qpos order, each joint's origin and axis, each link's visuals.
+
+Used by the Rerun view (``mujoco_view.py``) and the Foxglove channels (``foxglove_robot.py``).
+The recorded ``/mujoco/state`` vectors are ``mj_getState(mjSTATE_INTEGRATION)``, i.e.
+``[time, qpos..., qvel..., ...]``; the qpos layout of the scene (``robot/scene.py``) is the
+robot's moving joints in the URDF tree's depth-first order (MuJoCo's body order), one value
+each, then one free joint per block, blocks sorted by name.
+"""
+
+from __future__ import annotations
+
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
+import math
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+
+MOVING = ("revolute", "continuous", "prismatic")
+
+
+class RobotViewError(ValueError):
+    """The URDF or the recorded states cannot pose the robot (it is drawn without it)."""
+
+
+def view_urdf(text: str) -> str:
+    """The URDF text for the view: visual geometry only (collision meshes and the MuJoCo
+    compiler hints dropped)."""
+    text = re.sub(r"<collision\b.*?</collision>", "", text, flags=re.S)
+    return re.sub(r"<mujoco>.*?</mujoco>", "", text, flags=re.S)
+
+
+def _tree(robot: ET.Element) -> tuple[str, dict[str, list[ET.Element]]]:
+    children: dict[str, list[ET.Element]] = {}
+    child_links = set()
+    for j in robot.iter("joint"):
+        parent, child = j.find("parent"), j.find("child")
+        if parent is None or child is None:
+            continue
+        children.setdefault(str(parent.get("link")), []).append(j)
+        child_links.add(str(child.get("link")))
+    roots = [str(k.get("name")) for k in robot.iter("link") if k.get("name") not in child_links]
+    if len(roots) != 1:
+        raise RobotViewError(f"the URDF has {len(roots)} root links, expected one")
+    return roots[0], children
+
+
+def _preorder(root: str, children: dict[str, list[ET.Element]]) -> list[ET.Element]:
+    """All joints, pre-order (a joint, then its subtree; children in file order)."""
+    out: list[ET.Element] = []
+    stack = list(reversed(children.get(root, ())))
+    while stack:
+        j = stack.pop()
+        out.append(j)
+        stack.extend(reversed(children.get(str(j.find("child").get("link")), ())))
+    return out
+
+
+def moving_joints(text: str) -> tuple[str, tuple[str, ...]]:
+    """(root link, the 1-DoF joints in depth-first tree order, children in file order)."""
+    root, children = _tree(ET.fromstring(text))
+    order: list[str] = []
+    for j in _preorder(root, children):
+        name, kind = str(j.get("name")), str(j.get("type"))
+        if kind in MOVING:
+            order.append(name)
+        elif kind != "fixed":
+            raise RobotViewError(f"joint {name}: type {kind} has no one-value pose")
+    return root, tuple(order)
+
+
+def _floats(text: str | None, n: int, default: float = 0.0) -> tuple[float, ...]:
+    if not text:
+        return (default,) * n
+    vals = tuple(float(v) for v in text.split())
+    if len(vals) != n:
+        raise RobotViewError(f"URDF: {text!r}: {len(vals)} numbers, expected {n}")
+    return vals
+
+
+def rpy_quat(r: float, p: float, y: float) -> tuple[float, float, float, float]:
+    """URDF roll-pitch-yaw (R = Rz(y) Ry(p) Rx(r)) as a unit quaternion (x, y, z, w)."""
+    cr, sr = math.cos(r / 2), math.sin(r / 2)
+    cp, sp = math.cos(p / 2), math.sin(p / 2)
+    cy, sy = math.cos(y / 2), math.sin(y / 2)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+@dataclass(frozen=True)
+class Pose:
+    xyz: tuple[float, float, float]
+    quat: tuple[float, float, float, float]  # x, y, z, w
+
+
+def _origin(el: ET.Element) -> Pose:
+    o = el.find("origin")
+    if o is None:
+        return Pose((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    return Pose(_floats(o.get("xyz"), 3), rpy_quat(*_floats(o.get("rpy"), 3)))
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    kind: str  # revolute, continuous, prismatic, fixed
+    parent: str
+    child: str
+    origin: Pose
+    axis: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Visual:
+    """One visual of a link: a mesh file (``mesh``, absolute path) or a primitive
+    (``box``: size; ``cylinder``: radius, length; ``sphere``: radius)."""
+
+    link: str
+    origin: Pose
+    rgba: tuple[float, float, float, float]
+    mesh: str = ""
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    shape: str = ""  # box, cylinder, sphere when not a mesh
+    dims: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class UrdfModel:
+    root: str
+    joints: tuple[Joint, ...]  # every joint, pre-order
+    moving: tuple[str, ...]  # qpos order
+    visuals: tuple[Visual, ...]
+
+    @classmethod
+    def parse(cls, text: str) -> UrdfModel:
+        robot = ET.fromstring(view_urdf(text))
+        root, children = _tree(robot)
+        _, moving = moving_joints(view_urdf(text))
+        joints = tuple(
+            Joint(str(j.get("name")), str(j.get("type")), str(j.find("parent").get("link")),
+                  str(j.find("child").get("link")), _origin(j), _axis(j))
+            for j in _preorder(root, children))
+        materials = {str(m.get("name")): _rgba(m) for m in robot.findall("material")}
+        visuals = tuple(v for link in robot.iter("link") for v in _visuals(link, materials))
+        return cls(root, joints, moving, visuals)
+
+
+GREY = (0.7, 0.7, 0.7, 1.0)
+
+
+def _axis(joint: ET.Element) -> tuple[float, ...]:
+    a = joint.find("axis")
+    return _floats(a.get("xyz"), 3) if a is not None and a.get("xyz") else (1.0, 0.0, 0.0)
+
+
+def _rgba(material: ET.Element | None, materials: dict | None = None) -> tuple[float, ...]:
+    if material is None:
+        return GREY
+    color = material.find("color")
+    if color is not None and color.get("rgba"):
+        return _floats(color.get("rgba"), 4)
+    return (materials or {}).get(str(material.get("name")), GREY) or GREY
+
+
+def _visuals(link: ET.Element, materials: dict) -> list[Visual]:
+    out = []
+    for v in link.findall("visual"):
+        geom = v.find("geometry")
+        if geom is None or len(geom) == 0:
+            continue
+        g = geom[0]
+        base = {"link": str(link.get("name")), "origin": _origin(v),
+                "rgba": _rgba(v.find("material"), materials)}
+        if g.tag == "mesh":
+            out.append(Visual(mesh=str(g.get("filename")), scale=_floats(g.get("scale"), 3, 1.0),
+                              **base))
+        elif g.tag == "box":
+            out.append(Visual(shape="box", dims=_floats(g.get("size"), 3), **base))
+        elif g.tag == "cylinder":
+            out.append(Visual(shape="cylinder", dims=(float(g.get("radius", 0)),
+                                                      float(g.get("length", 0))), **base))
+        elif g.tag == "sphere":
+            out.append(Visual(shape="sphere", dims=(float(g.get("radius", 0)),), **base))
+    return out
