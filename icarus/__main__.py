@@ -22,11 +22,24 @@ from .errors import IcarusError, LocatedError
 from .knowledge import DEFAULT_MAX_BYTES, check_knowledge, parse_file
 from .terms import Knowledge
 
+MODULE_PROG = "python -m icarus"
 
-def build_parser() -> argparse.ArgumentParser:
-    """The command line: one subcommand per verb (``check``, ``run``)."""
+
+def prog_name(argv0: str | None = None) -> str:
+    """The command as the user typed it, for the usage lines: the basename of ``argv[0]``
+    (``icarus`` for the console script), ``python -m icarus`` when run as a module (then
+    ``argv[0]`` is the path of this file)."""
+    name = os.path.basename(sys.argv[0] if argv0 is None else argv0)
+    if not name or name in ("-c", "-m") or name.endswith(".py"):
+        return MODULE_PROG
+    return name
+
+
+def build_parser(prog: str | None = None) -> argparse.ArgumentParser:
+    """The command line: one subcommand per verb (``check``, ``run``); ``prog`` defaults to
+    :func:`prog_name`."""
     top = argparse.ArgumentParser(
-        prog="python -m icarus", description="The ICARUS cognitive architecture: tools."
+        prog=prog or prog_name(), description="The ICARUS cognitive architecture: tools."
     )
     verbs = top.add_subparsers(dest="verb", metavar="COMMAND", required=True)
     check = verbs.add_parser(

@@ -202,3 +202,21 @@ def test_wheel_installed_outside_the_checkout(tmp_path):
              work, env)
     assert r.returncode == 0 and len(list((tmp_path / "dom").glob("*/run.mcap"))) == 1, r.stderr
     assert sorted(p.name for p in work.iterdir()) == []
+
+
+def test_usage_shows_the_command_typed(tmp_path):
+    """``python -m icarus --help`` reads ``usage: python -m icarus``; the console script (a
+    wrapper file named ``icarus``, as pip writes it) reads ``usage: icarus``, in subcommands
+    too; neither says the other."""
+    r = _run([PY, "-m", "icarus", "--help"], tmp_path)
+    assert r.returncode == 0 and r.stdout.startswith("usage: python -m icarus "), r.stdout
+    wrapper = tmp_path / "bin" / "icarus"
+    wrapper.parent.mkdir()
+    wrapper.write_text("import sys\nfrom icarus.__main__ import main\nsys.exit(main())\n")
+    for args, head in ((["--help"], "usage: icarus [-h]"),
+                       (["check", "--help"], "usage: icarus check ")):
+        r = _run([PY, str(wrapper), *args], tmp_path)
+        assert r.returncode == 0 and r.stdout.startswith(head), r.stdout + r.stderr
+        assert "python -m" not in r.stdout
+    r = _run([PY, "-m", "icarus", "check", "--help"], tmp_path)
+    assert r.stdout.startswith("usage: python -m icarus check "), r.stdout
