@@ -1,6 +1,7 @@
 """Recording overhead: episode wall time with recording on vs off, and bytes per run.
 
-    python experiments/bench_recording.py [--sims kinematic mujoco] [--repeat 3] [OVERRIDES]
+    python experiments/bench_recording.py [--sims kinematic mujoco] [--repeat 3] [--reference]
+        [OVERRIDES]
 
 For each sim: the same config run ``--repeat`` times with ``recording=off`` and with
 ``recording=default`` (run.rrd not derived), interleaved in this process, after one untimed
@@ -10,11 +11,16 @@ ratios (each pair ran back to back, so load the machine shares with others cance
 ``cpu_ratio`` the same for the process's CPU time over the whole call (setup included, the
 waits for a core left out); times are medians (and the best). ``rrd_s`` (deriving run.rrd
 after the episode) and the file sizes come from one more run with run.rrd.
+
+``--reference`` adds a third run to each pair, recorded through the reference path
+(``experiments.recorder.FAST = False``: mcap's own Writer, ``json.dumps``, the Protobuf
+classes; the same bytes, checked), for the before/after ratio in the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import statistics
 import sys
 import tempfile
@@ -25,10 +31,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 from hydra import compose, initialize_config_dir  # noqa: E402
 
-from experiments import pipeline, schema, spec  # noqa: E402
+from experiments import pipeline, recorder, schema, spec  # noqa: E402
 
 
-def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
+def bench(sim: str, repeat: int, overrides: list[str], progress=None,
+          reference: bool = False) -> dict:
     """One untimed warm-up pair, then ``repeat`` interleaved off/on pairs (run.rrd not
     derived), then one run with run.rrd for its time and size. Medians, best, and the median
     per-pair ratios of episode wall time and of CPU time (setup, episode, writing run.mcap).
@@ -41,11 +48,20 @@ def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
             cfg = compose("config", overrides=[f"sim={sim}", f"recording={mode}", *overrides])
         specs[mode] = spec.make_spec(cfg)
 
+    digests: dict[str, set[bytes]] = {"default": set(), "reference": set()}
+
     def execute(mode: str, rrd: bool = False) -> tuple[dict, float, dict[str, int]]:
+        recorder.FAST = mode != "reference"
         with tempfile.TemporaryDirectory() as tmp:
             c0 = time.process_time()
-            summary = pipeline.execute(specs[mode], tmp, rrd=rrd)
+            try:
+                summary = pipeline.execute(specs["default" if mode == "reference" else mode],
+                                           tmp, rrd=rrd)
+            finally:
+                recorder.FAST = True
             cpu = time.process_time() - c0
+            if mode != "off" and not rrd:
+                digests[mode].add(hashlib.sha256((Path(tmp) / "run.mcap").read_bytes()).digest())
             if not summary.get("success"):
                 raise RuntimeError(f"{sim} episode ({mode}) did not succeed: "
                                    f"{summary.get('failure_reason')}")
@@ -54,10 +70,11 @@ def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
 
     for mode in specs:  # warm-up pair, untimed: imports, plans, caches (run.rrd's too)
         execute(mode, rrd=True)
-    wall: dict[str, list[float]] = {"off": [], "default": []}
-    cpu: dict[str, list[float]] = {"off": [], "default": []}
+    modes = [*specs, "reference"] if reference else list(specs)
+    wall: dict[str, list[float]] = {m: [] for m in modes}
+    cpu: dict[str, list[float]] = {m: [] for m in modes}
     for i in range(repeat):
-        for mode in specs:
+        for mode in modes:
             wc, c, _ = execute(mode)
             wall[mode].append(wc["episode_s"])
             cpu[mode].append(c)
@@ -67,10 +84,16 @@ def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
     wc, _, sizes = execute("default", rrd=True)
     off, on = wall["off"], wall["default"]
 
-    def ratio(d: dict[str, list[float]]) -> float:
-        return statistics.median(b / a for a, b in zip(d["off"], d["default"], strict=True))
+    def ratio(d: dict[str, list[float]], on: str = "default") -> float:
+        return statistics.median(b / a for a, b in zip(d["off"], d[on], strict=True))
 
-    return {"sim": sim, "repeat": repeat, "off_s": statistics.median(off),
+    extra = {}
+    if reference:
+        if len(digests["default"] | digests["reference"]) != 1:
+            raise RuntimeError(f"{sim}: the reference and the fast path wrote different bytes")
+        extra = {"ref_on_s": statistics.median(wall["reference"]),
+                 "ref_ratio": ratio(wall, "reference"), "ref_cpu_ratio": ratio(cpu, "reference")}
+    return {**extra, "sim": sim, "repeat": repeat, "off_s": statistics.median(off),
             "on_s": statistics.median(on), "off_best_s": min(off), "on_best_s": min(on),
             "ratio": ratio(wall), "cpu_off_s": statistics.median(cpu["off"]),
             "cpu_on_s": statistics.median(cpu["default"]), "cpu_ratio": ratio(cpu),
@@ -82,11 +105,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sims", nargs="+", default=["kinematic", "mujoco"])
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--reference", action="store_true",
+                    help="also time the reference recording path (same bytes), for before/after")
     ap.add_argument("overrides", nargs="*", help="extra Hydra overrides")
     args = ap.parse_args(argv)
     for sim in args.sims:
         try:
-            r = bench(sim, args.repeat, args.overrides)
+            r = bench(sim, args.repeat, args.overrides, reference=args.reference)
         except Exception as exc:  # noqa: BLE001 - report and go on to the next sim
             print(f"{sim}: skipped ({type(exc).__name__}: {exc})")
             continue
@@ -95,6 +120,10 @@ def main(argv: list[str] | None = None) -> int:
               f"ratio {r['cpu_ratio']:.2f}, setup included); "
               f"run.rrd derived in {r['rrd_s']:.3f} s; "
               f"run.mcap {r['mcap_bytes']} B, run.rrd {r['rrd_bytes']} B")
+        if "ref_ratio" in r:
+            print(f"{r['sim']}: reference path (the same bytes) on {r['ref_on_s']:.3f} s, ratio "
+                  f"{r['ref_ratio']:.2f} (CPU {r['ref_cpu_ratio']:.2f}); fast path ratio "
+                  f"{r['ratio']:.2f} (CPU {r['cpu_ratio']:.2f})")
     return 0
 
 

@@ -49,6 +49,7 @@ from google.protobuf.duration_pb2 import Duration
 from google.protobuf.message import Message
 
 from . import foxglove
+from .tickcodec import ProtoTemplate, sentinels, timestamp_bytes
 from .urdfmodel import RobotViewError, UrdfModel, Visual
 
 CHANNELS = {
@@ -64,12 +65,14 @@ MAX_MESH_BYTES = 64 << 20  # [byte] all meshes together
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton products of quaternions (..., 4) in x, y, z, w order."""
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw,
-                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
+    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
 
 
 def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -98,6 +101,15 @@ class RobotScene:
         self.axis = np.array([j.axis for j in self.moving], dtype=float).reshape(n, 3)
         self.prismatic = np.array([j.kind == "prismatic" for j in self.moving], dtype=bool)
         self.slide = quat_rotate(self.quat, self.axis)  # a prismatic joint's axis in its parent
+        # origin * (axis sin(q/2), cos(q/2)) = sin(q/2) P + cos(q/2) origin, P = origin * (axis, 0)
+        self.spin = quat_mul(self.quat, np.concatenate([self.axis, np.zeros((n, 1))], axis=1))
+        self.half = np.where(self.prismatic, 0.0, 0.5)  # revolute: q/2; prismatic: no turn
+        self.shift = np.where(self.prismatic, 1.0, 0.0)[:, None] * self.slide
+        base = 1 + np.arange(n)
+        blocks = 1 + n + 7 * np.arange(len(self.blocks))[:, None] + np.array([0, 1, 2, 4, 5, 6, 3])
+        self._q, self._v = base, base + self.nq
+        self._b = blocks.reshape(len(self.blocks), 7)  # x y z qx qy qz qw (MuJoCo: qw first)
+        self._templates: tuple[ProtoTemplate, ...] | None = None
 
     @classmethod
     def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
@@ -112,18 +124,12 @@ class RobotScene:
         if s.ndim != 1 or len(s) < 1 + self.nq + self.nv:
             raise RobotViewError(f"state of {s.size} values, expected at least "
                                  f"{1 + self.nq + self.nv} (time, qpos, qvel)")
-        n = len(self.moving)
-        q, v = s[1:1 + n], s[1 + self.nq:1 + self.nq + n]
-        b = s[1 + n:1 + self.nq].reshape(len(self.blocks), 7)
-        return q, v, b[:, [0, 1, 2, 4, 5, 6, 3]]
+        return s[self._q], s[self._v], s[self._b]
 
     def joint_poses(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each moving joint's child pose in its parent: (translations (n, 3), quats (n, 4))."""
-        half = np.where(self.prismatic, 0.0, q) / 2
-        motion = np.concatenate([self.axis * np.sin(half)[:, None], np.cos(half)[:, None]], 1)
-        rot = quat_mul(self.quat, motion)
-        trans = self.xyz + self.slide * np.where(self.prismatic, q, 0.0)[:, None]
-        return trans, rot
+        half = (q * self.half)[:, None]
+        return self.xyz + self.shift * q[:, None], self.spin * np.sin(half) + self.quat * np.cos(half)
 
     # -- messages --------------------------------------------------------------------------
     def once(self, t: int) -> list[tuple[str, Message]]:
@@ -136,9 +142,14 @@ class RobotScene:
                 ("/robot/tf_static", FrameTransforms(transforms=static))]
 
     def tick(self, t: int, state: Any) -> list[tuple[str, Message]]:
-        """The per-tick messages: joint frames, joint states, the scene and block frames."""
+        """The per-tick messages: joint frames, joint states, the scene and block frames
+        (the reference builder: Protobuf classes; :meth:`tick_bytes` is the fast path)."""
         q, v, b = self.split(state)
         trans, rot = self.joint_poses(q)
+        return self._messages(t, trans, rot, q, v, b)
+
+    def _messages(self, t: int, trans: Any, rot: Any, q: Any, v: Any,
+                  b: Any) -> list[tuple[str, Message]]:
         tf = FrameTransforms(transforms=[
             _transform(t, j.parent, j.child, trans[i], rot[i]) for i, j in enumerate(self.moving)])
         js = JointStates(timestamp=foxglove.stamp(t), joints=[
@@ -148,6 +159,29 @@ class RobotScene:
         return [("/robot/tf", tf), ("/robot/joint_states", js),
                 ("/scene", foxglove.scene_update(t, blocks, self.table)),
                 ("/tf", foxglove.frame_transforms(t, blocks))]
+
+    def tick_bytes(self, t: int, state: Any) -> list[tuple[str, bytes]]:
+        """:meth:`tick`'s messages serialized (deterministic), through templates made once
+        from the reference builder (``tickcodec.ProtoTemplate``): the same bytes."""
+        q, v, b = self.split(state)
+        trans, rot = self.joint_poses(q)
+        if self._templates is None:
+            self._templates = self._make_templates(t)
+        tf, js, scene, blocks = self._templates
+        ts = timestamp_bytes(t)
+        return [("/robot/tf", tf.encode(t, np.concatenate([trans, rot], axis=1), ts)),
+                ("/robot/joint_states", js.encode(t, np.stack([q, v], axis=1), ts)),
+                ("/scene", scene.encode(t, b, ts)), ("/tf", blocks.encode(t, b, ts))]
+
+    def _make_templates(self, t: int) -> tuple[ProtoTemplate, ...]:
+        n, k = len(self.moving), len(self.blocks)
+        pose = np.array(sentinels(7 * n)).reshape(n, 7)
+        qv = np.array(sentinels(2 * n)).reshape(n, 2)
+        b = np.array(sentinels(7 * k)).reshape(k, 7)
+        shapes = dict(self._messages(t, pose[:, :3], pose[:, 3:], qv[:, 0], qv[:, 1], b))
+        return (ProtoTemplate(shapes["/robot/tf"], 7 * n),
+                ProtoTemplate(shapes["/robot/joint_states"], 2 * n),
+                ProtoTemplate(shapes["/scene"], 7 * k), ProtoTemplate(shapes["/tf"], 7 * k))
 
     def block_dicts(self, poses: np.ndarray) -> list[dict]:
         return [{"name": name, "x": float(p[0]), "y": float(p[1]), "z": float(p[2]),

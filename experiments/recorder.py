@@ -51,9 +51,14 @@ from . import foxglove
 from .eventtext import action_line, event_level, event_line
 from .foxglove_robot import CHANNELS as ROBOT_CHANNELS
 from .foxglove_robot import RobotScene
+from .mcapbatch import BatchWriter
 from .spec import SCHEMA_VERSION, RunSpec, canonical_json
+from .tickcodec import VectorJson
 
 LIBRARY = "icarus-mahru-recorder/1 (mcap-python 1.6.0)"
+# The fast path (BatchWriter, VectorJson, ProtoTemplate) writes the same bytes as the reference
+# path (mcap's Writer, json.dumps, the Protobuf classes), which stays for tests and benchmarks.
+FAST = True
 PROFILE = ""
 VERSION_PACKAGES = (
     "numpy",
@@ -146,7 +151,9 @@ class McapRecorder:
                  robot: RobotScene | None = None):
         rec = spec.config["recording"]
         self._stream = stream
-        self._writer = Writer(
+        self._fast = FAST
+        self._state_json, self._ctrl_json = VectorJson("state"), VectorJson("ctrl")
+        self._writer = (BatchWriter if self._fast else Writer)(
             stream,
             chunk_size=int(rec["chunk_size"]),
             compression=_COMPRESSION[str(rec["compression"])],
@@ -218,27 +225,36 @@ class McapRecorder:
 
     def tick(self, sim_time: float, state: Any, ctrl: Any) -> None:
         """One control tick of the MuJoCo world (state = mjSTATE_INTEGRATION vector)."""
-        t = time_ns(sim_time)
         self._tick += 1
-        self._put("/mujoco/state", t, {"tick": self._tick, "time": float(sim_time),
-                                       "state": _floats(state)})
-        self._put("/mujoco/ctrl", t, {"tick": self._tick, "time": float(sim_time),
-                                      "ctrl": _floats(ctrl)})
-        self._robot_tick(t, state)
+        self._state_tick(self._tick, sim_time, state, ctrl)
+        self._robot_tick(time_ns(sim_time), state)
+
+    def _state_tick(self, tick: int, sim_time: float, state: Any, ctrl: Any) -> None:
+        t = time_ns(sim_time)
+        if self._fast:
+            self._put("/mujoco/state", t, self._state_json.encode(tick, sim_time, state))
+            self._put("/mujoco/ctrl", t, self._ctrl_json.encode(tick, sim_time, ctrl))
+        else:
+            self._put("/mujoco/state", t, {"tick": tick, "time": float(sim_time),
+                                           "state": _floats(state)})
+            self._put("/mujoco/ctrl", t, {"tick": tick, "time": float(sim_time),
+                                          "ctrl": _floats(ctrl)})
 
     def _robot_tick(self, t: int, state: Any) -> None:
-        if self._robot is not None:
+        if self._robot is None:
+            return
+        if self._fast:
+            for topic, data in self._robot.tick_bytes(t, state):
+                self._put(topic, t, data)
+        else:
             for topic, msg in self._robot.tick(t, state):
                 self._put(topic, t, foxglove.encode(msg))
 
     def initial_state(self, sim_time: float, state: Any, ctrl: Any) -> None:
         """The state before the first tick (tick 0), so cycle 0 can be restored too."""
         t = time_ns(sim_time)
-        self._put("/mujoco/state", t, {"tick": 0, "time": float(sim_time),
-                                       "state": _floats(state)})
-        self._put("/mujoco/ctrl", t, {"tick": 0, "time": float(sim_time),
-                                      "ctrl": _floats(ctrl)})
-        if self._robot is not None:
+        self._state_tick(0, sim_time, state, ctrl)
+        if self._robot is not None:  # the robot's meshes and fixed frames, before any pose
             for topic, msg in self._robot.once(t):
                 self._put(topic, t, foxglove.encode(msg))
         self._robot_tick(t, state)

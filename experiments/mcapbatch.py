@@ -1,0 +1,70 @@
+"""``mcap.writer.Writer`` with a lean ``add_message``: the same records, the same bytes.
+
+mcap 1.6.0's ``add_message`` builds a ``Message`` record object, writes it field by field
+through ``RecordBuilder`` (one ``struct.pack`` and one ``BytesIO.write`` per field, a seek
+back for the length) and its chunk's message index writes two ``struct.pack`` calls per
+entry. Here one ``struct.pack`` writes the whole message header, and a chunk's message index
+is packed in one call. Everything else (chunking at ``chunk_size``, compression, statistics,
+the summary section) is the library's own code, run on the same state: the private fields
+this reaches are those of the pinned mcap version (``tests/test_recording_speed.py`` writes
+the same messages through both writers and compares the files).
+"""
+
+from __future__ import annotations
+
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
+import struct
+
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import MessageIndex
+from mcap.writer import Writer
+
+_MESSAGE_HEAD = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, times
+_MESSAGE_FIXED = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
+
+
+class _PackedIndex(MessageIndex):
+    """A chunk's message index, written in one ``struct.pack``."""
+
+    def write(self, stream: RecordBuilder) -> None:
+        flat = [v for entry in self.records for v in entry]
+        n = len(self.records)
+        stream.write(struct.pack(f"<BQHI{2 * n}Q", Opcode.MESSAGE_INDEX, 2 + 4 + 16 * n,
+                                 self.channel_id, 16 * n, *flat))
+
+
+class BatchWriter(Writer):
+    """A chunked ``Writer`` (the only kind run.mcap uses) whose messages cost less."""
+
+    def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
+                    sequence: int = 0) -> None:
+        stats = self._Writer__statistics
+        if stats.message_count == 0:
+            stats.message_start_time = log_time
+        else:
+            stats.message_start_time = min(log_time, stats.message_start_time)
+        stats.message_end_time = max(log_time, stats.message_end_time)
+        stats.channel_message_counts[channel_id] += 1
+        stats.message_count += 1
+        chunk = self._Writer__chunk_builder
+        buf = chunk.record_writer._buffer
+        offset = buf.tell()
+        if chunk.num_messages == 0:
+            chunk.message_start_time = log_time
+        else:
+            chunk.message_start_time = min(chunk.message_start_time, log_time)
+        chunk.message_end_time = max(chunk.message_end_time, log_time)
+        index = chunk.message_indices.get(channel_id)
+        if index is None:
+            index = chunk.message_indices[channel_id] = _PackedIndex(channel_id, [])
+        index.records.append((log_time, offset))
+        chunk.num_messages += 1
+        buf.write(_MESSAGE_HEAD.pack(Opcode.MESSAGE, _MESSAGE_FIXED + len(data), channel_id,
+                                     sequence, log_time, publish_time))
+        buf.write(data)
+        if buf.tell() > self._Writer__chunk_size:
+            self._Writer__finalize_chunk()
