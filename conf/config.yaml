@@ -35,6 +35,9 @@ force: false
 # changes the run or its recording (kept out of the config hash, like output_root).
 quiet: false
 json: false
+# viewer=spawn streams a single run live to a Rerun viewer it starts; viewer=serve-web to a web
+# viewer (headless host; the address is printed). Not part of the run either.
+viewer: none
 # Multirun jobs go to ${output_root}/sweeps/<sweep name>/<override_dirname>[+hash]/; an empty
 # sweep_name = sweep-<hash of the sweep's arguments> (experiments/sweepdirs.py).
 sweep_name: ""
@@ -56,4 +59,5 @@ hydra:
     chdir: false
     config:
       override_dirname:
-        exclude_keys: [sweep_name, output_root, run_id, force, quiet, json, knowledge.files]
+        exclude_keys: [sweep_name, output_root, run_id, force, quiet, json, viewer,
+                       knowledge.files]

@@ -124,11 +124,12 @@ def hydra_job(cfg: Any) -> dict | None:
     multirun, job_dir, search, layout_file = _hydra_context()
     if multirun:
         return _sweep_job(cfg, Path(job_dir), search, layout_file)
+    viewer = _live_viewer(cfg)
     live = None if cfg.get("quiet") else progress.Progress()  # one line per move and event
     try:
         try:
             summary = pipeline.run(cfg, search_dirs=search, layout_file=layout_file,
-                                   on_cycle=live)
+                                   on_cycle=live, live=viewer)
         finally:  # the live lines end before the error or the summary
             if live is not None:
                 live.close()
@@ -142,6 +143,27 @@ def hydra_job(cfg: Any) -> dict | None:
     out = Path(str(cfg.output_root)) / summary["run_id"]
     print_summary(summary, out, as_json=bool(cfg.get("json")))
     return summary
+
+
+def _live_viewer(cfg: Any):
+    """``viewer=spawn|serve-web``: the viewer started and connected before the run (a
+    :class:`~experiments.live.LiveView`), or ``None``; one ``error:`` line and exit 1 if it
+    cannot be."""
+    mode = str(cfg.get("viewer") or "none")
+    if mode == "none":
+        return None
+    from . import live, viewing  # rerun's logging side: only when a live view is wanted
+
+    try:
+        if mode not in live.VIEWERS:
+            raise viewing.ViewError(f"viewer={mode}: expected one of {', '.join(live.VIEWERS)}")
+        if not cfg.recording.mcap:
+            raise viewing.ViewError(f"viewer={mode} streams what run.mcap records: it needs "
+                                    "recording.mcap=true")
+        return live.LiveView.open(mode)
+    except viewing.ViewError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(1)
 
 
 def _sweep_job(cfg: Any, out: Path, search: tuple[str, ...], layout_file: str) -> dict:

@@ -78,15 +78,25 @@ class RobotView:
 
     def log(self, stream: rr.RecordingStream, q: np.ndarray, indexes: list[Any]) -> None:
         """The URDF (static), then each moving joint's and block's pose at every tick."""
+        self.log_static(stream)
+        self.log_poses(stream, q, indexes)
+
+    def log_static(self, stream: rr.RecordingStream) -> None:
+        """The URDF's links, meshes and fixed joints, static."""
         with tempfile.TemporaryDirectory(prefix="icarus-urdf-") as tmp:
             path = Path(tmp) / "robot.urdf"
             path.write_text(self.urdf_text)
             tree = rr.urdf.UrdfTree.from_file_path(
                 path, PREFIX, static_transform_entity_path=f"{PREFIX}/talos_tf_static")
             tree.log_urdf_to_recording(stream)
-        base = f"{PREFIX}/{tree.name}"
-        stream.log(f"{base}/world_link",
+        self._tree = tree
+        stream.log(f"{PREFIX}/{tree.name}/world_link",
                    rr.Transform3D(parent_frame=WORLD_FRAME, child_frame=self.root), static=True)
+
+    def log_poses(self, stream: rr.RecordingStream, q: np.ndarray, indexes: list[Any]) -> None:
+        """Each moving joint's and block's pose at these ticks (after :meth:`log_static`)."""
+        tree = self._tree
+        base = f"{PREFIX}/{tree.name}"
         for i, name in enumerate(self.joints):
             joint = tree.get_joint_by_name(name)
             if joint is None:

@@ -67,12 +67,14 @@ def run(
     search_dirs: tuple[str, ...] = (),
     layout_file: str = "",
     on_cycle: Callable[[dict], None] | None = None,
+    live: Any = None,
 ) -> dict:
     """Compose-level entry: build the spec, skip if already complete, execute, summarise.
 
     ``out_dir`` defaults to ``<output_root>/<run-id>`` (the run id checked to be a safe name
     that stays inside ``output_root``); ``layout_file`` only names the layout's file in error
-    messages; ``on_cycle`` sees each cycle record (as :func:`execute`). Returns the summary.
+    messages; ``on_cycle`` sees each cycle record (as :func:`execute`); ``live`` (a
+    :class:`experiments.live.LiveView`) each message written to run.mcap. Returns the summary.
     """
     spec = make_spec(cfg, search_dirs, layout_file=layout_file)
     root = Path(str(cfg.get("output_root", "recordings")))
@@ -81,7 +83,7 @@ def run(
     done = None if force else completed_summary(out, spec.config_hash)
     if done is not None:
         return dict(done, skipped=True)
-    return execute(spec, out, on_cycle=on_cycle, force=force)
+    return execute(spec, out, on_cycle=on_cycle, force=force, live=live)
 
 
 def completed_summary(out: Path, config_hash: str) -> dict | None:
@@ -192,8 +194,10 @@ def execute(
     record: bool | None = None,
     rrd: bool | None = None,
     force: bool = False,
+    live: Any = None,
 ) -> dict:
     """Run the spec, recording into ``out``; returns the summary (also ``out/summary.json``).
+    ``live``: a :class:`experiments.live.LiveView` fed every message written to run.mcap.
 
     Setup errors (layout, knowledge, goal) raise before anything is written. Then the run
     claims ``out`` (:func:`rundir.claim`: refused at once if another run writes it, or, unless
@@ -217,11 +221,11 @@ def execute(
     clock = {"t0": t0, "setup_s": time.perf_counter() - t0}
     with rundir.claim(out, spec.config_hash, force):
         return _record(spec, out, layout, Episode(agent, world), want_mcap, want_rrd,
-                       on_cycle, clock)
+                       on_cycle, clock, live)
 
 
 def _record(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, want_mcap: bool,
-            want_rrd: bool, on_cycle, clock: dict) -> dict:
+            want_rrd: bool, on_cycle, clock: dict, live: Any = None) -> dict:
     """The claimed part of :func:`execute`: provisional summary, episode, files, summary."""
     # Until the run ends, summary.json says it is incomplete: a killed process (SIGKILL, power
     # loss) leaves this behind, and a sweep rerun redoes the job.
@@ -231,7 +235,7 @@ def _record(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, want_m
         write_json(out / SUMMARY, dict(provisional, config=spec.config))
     t1 = time.perf_counter()
     mcap, cycles, complete, reason, error = _run_episode(spec, out, layout, ep, want_mcap,
-                                                         on_cycle)
+                                                         on_cycle, live)
     clock["episode_s"] = time.perf_counter() - t1
     result = outcome(spec, ep.agent, ep.world, cycles, complete, reason)
     closed = mcap.close(result) if mcap is not None else None
@@ -264,7 +268,8 @@ def _record(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, want_m
 
 
 def _run_episode(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, want_mcap: bool,
-                 on_cycle) -> tuple[McapFile | None, int, bool, str | None, BaseException | None]:
+                 on_cycle, live: Any = None
+                 ) -> tuple[McapFile | None, int, bool, str | None, BaseException | None]:
     """(run.mcap, cycles, complete, reason, error): the episode, recorded as it goes."""
     mcap, cycles = None, 0
     complete, reason, error = False, None, None
@@ -272,7 +277,8 @@ def _run_episode(spec: RunSpec, out: Path, layout: Layout | None, ep: Episode, w
     restore_sigterm = _sigterm_as_interrupt()
     try:
         if want_mcap:
-            mcap = McapFile(out / MCAP, spec, layout_blocks(layout), ep.world, initial_state)
+            mcap = McapFile(out / MCAP, spec, layout_blocks(layout), ep.world, initial_state,
+                            live)
         for rec in episode(agent, ep.world, int(spec.config["max_cycles"])):
             cycles += 1
             if mcap is not None:

@@ -148,7 +148,9 @@ class McapRecorder:
     and blocks, for the Foxglove channels at control rate (None: no robot channels)."""
 
     def __init__(self, stream: IO[bytes], spec: RunSpec, layout_blocks: list[dict], mujoco: bool,
-                 robot: RobotScene | None = None):
+                 robot: RobotScene | None = None, tap: Any = None):
+        """``tap(topic, log_time, payload)``, if given, sees every message as it is written
+        (the live view: ``live.py``)."""
         rec = spec.config["recording"]
         self._stream = stream
         self._fast = FAST
@@ -165,6 +167,7 @@ class McapRecorder:
         self._tick = 0
         self._closed = False
         self._robot = robot
+        self._tap = tap
         self._write_metadata(spec, layout_blocks)
         for topic, name in ICARUS_CHANNELS.items():
             self._register(topic, name, _schema(topic))
@@ -215,6 +218,8 @@ class McapRecorder:
         self._last_ns = max(self._last_ns, time_ns_)
         payload = data if isinstance(data, bytes) else dumps(data)
         self._writer.add_message(self._channels[topic], self._last_ns, payload, self._last_ns)
+        if self._tap is not None:
+            self._tap(topic, self._last_ns, payload)
 
     def _flush(self) -> None:
         # mcap 1.6.0's public Writer.flush(): closes the open chunk (if it holds messages),

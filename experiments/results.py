@@ -98,17 +98,23 @@ class McapFile:
     naming the file, after which nothing more is written to it."""
 
     def __init__(self, path: Path, spec: RunSpec, blocks: list[dict], world,
-                 initial_state: Callable[[Any], tuple]) -> None:
-        """Open ``path``; in a MuJoCo world record ``initial_state(world)`` and every tick."""
+                 initial_state: Callable[[Any], tuple], live: Any = None) -> None:
+        """Open ``path``; in a MuJoCo world record ``initial_state(world)`` and every tick.
+        ``live`` (a :class:`experiments.live.LiveView`) sees every message written."""
         from .recorder import McapRecorder
 
         self.path, self.failed = path, False
         with writing(path):
             self.stream = open(path, "wb")  # noqa: SIM115 - closed by close()
         is_mujoco = spec.config["sim"]["kind"] == "mujoco"
+        self.live = live
         try:
             robot = _robot_scene(world, blocks) if is_mujoco else None
-            self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco, robot)
+            if live is not None:
+                live.begin(spec.run_id, is_mujoco, [b["name"] for b in blocks])
+            tap = live.message if live is not None else None
+            self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco, robot,
+                                     tap)
             if is_mujoco:
                 self._do(self.recorder.initial_state, world.sim_time, *initial_state(world))
         except BaseException:  # an I/O error, a robot description missing
@@ -139,6 +145,8 @@ class McapFile:
         try:
             if not self.failed:
                 self._do(self.recorder.close, result)
+            if self.live is not None:
+                self.live.end()
         except RunIOError as exc:
             self._close_stream()
             return exc

@@ -173,49 +173,70 @@ def _run_text(rec: mcapio.Recording) -> str:
 def _log_cycles(
     stream: rr.RecordingStream, rec: mcapio.Recording, block_transforms: bool = True
 ) -> None:
-    static_done: set[str] = set()
-    mind = MindLogger(stream)
-    learned: list[str] = []
-    ps_cycles = 0
+    log = CycleLog(stream, block_transforms)
     for m in rec.messages:
+        log.message(m)
+    log.finish()
+
+
+class CycleLog:
+    """The per-cycle side of the view, one recorded message at a time (a whole recording
+    here, or a run while it runs: ``live.py``)."""
+
+    TOPICS = ("/icarus/cycle", "/icarus/events", "/icarus/action/start", "/icarus/action/end")
+
+    def __init__(self, stream: rr.RecordingStream, block_transforms: bool = True):
+        self.stream, self.block_transforms = stream, block_transforms
+        self.static_done: set[str] = set()
+        self.mind = MindLogger(stream)
+        self.learned: list[str] = []
+        self.ps_cycles = 0
+
+    def message(self, m: mcapio.Msg) -> None:
         if m.topic == "/icarus/cycle":
-            c = m.json()
-            n = int(c.get("cycle", 0))
-            _set_time(stream, n, m.log_time)
-            blocks, table = blocks_and_table(c.get("percepts") or ())
-            if table is not None and "table" not in static_done:
-                static_done.add("table")
-                _log_table(stream, table)
-            for b in blocks:
-                path = f"world/blocks/{b['name']}"
-                if path not in static_done:
-                    static_done.add(path)
-                    half = b["width"] / 2
-                    stream.log(path, rr.Boxes3D.from_fields(half_sizes=[[half, half, half]],
-                                                            fill_mode="solid"), static=True)
-                if block_transforms:
-                    stream.log(path, rr.Transform3D(translation=[b["x"], b["y"], b["z"]]))
-            mind.cycle(c, blocks, table)
-            if c.get("problem_solving"):  # the record's flag: icarus.record.CycleRecord
-                ps_cycles += 1
-            stream.log("metrics/moves", rr.Scalars(float(c.get("moves", 0))))
-            stream.log("metrics/cycles", rr.Scalars(float(n + 1)))
-            stream.log("metrics/problem_solving_cycles", rr.Scalars(float(ps_cycles)))
-            if c.get("learned"):
-                learned.append(_lines(c["learned"]))
-                body = "\n\n".join(learned)
-                stream.log(
-                    "panels/learned_skills",
-                    rr.TextDocument(f"```lisp\n{body}\n```", media_type=rr.MediaType.MARKDOWN),
-                )
+            self._cycle(m.json(), m.log_time)
         elif m.topic == "/icarus/events":
             e = m.json()
-            _set_time(stream, int(e.get("cycle", 0)), m.log_time)
-            mind.event(e.get("event"))
+            _set_time(self.stream, int(e.get("cycle", 0)), m.log_time)
+            self.mind.event(e.get("event"))
         elif m.topic in ("/icarus/action/start", "/icarus/action/end"):
-            _log_action(stream, m)
-    if not learned:
-        stream.log("panels/learned_skills", rr.TextDocument("(no skills learned)"), static=True)
+            _log_action(self.stream, m)
+
+    def _cycle(self, c: dict, t_ns: int) -> None:
+        stream = self.stream
+        n = int(c.get("cycle", 0))
+        _set_time(stream, n, t_ns)
+        blocks, table = blocks_and_table(c.get("percepts") or ())
+        if table is not None and "table" not in self.static_done:
+            self.static_done.add("table")
+            _log_table(stream, table)
+        for b in blocks:
+            path = f"world/blocks/{b['name']}"
+            if path not in self.static_done:
+                self.static_done.add(path)
+                half = b["width"] / 2
+                stream.log(path, rr.Boxes3D.from_fields(half_sizes=[[half, half, half]],
+                                                        fill_mode="solid"), static=True)
+            if self.block_transforms:
+                stream.log(path, rr.Transform3D(translation=[b["x"], b["y"], b["z"]]))
+        self.mind.cycle(c, blocks, table)
+        if c.get("problem_solving"):  # the record's flag: icarus.record.CycleRecord
+            self.ps_cycles += 1
+        stream.log("metrics/moves", rr.Scalars(float(c.get("moves", 0))))
+        stream.log("metrics/cycles", rr.Scalars(float(n + 1)))
+        stream.log("metrics/problem_solving_cycles", rr.Scalars(float(self.ps_cycles)))
+        if c.get("learned"):
+            self.learned.append(_lines(c["learned"]))
+            body = "\n\n".join(self.learned)
+            stream.log(
+                "panels/learned_skills",
+                rr.TextDocument(f"```lisp\n{body}\n```", media_type=rr.MediaType.MARKDOWN),
+            )
+
+    def finish(self) -> None:
+        if not self.learned:
+            self.stream.log("panels/learned_skills", rr.TextDocument("(no skills learned)"),
+                            static=True)
 
 
 def _log_action(stream: rr.RecordingStream, m: mcapio.Msg) -> None:
@@ -245,6 +266,11 @@ def tick_cycles(rec: mcapio.Recording, times: np.ndarray) -> np.ndarray:
     """For each tick time [ns], the cycle it belongs to (the last cycle started at or before
     it; ticks before the first cycle get the first cycle's number)."""
     cyc = [(m.log_time, int(m.json().get("cycle", 0))) for m in rec.topic("/icarus/cycle")]
+    return cycles_of(cyc, times)
+
+
+def cycles_of(cyc: list[tuple[int, int]], times: np.ndarray) -> np.ndarray:
+    """:func:`tick_cycles` from (start time [ns], cycle number) pairs in time order."""
     if not cyc:
         return np.zeros(len(times), dtype=np.int64)
     starts = np.array([t for t, _ in cyc], dtype=np.int64)

@@ -206,6 +206,7 @@ class Config:
     sweep_name: str = "default"
     quiet: bool = False  # a single run: no live lines on stderr
     json: bool = False  # a single run: the summary as JSON on stdout
+    viewer: str = "none"  # a single run streamed live to Rerun: none, spawn, serve-web
 
 
 def register() -> None:

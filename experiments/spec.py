@@ -34,11 +34,14 @@ CONF_DIR = ROOT / "conf"
 # 4: every JSON channel has a real JSON Schema (generated from icarus.record / icarus.events);
 #    /icarus/cycle's problem_solving is the agent's problem-solving cycle (summary.json's
 #    count; was: an impasse or a push, decompose or skill-chain event).
-SCHEMA_VERSION = 4
+# 5: /log (foxglove.Log); MuJoCo runs: /scene and /tf at every control tick (were: per cycle,
+#    from the percepts), the robot on /robot/scene, /robot/tf_static, /robot/tf and
+#    /robot/joint_states.
+SCHEMA_VERSION = 5
 
 # Keys that say where a run goes or what it prints, not what it does: kept out of the hash
 # and the record.
-_PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force", "quiet", "json")
+_PLACEMENT_KEYS = ("output_root", "run_id", "sweep_name", "force", "quiet", "json", "viewer")
 
 
 class ConfigError(IcarusError):

@@ -14,11 +14,13 @@ if __name__ == "__main__":  # a library module, not a script
 
 import argparse
 import os
+import re
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from urllib.parse import quote
@@ -85,18 +87,66 @@ def _port(name: str, value: int) -> int:
     return value
 
 
+def start_viewer(args: list[str], alternative: str = "--serve-web",
+                 env: dict[str, str] | None = None) -> subprocess.Popen:
+    """``rerun ARGS`` in its own session (not waited for); a :class:`ViewError` if it exits
+    with an error within :data:`SPAWN_GRACE` (a viewer without a display does), with the
+    viewer's own error line. Its output goes to an unnamed temporary file (gone with it)."""
+    log = tempfile.TemporaryFile()  # noqa: SIM115 - the child keeps it; closed here
+    try:
+        proc = subprocess.Popen([rerun_program(), *args], stdin=subprocess.DEVNULL,
+                                stdout=log, stderr=log, start_new_session=True, env=env)
+        try:
+            code = proc.wait(SPAWN_GRACE)
+        except subprocess.TimeoutExpired:
+            code = None
+        if code:
+            log.seek(0)
+            why = _error_line(log.read(1 << 16).decode(errors="replace"))
+            raise ViewError(f"rerun exited with status {code}{': ' + why if why else ''} "
+                            f"(no display? try {alternative})")
+    finally:
+        log.close()
+    return proc
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def _error_line(text: str) -> str:
+    """The viewer's own reason: its last line saying ``Error``, without colour codes."""
+    lines = [_ANSI.sub("", line).strip() for line in text.splitlines()]
+    found = [line for line in lines if "error" in line.lower()]
+    return found[-1][:300] if found else ""
+
+
 def spawn(rrd: Path) -> int:
     """Start the native viewer on ``rrd`` (not waited for)."""
-    proc = subprocess.Popen([rerun_program(), str(rrd)], stdin=subprocess.DEVNULL,
-                            start_new_session=True)
-    try:
-        code = proc.wait(SPAWN_GRACE)
-    except subprocess.TimeoutExpired:
-        code = None
-    if code:
-        raise ViewError(f"rerun exited with status {code} (no display? try --serve-web)")
+    proc = start_viewer([str(rrd)])
     print(f"Rerun viewer on {rrd} (pid {proc.pid})")
     return 0
+
+
+def live_viewer(mode: str, bind: str = "127.0.0.1", web_port: int = 9090,
+                grpc_port: int = 9876) -> str:
+    """Start a viewer a run streams to while it runs: ``spawn`` (the native viewer) or
+    ``serve-web`` (a web viewer and its gRPC server, left running after the run); the gRPC
+    address to connect to. One line on stdout says where to look."""
+    grpc = _port("viewer grpc port", grpc_port)
+    if mode == "spawn":
+        proc = start_viewer(["--port", str(grpc)], alternative="viewer=serve-web")
+        print(f"streaming the run live to the Rerun viewer (pid {proc.pid})", flush=True)
+    elif mode == "serve-web":
+        web = _port("viewer web port", web_port)
+        env = dict(os.environ, RUST_LOG=os.environ.get("RUST_LOG", "warn"))
+        proc = start_viewer(["--serve-web", "--bind", bind, "--port", str(grpc),
+                             "--web-viewer-port", str(web)], alternative="viewer=spawn", env=env)
+        print(f"streaming the run live: open {web_url(web, grpc)} (from a laptop: ssh -L "
+              f"{web}:localhost:{web} -L {grpc}:localhost:{grpc} {socket.gethostname()}); "
+              f"the server keeps running after the run (kill {proc.pid} stops it)", flush=True)
+    else:
+        raise ViewError(f"viewer={mode}: expected none, spawn or serve-web")
+    return f"rerun+http://127.0.0.1:{grpc}/proxy"
 
 
 def serve_web(rrd: Path, bind: str, web_port: int, grpc_port: int) -> int:
