@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from experiments import mcapio, outfile, pipeline, viewing
+from experiments.cameras import CAMERAS
 from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: F401 - compared channels
 from experiments.replay_verify import diff, recorded_spec, verify  # noqa: F401
 from icarus.errors import IcarusError
@@ -132,24 +133,62 @@ def state_at_cycle(rec: mcapio.Recording, k: int) -> list[float]:
     return best.json()["state"]
 
 
-def render(rec: mcapio.Recording, k: int, out: Path, width: int, height: int,
-           rec_path: Path | None = None) -> None:
-    """Cycle ``k``'s MuJoCo state rendered to the PNG ``out`` (replaced in one step; never
-    the recording ``rec_path`` itself)."""
+def final_state(rec: mcapio.Recording) -> list[float]:
+    """The last recorded MuJoCo state (after the last tick)."""
+    states = rec.topic("/mujoco/state")
+    if not states:
+        raise mcapio.RecordingError("this recording has no MuJoCo states (a kinematic run?)")
+    return states[-1].json()["state"]
+
+
+def render(rec: mcapio.Recording, k: int | str, out: Path, width: int, height: int,
+           rec_path: Path | None = None, camera: str = "overview",
+           arm: str | None = None) -> None:
+    """Cycle ``k``'s MuJoCo state (``"last"``: the final state) rendered to the PNG ``out``
+    (replaced in one step; never the recording ``rec_path`` itself) by ``camera``
+    (:mod:`experiments.cameras`). ``arm="rest"`` draws the torso, arm and gripper at rest
+    (the arm hanging at the robot's side; the blocks and the base as recorded), out of the
+    letter's way;
+    the default: rest for ``last``, as recorded for a cycle."""
     if not (1 <= width <= MAX_SIZE and 1 <= height <= MAX_SIZE):
         raise mcapio.RecordingError(f"--size {width} {height}: each side must be 1..{MAX_SIZE} px")
     import numpy as np
+
+    from experiments.cameras import free_camera
 
     spec = recorded_spec(rec)
     if spec.config["sim"]["kind"] != "mujoco":
         raise mcapio.RecordingError("--render needs a MuJoCo run (sim=mujoco)")
     world = pipeline.build_world(spec, pipeline.build_layout(spec))
-    world.restore_state(np.asarray(state_at_cycle(rec, k), dtype=float))
+    state = final_state(rec) if k == "last" else state_at_cycle(rec, int(k))
+    world.restore_state(np.asarray(state, dtype=float))
+    if (arm or ("rest" if k == "last" else "recorded")) == "rest":
+        _rest_arm(world)
     # MuJoCo's offscreen buffer must hold the image (robot/ leaves it at the model's size)
     vis = world.model.vis.global_
     vis.offwidth, vis.offheight = max(vis.offwidth, width), max(vis.offheight, height)
+    blocks = np.array(list(world.block_positions().values()), dtype=float).reshape(-1, 3)
+    cam = free_camera(camera, blocks, float(vis.fovy), width / height)
     with outfile.replacing_path(out, rec_path) as tmp:
-        world.render(str(tmp), width, height)
+        world.render(str(tmp), width, height, camera=cam)
+
+
+REST_JOINTS = 3  # the first moving joints (base x, y, yaw) stay as recorded
+
+
+def _rest_arm(world: Any) -> None:
+    """Torso, arm and gripper joints at the URDF's zero pose (upright, the arm hanging at the
+    robot's side), set kinematically (``mj_forward``): nothing is simulated, the blocks and
+    the base stay as recorded."""
+    import mujoco
+
+    from experiments.urdfmodel import moving_joints
+    from robot.assets import talos_urdf
+
+    _, joints = moving_joints(talos_urdf())
+    for name in joints[REST_JOINTS:]:
+        world.data.qpos[int(world.model.joint(name).qposadr[0])] = 0.0
+    mujoco.mj_forward(world.model, world.data)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -159,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     g = ap.add_mutually_exclusive_group()  # none: what the recording holds
     g.add_argument("--verify", action="store_true", help="check the file, re-execute, compare")
     g.add_argument("--cycle", type=int, metavar="K", help="print cycle K")
-    g.add_argument("--render", nargs=2, metavar=("K", "OUT.png"), help="render cycle K")
+    g.add_argument("--render", nargs=2, metavar=("K", "OUT.png"),
+                   help="render cycle K (or 'last': the final state) to a PNG")
     g.add_argument("--rrd", type=Path, metavar="OUT.rrd", help="write the Rerun recording")
     g.add_argument("--spawn", action="store_true", help="open the Rerun viewer on the run")
     g.add_argument("--serve-web", action="store_true",
@@ -169,12 +209,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--bind", default="127.0.0.1",
                     help="--serve-web: address to listen on (default loopback: use an SSH tunnel)")
     ap.add_argument("--size", nargs=2, type=int, default=(640, 480), metavar=("W", "H"))
+    ap.add_argument("--camera", choices=CAMERAS, default="overview",
+                    help="--render: top (straight down, the letter upright), front (over the "
+                         "robot's shoulder) or overview")
+    ap.add_argument("--arm", choices=("rest", "recorded"), default=None,
+                    help="--render: the arm as recorded, or in its starting pose out of the "
+                         "letter's way (default: rest for 'last', recorded for a cycle)")
     args = ap.parse_args(argv)
     if args.render:
         try:
-            args.render = (int(args.render[0]), Path(args.render[1]))
+            k = args.render[0] if args.render[0] == "last" else int(args.render[0])
+            args.render = (k, Path(args.render[1]))
         except ValueError:
-            ap.error(f"--render K OUT.png: K must be a cycle number, got {args.render[0]!r}")
+            ap.error(f"--render K OUT.png: K must be a cycle number or 'last', got "
+                     f"{args.render[0]!r}")
     try:
         args.mcap = viewing.recording_path(args.mcap)
         if args.spawn or args.serve_web:
@@ -219,7 +267,7 @@ def _run(args: argparse.Namespace) -> int:
         print(show_cycle(rec, args.cycle))
         return 0
     k, out = args.render
-    render(rec, k, out, *args.size, rec_path=args.mcap)
+    render(rec, k, out, *args.size, rec_path=args.mcap, camera=args.camera, arm=args.arm)
     print(out)
     return 0
 

@@ -134,3 +134,42 @@ def test_rrd_robot_and_blocks_every_tick(mujoco_runs, mujoco_rec, tmp_path):
     assert {"/mind/goal_stack", "/mind/beliefs", "/log/problem_solving",
             "/metrics/moves"} <= {c.entity_path for c in chunks}
     rerun_cli_accepts(rrd, mujoco_runs[0] / "run.mcap", tmp_path)
+
+
+def _letter_rows(png: Path):
+    """Per image row, how many pixels are block blue (the blocks' colour)."""
+    import numpy as np
+    from PIL import Image
+
+    a = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    blue = (a[..., 2] > a[..., 0] + 60) & (a[..., 2] > a[..., 1] + 20)
+    return blue.sum(axis=1)
+
+
+def test_render_last_top_reads_upright_arm_away(mujoco_runs, tmp_path, request):
+    """``--render last OUT --camera top``: the final state from above, the T upright (its bar,
+    the widest rows of blue, at the top of the image, not at the bottom as in ⊥) and the arm
+    at rest, out of the way (more of the letter visible than with the arm as recorded, which
+    hovers over the stem); front and overview render too; a bad K or camera is one line."""
+    request.getfixturevalue("gl_backend")
+    run = mujoco_runs[0]
+    outs = {}
+    for name, extra in (("top", []), ("recorded", ["--arm", "recorded"]),
+                        ("front", ["--camera", "front"]), ("overview", ["--camera", "overview"])):
+        png = tmp_path / f"{name}.png"
+        cam = [] if "--camera" in extra else ["--camera", "top"]
+        r = run_cli("experiments/replay.py", str(run), "--render", "last", str(png),
+                    "--size", "320", "240", *cam, *extra)
+        assert r.returncode == 0 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", r.stderr
+        outs[name] = _letter_rows(png)
+    rows = outs["top"]
+    lit = [i for i, n in enumerate(rows) if n > 0]
+    top, bottom = rows[lit[0]:lit[0] + len(lit) // 4], rows[lit[-1] - len(lit) // 4:lit[-1] + 1]
+    assert top.mean() > 2 * bottom.mean(), (top, bottom)  # T, not ⊥
+    assert outs["top"].sum() > 1.2 * outs["recorded"].sum()  # the arm hid part of the letter
+    assert outs["front"].sum() > 0 and outs["overview"].sum() > 0
+    r = run_cli("experiments/replay.py", str(run), "--render", "end", str(tmp_path / "x.png"))
+    assert r.returncode == 2 and "K must be a cycle number or 'last'" in r.stderr
+    r = run_cli("experiments/replay.py", str(run), "--render", "last", str(tmp_path / "x.png"),
+                "--camera", "side")
+    assert r.returncode == 2 and "invalid choice: 'side'" in r.stderr
