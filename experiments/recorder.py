@@ -47,8 +47,8 @@ from icarus.jsonform import fields_of, object_schema, record_schema
 from icarus.record import CycleRecord
 
 from . import foxglove
-from .eventtypes import RecordedCycle, RecordedEvent
 from .eventtext import action_line, event_level, event_line
+from .eventtypes import RecordedCycle, RecordedEvent
 from .foxglove_robot import CHANNELS as ROBOT_CHANNELS
 from .foxglove_robot import RobotScene
 from .mcapbatch import BatchWriter
