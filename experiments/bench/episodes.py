@@ -1,0 +1,219 @@
+"""Benchmark sections of whole episodes: kinematic partial_L episodes per second, the MuJoCo
+partial_L episode (wall, real-time factor, the split physics/IK/cognition/other), recording
+overhead, and the move counts of the solver variants."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import yaml
+
+from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks.layout import from_mapping
+from domains.blocks.world import KinematicWorld
+from experiments.bench import common as cm
+from icarus.agent import Agent, AgentConfig, SolverConfig
+from icarus.knowledge import load_knowledge, parse_goal
+from icarus.runner import run_episode
+
+# (sim, pairs): a kinematic episode is ~30 ms, so it takes more pairs for a stable ratio.
+RECORDING_SIMS = ((("kinematic", 9), ("mujoco", 5)), (("kinematic", 1),))
+
+
+def episode(quick: bool, repeats: int) -> dict:
+    k = load_knowledge(cm.K)
+    lay = from_mapping(yaml.safe_load((cm.ROOT / "conf/layout/partial_L.yaml").read_text()))
+    goal = parse_goal("(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)")
+    rows = []
+    for variant, grounding in (("extended", "none"), ("optimal", "none"), ("original", "name")):
+        out = {}
+
+        def run(v=variant, g=grounding, out=out):
+            a = Agent(k, goal, AgentConfig(SolverConfig(v, g)), BLOCKS)
+            for _ in run_episode(a, KinematicWorld(lay), 400):
+                pass
+            out["a"] = a
+
+        cpu, wall, _ = cm.times(run, repeats)
+        ms = cm.median_ms(cpu)
+        a = out["a"]
+        rows.append({"solver": variant, "grounding": grounding, "ms": ms,
+                     "wall_ms": cm.median_ms(wall),
+                     "episodes_per_s": 1e3 / ms, "moves": a.moves, "cycles": a.cycle,
+                     "ms_per_cycle": ms / a.cycle, "success": bool(a.success)})
+        cm.progress("episode", f"{variant} grounding={grounding}: {ms:.2f} ms "
+                 f"({1e3 / ms:.1f} episodes/s)")
+    return {"layout": "partial_L", "repeats": repeats, "rows": rows,
+            "unit": "ms CPU time per episode (agent + kinematic world); wall_ms: wall time"}
+
+
+def mujoco(quick: bool, repeats: int) -> dict:
+    from robot.benchmark import EPISODE_FIELDS, episode_row
+    from robot.letters import partial_l, run
+
+    layout = partial_l()
+    runs = []
+    for i in range(repeats):
+        c0 = time.process_time()
+        e = run("t", layout, "mujoco")
+        cpu = time.process_time() - c0
+        if not e.success:
+            raise RuntimeError(f"MuJoCo partial_L episode {i + 1} failed: {e.failure_reason}")
+        runs.append(dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles))
+        cm.progress("mujoco", f"episode {i + 1}/{repeats}: wall {e.wall:.2f} s, sim "
+                 f"{e.sim_time:.1f} s, RTF {e.rtf:.1f}")
+    median = {f: statistics.median(r[f] for r in runs) for f in (*EPISODE_FIELDS, "cpu_s")}
+    share = {f: median[f] / median["wall_s"] for f in ("physics_s", "ik_s", "cognition_s",
+                                                       "other_s")}
+    return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs,
+            "median": median, "share_of_wall": share,
+            "note": "times [s] are wall time (rtf = sim_s / wall_s); cpu_s = CPU time of the "
+                    "whole call, world construction included"}
+
+
+def recording(quick: bool, repeats: int) -> dict:
+    from experiments.bench_recording import bench
+
+    rows = [bench(sim, repeats or pairs, ["layout=partial_L"],
+                  lambda t: cm.progress("recording", t)) for sim, pairs in RECORDING_SIMS[quick]]
+    return {"layout": "partial_L", "rows": rows,
+            "note": "ratio = median over interleaved off/on pairs of on/off episode wall "
+                    "time (writing run.mcap); cpu_ratio the same for CPU time, setup "
+                    "included; times are medians; run.rrd is derived after the episode (rrd_s)"}
+
+
+def moves(quick: bool, repeats: int) -> dict:
+    """Move counts of the solver variants on the shipped layouts and letters (kinematic)."""
+    k = load_knowledge(cm.K)
+    goal_t = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
+
+    def count(lay, goal, variant, grounding="none", seed=0):
+        a = Agent(k, parse_goal(goal), AgentConfig(SolverConfig(variant, grounding, seed)), BLOCKS)
+        for _ in run_episode(a, KinematicWorld(lay), 800):
+            pass
+        return a.moves if a.success else "fail"
+
+    def lay_of(name, **gen):
+        data = yaml.safe_load((cm.ROOT / "conf/layout" / f"{name}.yaml").read_text())
+        if gen:
+            data["generator"] = {**data["generator"], **gen}
+        return from_mapping(data, name)
+
+    layouts = [("partial_L", lay_of("partial_L")), ("complete_T", lay_of("complete_T")),
+               ("scattered (7)", lay_of("scattered"))]
+    layouts += [(f"random (7, seed {s})", lay_of("random", seed=s)) for s in range(5)]
+    variants = (("extended", "none"), ("optimal", "none"), ("original", "none"),
+                ("original", "name"), ("original", "random"))
+    t_rows = []
+    for name, lay in layouts:
+        t_rows.append({"layout": name, **{f"{v}/{g}": count(lay, goal_t, v, g)
+                                          for v, g in variants}})
+        cm.progress("moves", f"T on {name}")
+    letters = sorted((c.head.pred, c.head.arity) for c in k.concepts
+                     if c.head.pred.startswith("letter-"))
+    l_rows = []
+    for pred, n in letters:
+        lay = lay_of("scattered", count=n)
+        goal = f"({pred} " + " ".join(f"?x{i}" for i in range(1, n + 1)) + ")"
+        l_rows.append({"letter": pred, "blocks": n, **{
+            f"{v}/{g}": count(lay, goal, v, g)
+            for v, g in (("extended", "none"), ("optimal", "none"), ("original", "name"))}})
+        cm.progress("moves", f"{pred} from scattered")
+    return {"letter_t": t_rows, "letters": l_rows,
+            "note": "fail = run ended unsuccessful; original/none = the underspecified goal"}
+
+
+def episode_rows(d: dict) -> list[tuple[str, str, str]]:
+    out = []
+    for r in d["rows"]:
+        g = "" if r["grounding"] == "none" else f", grounding={r['grounding']}"
+        out.append(("kinematic episode, partial_L", f"{r['solver']}{g}",
+                    f"{r['episodes_per_s']:.1f} episodes/s ({cm.g3(r['ms'])} CPU ms, {r['moves']} "
+                    f"moves, {r['cycles']} cycles, {cm.g3(r['ms_per_cycle'])} ms/cycle)"))
+    return out
+
+
+def mujoco_rows(d: dict) -> list[tuple[str, str, str]]:
+    out = []
+    m, s = d["median"], d["share_of_wall"]
+    out.append(("MuJoCo episode, partial_L", f"median of {d['repeats']}",
+                f"{m['wall_s']:.2f} s wall for {m['sim_s']:.1f} s sim, RTF {m['rtf']:.1f} "
+                f"(build {m['build_s']:.2f} s; CPU {m['cpu_s']:.2f} s with the build)"))
+    out.append(("MuJoCo episode, partial_L", "split of wall",
+                ", ".join(f"{label} {100 * s[f]:.0f} %" for f, label in (
+                    ("physics_s", "physics"), ("ik_s", "IK"), ("cognition_s", "cognition"),
+                    ("other_s", "other")))))
+    return out
+
+
+def recording_rows(d: dict) -> list[tuple[str, str, str]]:
+    out = []
+    for r in d["rows"]:
+        out.append((f"recording, {r['sim']} partial_L", f"on/off, {r['repeat']} pairs",
+                    f"x{r['ratio']:.2f} episode wall ({r['off_s']:.3f} s -> "
+                    f"{r['on_s']:.3f} s), x{r['cpu_ratio']:.2f} CPU with setup "
+                    f"({r['cpu_off_s']:.3f} s -> {r['cpu_on_s']:.3f} s)"))
+        out.append((f"recording, {r['sim']} partial_L", "bytes per run",
+                    f"run.mcap {cm.mb(r['mcap_bytes'])}, run.rrd {cm.mb(r['rrd_bytes'])} "
+                    f"(derived in {r['rrd_s']:.2f} s)"))
+    return out
+
+
+def moves_rows(d: dict) -> list[tuple[str, str, str]]:
+    out = []
+    keys = [k for k in d["letter_t"][0] if k != "layout"]
+    for key in keys:
+        fixed = [r for r in d["letter_t"] if not r["layout"].startswith("random")]
+        rand = [r for r in d["letter_t"] if r["layout"].startswith("random")]
+        text = ", ".join(f"{r['layout']} {r[key]}" for r in fixed)
+        if rand:
+            text += f", random (7, seeds 0-{len(rand) - 1}) " + "/".join(
+                str(r[key]) for r in rand)
+        out.append(("moves, T (kinematic)", _variant(key), text))
+    keys = [k for k in d["letters"][0] if k not in ("letter", "blocks")]
+    for key in keys:
+        out.append(("moves, letters from scattered", _variant(key),
+                    ", ".join(f"{r['letter'].removeprefix('letter-').upper()} {r[key]}"
+                              for r in d["letters"])))
+    return out
+
+
+def episode_figures(d: dict) -> dict[str, float]:
+    """Before/after figures: CPU ms per kinematic episode by solver."""
+    return {f"kinematic episode {r['solver']}/{r['grounding']} [ms]": r["ms"] for r in d["rows"]}
+
+
+def mujoco_figures(d: dict) -> dict[str, float]:
+    """Before/after figures: the median MuJoCo episode and its split."""
+    m = d["median"]
+    out = {"mujoco wall [s]": m["wall_s"], "mujoco RTF": m["rtf"]}
+    out.update({f"mujoco {f.removesuffix('_s')} [s]": m[f]
+                for f in ("physics_s", "ik_s", "cognition_s", "other_s")})
+    out["mujoco non-physics / physics"] = (m["wall_s"] - m["physics_s"]) / m["physics_s"]
+    return out
+
+
+def recording_figures(d: dict) -> dict[str, float]:
+    """Before/after figures: recording on/off ratio per sim."""
+    return {f"recording {r['sim']} on/off": r["ratio"] for r in d["rows"]}
+
+
+def _variant(key: str) -> str:
+    """``original/name`` -> ``original, grounding=name``; ``original/none`` -> underspecified."""
+    solver, grounding = key.split("/")
+    if grounding != "none":
+        return f"{solver}, grounding={grounding}"
+    return "original (underspecified goal)" if solver == "original" else solver
+
+
+def moves_text(d: dict) -> str:
+    """The two move-count tables of the README."""
+    lines = ["moves for the T (fail = run ended unsuccessful; original = underspecified goal)",
+             "| layout | extended | optimal | original | original, grounding=name "
+             "| original, grounding=random (seed 0) |", "|---|---|---|---|---|---|"]
+    lines += ["| " + " | ".join(str(v) for v in r.values()) + " |" for r in d["letter_t"]]
+    lines += ["", "| letter from scattered | blocks | extended | optimal | original, "
+              "grounding=name |", "|---|---|---|---|---|"]
+    lines += ["| " + " | ".join(str(v) for v in r.values()) + " |" for r in d["letters"]]
+    return "\n".join(lines)
