@@ -42,6 +42,10 @@ class Robot:
                       for b in self.blocks}
         self.act = {model.actuator(i).name: i for i in range(model.nu)}
         self.ik_act = tuple(self.act[n] for n in self.ik.names)
+        # actuator indices as arrays, built once: apply() writes them every control tick
+        self._arm_idx = np.array(self.ik_act)
+        self._base_idx = np.array([self.act[n] for n in BASE_JOINTS])
+        self._grip_idx = self.act[GRIPPER_JOINT]
         # [s] damping over stiffness of each arm actuator: a position servo lags a moving
         # target by lead * speed, and joints with different leads bend a straight hand path
         ik_act = list(self.ik_act)
@@ -105,14 +109,13 @@ class Robot:
         self.hand_bias = np.zeros(3)  # [m] integral correction of the IK target (MoveHand)
         self.qd_cmd = np.zeros(len(self.q_cmd))  # [rad/s] arm command rate of the last IK step
 
-    def ik_step(self, target: pin.SE3, dt: float) -> float:
-        """One IK step toward a world target; returns the IK model's position error [m]."""
+    def ik_step(self, target: pin.SE3, dt: float) -> None:
+        """One IK step toward a world target (:meth:`robot.ik.ArmIK.advance`)."""
         start = time.perf_counter()
-        q, err = self.ik.step(self.q_cmd, tuple(self.base_cmd), target, dt)
+        q = self.ik.advance(self.q_cmd, tuple(self.base_cmd), target, dt)
         self.qd_cmd = (q - self.q_cmd) / dt
         self.q_cmd = q
         self.ik_time += time.perf_counter() - start
-        return err
 
     def weld(self, block: str | None) -> None:
         """Attach ``block`` to the grasp site as it is held now (None: release every weld).
@@ -133,8 +136,7 @@ class Robot:
         moving target without lag and the hand keeps to the commanded straight line; the rate
         is used once (a tick without an IK step commands a still arm)."""
         ctrl = self.data.ctrl
-        for name, value in zip(BASE_JOINTS, self.base_cmd, strict=True):
-            ctrl[self.act[name]] = value
-        ctrl[list(self.ik_act)] = self.q_cmd + self.lead * self.qd_cmd
+        ctrl[self._base_idx] = self.base_cmd
+        ctrl[self._arm_idx] = self.q_cmd + self.lead * self.qd_cmd
         self.qd_cmd = np.zeros(len(self.q_cmd))
-        ctrl[self.act[GRIPPER_JOINT]] = self.gripper_cmd
+        ctrl[self._grip_idx] = self.gripper_cmd

@@ -14,9 +14,11 @@ if __name__ == "__main__":  # a library module, not a script
 
 from dataclasses import dataclass
 
+import daqp
 import numpy as np
 import pink
 import pinocchio as pin
+from pink.exceptions import PinkError
 from pink.limits import ConfigurationLimit, VelocityLimit
 from pink.tasks import FrameTask, PostureTask
 
@@ -51,6 +53,10 @@ class IKConfig:
     damping: float = 1e-8
     velocity_limit: float = 2.0  # [rad/s] per joint
     solver: str = "daqp"
+    # the same QP as pink's, built with pinocchio and solved by daqp directly, with its
+    # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
+    # another solver than daqp always goes through pink)
+    lean: bool = True
 
 
 class ArmIK:
@@ -74,8 +80,27 @@ class ArmIK:
         self.posture_task.set_target(self.posture)
         self.limits = (ConfigurationLimit(self.model), VelocityLimit(self.model))
         self.frame_id = self.model.getFrameId(GRASP_FRAME)
+        self.lean = cfg.lean and cfg.solver == "daqp"
+        self._lean_constants()
+        self.posture_target = self.posture
         self.ready = self.solve(self.posture, (0.0, 0.0, 0.0), down_pose(*READY, -np.pi / 2))
         self.posture_task.set_target(self.ready)
+        self.posture_target = self.ready
+
+    def _lean_constants(self) -> None:
+        """What the lean step needs that does not change between steps: the frame task's
+        weights, the posture task's Hessian (cost^2 I plus the Tikhonov damping), the limits."""
+        n, cfg = self.model.nv, self.cfg
+        self.frame_w = np.array([cfg.position_cost] * 3 + [cfg.orientation_cost] * 3)
+        self.h_const = (cfg.posture_cost ** 2 + cfg.damping) * np.eye(n)
+        self.q_max = self.model.upperPositionLimit.copy()
+        self.q_min = self.model.lowerPositionLimit.copy()
+        self.v_max = self.model.velocityLimit.copy()
+        self.eye = np.eye(n)
+        self.no_rows = np.zeros((0, n))
+        self.sense = np.zeros(n, dtype=np.intc)
+        gain = self.limits[0].config_limit_gain
+        self.limit_gain = gain
 
     def solve(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
               iterations: int = 400, dt: float = 0.02) -> np.ndarray:
@@ -99,6 +124,22 @@ class ArmIK:
         """Integrate one IK step of ``dt`` [s] from ``q`` toward the world ``target``.
 
         Returns the new configuration and the remaining position error [m]."""
+        q_new = self.advance(q, base, target, dt)
+        pin.framesForwardKinematics(self.model, self.data, q_new)
+        reached = base_se3(*base) * self.data.oMf[self.frame_id]
+        return q_new, float(np.linalg.norm(reached.translation - target.translation))
+
+    def advance(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
+                dt: float) -> np.ndarray:
+        """:meth:`step` without the error (the control loop's call: no forward kinematics
+        that nobody reads)."""
+        if self.lean:
+            return self._lean_step(q, base, target, dt)
+        return self._pink_step(q, base, target, dt)
+
+    def _pink_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
+        """One step through pink (tasks, limits, qpsolvers): the reference the lean step
+        reproduces."""
         config = pink.Configuration(self.model, self.data, q)
         self.frame_task.set_target(self.local_target(base, target))
         velocity = pink.solve_ik(
@@ -110,10 +151,34 @@ class ArmIK:
             limits=self.limits,
             safety_break=False,
         )
-        q_new = config.integrate(velocity, dt)
-        pin.framesForwardKinematics(self.model, self.data, q_new)
-        reached = base_se3(*base) * self.data.oMf[self.frame_id]
-        return q_new, float(np.linalg.norm(reached.translation - target.translation))
+        return config.integrate(velocity, dt)
+
+    def _lean_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
+        """Pink's QP for (frame task, posture task, configuration and velocity limits), built
+        directly: 0.5 dq' H dq + c' dq with box bounds on dq (every IK joint is revolute and
+        limited, so both limits are bounds), solved by daqp.
+
+        Frame task (weights W, gain a, LM damping l): e = log(oMf^-1 T), J = -Jlog6(T^-1 oMf)
+        J_local, H += (WJ)'(WJ) + l |W a e|^2 I, c += (W a e)'(WJ); posture (cost p, gain 1):
+        H += p^2 I, c += p^2 (q - q_posture)."""
+        model, data, cfg = self.model, self.data, self.cfg
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        frame = data.oMf[self.frame_id]
+        goal = self.local_target(base, target)
+        error = pin.log(frame.actInv(goal)).vector
+        jac = -pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
+            model, data, self.frame_id, pin.ReferenceFrame.LOCAL)
+        wj = self.frame_w[:, None] * jac
+        we = self.frame_w * (-cfg.frame_gain * error)
+        h = wj.T @ wj + (cfg.lm_damping * float(we @ we)) * self.eye + self.h_const
+        c = -we @ wj + cfg.posture_cost ** 2 * (q - self.posture_target)
+        upper = np.minimum(self.limit_gain * (self.q_max - q), dt * self.v_max)
+        lower = np.maximum(self.limit_gain * (self.q_min - q), -dt * self.v_max)
+        dq, _, flag, _ = daqp.solve(h, c, self.no_rows, upper, lower, self.sense)
+        if flag <= 0:
+            raise PinkError(f"lean IK: daqp found no solution (exit flag {flag})")
+        return pin.integrate(model, q, (dq / dt) * dt)
 
 
 def down_pose(x: float, y: float, z: float, yaw: float) -> pin.SE3:

@@ -131,8 +131,9 @@ def partial_l() -> Layout:
 
 def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MAX_CYCLES,
         k: Knowledge | None = None, on_world=None,
-        solver: SolverConfig | None = None) -> Episode:
-    """One episode building ``letter`` on ``layout`` (default: the extended solver).
+        solver: SolverConfig | None = None, mujoco_config=None) -> Episode:
+    """One episode building ``letter`` on ``layout`` (default: the extended solver;
+    ``mujoco_config``: a :class:`robot.world.MujocoConfig`, default its defaults).
 
     ``on_world(world, agent)`` is called once the world is built (tests use it to hook in)."""
     k = k or knowledge()
@@ -143,7 +144,7 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
     if world == "mujoco":
         from .world import MujocoConfig, MujocoWorld
 
-        env = MujocoWorld(layout, MujocoConfig())
+        env = MujocoWorld(layout, mujoco_config or MujocoConfig())
         env.physics_time = env.robot.ik_time = 0.0
     elif world == "kinematic":
         env = KinematicWorld(layout)

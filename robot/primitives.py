@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from icarus.env import Status
 
@@ -131,7 +132,7 @@ class MoveHand(Primitive):
         turn = self.yaw - self.point_yaw
         self.point_yaw += float(np.clip(turn, -self.yaw_rate * dt, self.yaw_rate * dt))
         robot.hand_cmd = down_pose(*self.point, self.point_yaw)
-        robot.ik_step(down_pose(*(self.point + robot.hand_bias), self.point_yaw), dt)
+        robot.ik_step(pin.SE3(robot.hand_cmd.rotation, self.point + robot.hand_bias), dt)
         if (dist > 1e-9 and np.linalg.norm(goal - self.point) > 1e-9) or abs(turn) > 1e-9:
             self.arrived = None
             return ONGOING

@@ -13,7 +13,6 @@ if __name__ == "__main__":  # a library module, not a script
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
 import math
-import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -34,7 +33,8 @@ from .scene import SceneConfig, compile_scene, home_qpos
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # warnings after which MuJoCo resets the simulation: the physics has diverged
-UNSTABLE = tuple(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}") for w in ("QPOS", "QVEL", "QACC"))
+UNSTABLE = [int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}")) for w in ("QPOS", "QVEL", "QACC")]
+STEP_TIMER = int(mujoco.mjtTimer.mjTIMER_STEP)
 SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
 WARNINGS: deque[str] = deque(maxlen=8)  # MuJoCo's latest warning texts (see _quiet_mujoco)
 
@@ -93,13 +93,23 @@ class MujocoWorld:
         self._controller: Primitive | None = None
         self._status = ActionStatus(None, Status.IDLE)
         self._action_start = 0.0
-        self.physics_time = 0.0  # [s] wall time in mj_step (benchmark only)
+        self._physics_zero = 0.0  # [s] MuJoCo's mj_step timer when physics_time was zeroed
         self.ticks = 0
         for _ in range(round(config.settle_time / config.control_dt)):
             self._tick()
         self._check_settled()
         self.data.time = 0.0
         self._state_size = mujoco.mj_stateSize(self.model, STATE)
+
+    @property
+    def physics_time(self) -> float:
+        """[s] wall time in ``mj_step`` (benchmark only): MuJoCo's own step timer, so the
+        control loop times nothing itself; assigning sets the origin (``= 0.0``: from now)."""
+        return self.data.timer[STEP_TIMER].duration - self._physics_zero
+
+    @physics_time.setter
+    def physics_time(self, value: float) -> None:
+        self._physics_zero = self.data.timer[STEP_TIMER].duration - value
 
     @classmethod
     def action_names(cls) -> tuple[str, ...]:
@@ -168,10 +178,7 @@ class MujocoWorld:
                 self._controller = None
                 self._status = ActionStatus(action, result, reason)
         self.robot.apply()
-        start = time.perf_counter()
-        for _ in range(self.config.control_decimation):
-            mujoco.mj_step(self.model, self.data)
-        self.physics_time += time.perf_counter() - start
+        mujoco.mj_step(self.model, self.data, nstep=self.config.control_decimation)
         self._check_stable()
         self.ticks += 1
         if self.on_tick is not None:
@@ -179,7 +186,7 @@ class MujocoWorld:
 
     def _check_stable(self) -> None:
         """Raise SimulationError if MuJoCo found the state diverged (it then resets it)."""
-        if not any(self.data.warning[w].number for w in UNSTABLE):
+        if not self.data.warning.number[UNSTABLE].any():
             return
         text = WARNINGS[-1] if WARNINGS else "bad position, velocity or acceleration"
         raise SimulationError(

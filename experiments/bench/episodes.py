@@ -48,28 +48,64 @@ def episode(quick: bool, repeats: int) -> dict:
             "unit": "ms CPU time per episode (agent + kinematic world); wall_ms: wall time"}
 
 
-def mujoco(quick: bool, repeats: int) -> dict:
-    from robot.benchmark import EPISODE_FIELDS, episode_row
+SPLIT = ("physics_s", "ik_s", "cognition_s", "other_s")
+
+
+def _mujoco_episode(config, label: str) -> dict:
+    """One MuJoCo partial_L episode with ``config`` (a robot.world.MujocoConfig): its times,
+    moves, cycles and placement error."""
+    from robot.benchmark import episode_row
     from robot.letters import partial_l, run
 
-    layout = partial_l()
-    runs = []
+    c0 = time.process_time()
+    e = run("t", partial_l(), "mujoco", mujoco_config=config)
+    cpu = time.process_time() - c0
+    if not e.success:
+        raise RuntimeError(f"MuJoCo partial_L episode ({label}) failed: {e.failure_reason}")
+    return dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles,
+                placement_error_mm=1e3 * e.placement_error)
+
+
+def mujoco(quick: bool, repeats: int) -> dict:
+    """The MuJoCo partial_L episode, ``repeats`` times, each beside one with the old IK path
+    (pink builds and solves the QP every control tick: ``sim.ik.lean=false``), interleaved so
+    their ratio is measured under the same load."""
+    from robot.benchmark import EPISODE_FIELDS
+    from robot.ik import IKConfig
+    from robot.world import MujocoConfig
+
+    variants = {"new": MujocoConfig(), "pink_ik": MujocoConfig(ik=IKConfig(lean=False))}
+    runs: dict[str, list[dict]] = {v: [] for v in variants}
     for i in range(repeats):
-        c0 = time.process_time()
-        e = run("t", layout, "mujoco")
-        cpu = time.process_time() - c0
-        if not e.success:
-            raise RuntimeError(f"MuJoCo partial_L episode {i + 1} failed: {e.failure_reason}")
-        runs.append(dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles))
-        cm.progress("mujoco", f"episode {i + 1}/{repeats}: wall {e.wall:.2f} s, sim "
-                 f"{e.sim_time:.1f} s, RTF {e.rtf:.1f}")
-    median = {f: statistics.median(r[f] for r in runs) for f in (*EPISODE_FIELDS, "cpu_s")}
-    share = {f: median[f] / median["wall_s"] for f in ("physics_s", "ik_s", "cognition_s",
-                                                       "other_s")}
-    return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs,
-            "median": median, "share_of_wall": share,
-            "note": "times [s] are wall time (rtf = sim_s / wall_s); cpu_s = CPU time of the "
-                    "whole call, world construction included"}
+        for v, config in variants.items():
+            runs[v].append(_mujoco_episode(config, v))
+        r = runs["new"][-1]
+        cm.progress("mujoco", f"episode {i + 1}/{repeats}: wall {r['wall_s']:.2f} s, sim "
+                    f"{r['sim_s']:.1f} s, RTF {r['rtf']:.1f} (pink IK: wall "
+                    f"{runs['pink_ik'][-1]['wall_s']:.2f} s)")
+    fields = (*EPISODE_FIELDS, "cpu_s", "placement_error_mm")
+    med = {v: {f: statistics.median(r[f] for r in rs) for f in fields} for v, rs in runs.items()}
+    median, old = med["new"], med["pink_ik"]
+    share = {f: median[f] / median["wall_s"] for f in SPLIT}
+    label = "IK through pink every tick (sim.ik.lean=false)"
+    same_run = [{"figure": f"mujoco {name}", "old": old[f], "new": median[f], "old_label": label}
+                for f, name in (("wall_s", "wall [s]"), ("ik_s", "IK [s]"),
+                                ("placement_error_mm", "placement error [mm]"))]
+    same_run.append({"figure": "mujoco non-physics / physics", "old_label": label,
+                     "old": _over_physics(old), "new": _over_physics(median)})
+    return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs["new"],
+            "pink_ik_runs": runs["pink_ik"], "median": median, "pink_ik_median": old,
+            "share_of_wall": share,
+            "of_physics": {f: median[f] / median["physics_s"] for f in SPLIT[1:]},
+            "same_run": same_run,
+            "note": "times [s] are wall time (rtf = sim_s / wall_s; physics = MuJoCo's mj_step "
+                    "timer); cpu_s = CPU time of the whole call, world construction included; "
+                    "pink_ik = the same episode with the old IK path, run alternately"}
+
+
+def _over_physics(m: dict) -> float:
+    """(IK + cognition + other) / physics of a median row."""
+    return (m["wall_s"] - m["physics_s"]) / m["physics_s"]
 
 
 def recording(quick: bool, repeats: int) -> dict:
@@ -144,6 +180,12 @@ def mujoco_rows(d: dict) -> list[tuple[str, str, str]]:
                 ", ".join(f"{label} {100 * s[f]:.0f} %" for f, label in (
                     ("physics_s", "physics"), ("ik_s", "IK"), ("cognition_s", "cognition"),
                     ("other_s", "other")))))
+    if "of_physics" in d:
+        p = d["of_physics"]
+        out.append(("MuJoCo episode, partial_L", "non-physics / physics",
+                    f"{100 * sum(p.values()):.0f} % (IK {100 * p['ik_s']:.0f} %, cognition "
+                    f"{100 * p['cognition_s']:.0f} %, other {100 * p['other_s']:.0f} %); "
+                    f"placement error {d['median']['placement_error_mm']:.2f} mm"))
     return out
 
 
@@ -190,7 +232,9 @@ def mujoco_figures(d: dict) -> dict[str, float]:
     out = {"mujoco wall [s]": m["wall_s"], "mujoco RTF": m["rtf"]}
     out.update({f"mujoco {f.removesuffix('_s')} [s]": m[f]
                 for f in ("physics_s", "ik_s", "cognition_s", "other_s")})
-    out["mujoco non-physics / physics"] = (m["wall_s"] - m["physics_s"]) / m["physics_s"]
+    out["mujoco non-physics / physics"] = _over_physics(m)
+    if "placement_error_mm" in m:
+        out["mujoco placement error [mm]"] = m["placement_error_mm"]
     return out
 
 

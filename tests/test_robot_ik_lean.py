@@ -1,0 +1,57 @@
+"""The lean IK step solves pink's QP itself: the same configuration, step for step."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pink.exceptions import PinkError
+
+from robot.ik import READY, ArmIK, IKConfig, down_pose
+from robot.joints import pin_model
+
+
+@pytest.fixture(scope="module")
+def iks():
+    full = pin_model()
+    return ArmIK(full, IKConfig()), ArmIK(full, IKConfig(lean=False))
+
+
+def test_lean_is_the_default_and_pink_the_option(iks):
+    lean, old = iks
+    assert lean.lean and not old.lean
+
+
+def test_lean_step_equals_pink_step(iks):
+    """Random configurations near the ready pose (some at a joint limit), bases and targets,
+    with the velocity limit active for far targets: both paths give the same step."""
+    lean, old = iks
+    assert np.abs(lean.ready - old.ready).max() < 1e-9
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        q = np.clip(lean.ready + rng.uniform(-0.6, 0.6, lean.model.nq), lean.q_min, lean.q_max)
+        base = tuple(rng.uniform(-0.3, 0.3, 3))
+        t = down_pose(*(np.array(READY) + rng.uniform(-0.2, 0.2, 3)), rng.uniform(-3, 3))
+        dt = float(rng.choice([0.01, 0.02, 0.05]))
+        (a, ea), (b, eb) = lean.step(q, base, t, dt), old.step(q, base, t, dt)
+        assert np.abs(a - b).max() < 1e-8 and ea == pytest.approx(eb, abs=1e-8)
+
+
+def test_lean_step_keeps_limits(iks):
+    """A target far out of reach: the step stays within the velocity and joint limits."""
+    lean, _ = iks
+    q = lean.ready.copy()
+    for _ in range(50):
+        q2 = lean.advance(q, (0.0, 0.0, 0.0), down_pose(2.0, -2.0, 0.2, 0.0), 0.02)
+        assert np.all(np.abs(q2 - q) <= 0.02 * lean.v_max + 1e-9)
+        assert np.all(q2 <= lean.q_max + 1e-9) and np.all(q2 >= lean.q_min - 1e-9)
+        q = q2
+
+
+def test_infeasible_limits_raise_pink_error(iks):
+    """Far outside a joint limit the bounds cross: a PinkError (the world fails the action),
+    as the pink path raises."""
+    lean, _ = iks
+    q = lean.ready.copy()
+    q[0] = lean.q_max[0] + 1.0  # the limit pulls back more than the velocity limit allows
+    with pytest.raises(PinkError):
+        lean.advance(q, (0.0, 0.0, 0.0), down_pose(*READY, 0.0), 0.02)
