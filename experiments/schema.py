@@ -252,6 +252,7 @@ RANGES: dict[str, tuple[float | None, float, bool]] = {
     "sim.ik.lm_damping": (0, 1e3, False),
     "sim.ik.damping": (0, 1e3, False),
     "sim.ik.velocity_limit": (0, 100.0, True),  # [rad/s]
+    "sim.ik.every": (1, 50, False),  # control ticks per IK solve
     "faults.move": (None, 10_000, False),  # lower bounds: domains.blocks.faults.FaultConfig
     "faults.at_cycle": (None, 1_000_000, False),
     "faults.times": (None, 1000, False),

@@ -108,13 +108,22 @@ class Robot:
         self.hand_cmd = self.ik.grasp_pose(self.q_cmd, tuple(self.base_cmd))
         self.hand_bias = np.zeros(3)  # [m] integral correction of the IK target (MoveHand)
         self.qd_cmd = np.zeros(len(self.q_cmd))  # [rad/s] arm command rate of the last IK step
+        self._ik_rate = self.qd_cmd
+        self._ik_wait = 0  # control ticks until the next IK solve
 
     def ik_step(self, target: pin.SE3, dt: float) -> None:
         """One IK step toward a world target (:meth:`robot.ik.ArmIK.advance`)."""
+        if self._ik_wait > 0:  # between solves: on along the last solve's rate
+            self._ik_wait -= 1
+            self.qd_cmd = self._ik_rate
+            self.q_cmd = self.q_cmd + self._ik_rate * dt
+            return
         start = time.perf_counter()
-        q = self.ik.advance(self.q_cmd, tuple(self.base_cmd), target, dt)
-        self.qd_cmd = (q - self.q_cmd) / dt
-        self.q_cmd = q
+        k = self.ik.cfg.every
+        q = self.ik.advance(self.q_cmd, tuple(self.base_cmd), target, k * dt)
+        self._ik_rate = self.qd_cmd = (q - self.q_cmd) / (k * dt)
+        self.q_cmd = self.q_cmd + self._ik_rate * dt if k > 1 else q
+        self._ik_wait = k - 1
         self.ik_time += time.perf_counter() - start
 
     def weld(self, block: str | None) -> None:

@@ -57,6 +57,10 @@ class IKConfig:
     # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
     # another solver than daqp always goes through pink)
     lean: bool = True
+    # control ticks per IK solve; between solves the arm goes on at the last solve's rate.
+    # 1 (50 Hz): on partial_L, 2 (25 Hz) ends 0.19 mm from the spots instead of 0.70 mm but
+    # the hand settles slower (34.5 s -> 45 s simulated) and the IK time does not fall
+    every: int = 1
 
 
 class ArmIK:
@@ -80,6 +84,8 @@ class ArmIK:
         self.posture_task.set_target(self.posture)
         self.limits = (ConfigurationLimit(self.model), VelocityLimit(self.model))
         self.frame_id = self.model.getFrameId(GRASP_FRAME)
+        if cfg.every < 1:
+            raise ValueError(f"IKConfig.every must be at least 1, not {cfg.every}")
         self.lean = cfg.lean and cfg.solver == "daqp"
         self._lean_constants()
         self.posture_target = self.posture
