@@ -16,6 +16,7 @@ import signal
 import tempfile
 import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -110,9 +111,17 @@ def _same_text(path: Path, sha256: str) -> bool:
     return hashlib.sha256(text.encode()).hexdigest() == sha256
 
 
+# Parsed knowledge by (path, sha256 of its text) of every file: a sweep's jobs in one process
+# (a launcher's worker) parse the same files once; an edited file has another hash. Knowledge
+# is frozen, so the jobs can share it.
+_KNOWLEDGE_CACHE: OrderedDict[tuple[tuple[str, str], ...], Any] = OrderedDict()
+KNOWLEDGE_CACHE_SIZE = 8  # entries (knowledge sets) kept, least recently used dropped
+
+
 def load_knowledge_files(spec: RunSpec):
     """Load the spec's knowledge from its recorded paths, or from its recorded texts when a
-    file changed or is missing (replay on another checkout)."""
+    file changed or is missing (replay on another checkout). Files on disk whose text has
+    the recorded hash are parsed once per process (:data:`_KNOWLEDGE_CACHE`)."""
     paths = []
     tmp = None
     for k in spec.knowledge:
@@ -125,7 +134,19 @@ def load_knowledge_files(spec: RunSpec):
         q = Path(tmp) / Path(k.name).name
         q.write_text(k.text, encoding="utf-8")
         paths.append(str(q))
-    return load_knowledge(paths)
+    if tmp is not None:
+        return load_knowledge(paths)
+    key = tuple((p, k.sha256) for p, k in zip(paths, spec.knowledge, strict=True))
+    if key in _KNOWLEDGE_CACHE:
+        _KNOWLEDGE_CACHE.move_to_end(key)
+        return _KNOWLEDGE_CACHE[key]
+    knowledge = load_knowledge(paths)
+    # kept only if no file changed while it was parsed (the key names what was checked)
+    if all(_same_text(Path(p), sha) for p, sha in key):
+        _KNOWLEDGE_CACHE[key] = knowledge
+        while len(_KNOWLEDGE_CACHE) > KNOWLEDGE_CACHE_SIZE:
+            _KNOWLEDGE_CACHE.popitem(last=False)
+    return knowledge
 
 
 def build_agent(spec: RunSpec):
