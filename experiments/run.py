@@ -20,7 +20,9 @@ from omegaconf import DictConfig, OmegaConf
 
 # Absolute imports: launcher subprocesses (joblib, submitit, ray) import this file again by
 # name; they find the project as every process does, installed (``pip install -e .``, `make`).
-from experiments import cliguard, entry, schema, schemacheck, spec
+from experiments import cliguard, entry, hydracompose, schema, schemacheck, spec
+
+hydracompose.install()  # a sweep's jobs composed once per shape (also in launcher workers)
 
 schema.register()
 

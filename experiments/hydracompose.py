@@ -1,0 +1,151 @@
+"""Hydra's composition, once per sweep shape: the jobs of a sweep differ in plain values.
+
+Hydra composes every job of a multirun from scratch, twice (the sweeper checks the batch,
+then the launcher composes each job again): about 90 ms of CPU a job, more than a kinematic
+episode. Jobs that differ from a composed one only in plain value overrides (``seed=3``
+where another job had ``seed=2``; not a config group, not ``+``/``~``, not a dict or list)
+have the same defaults list, so their config is that job's, with the values set again.
+
+:func:`install` wraps ``ConfigLoaderImpl._load_configuration_impl`` (hydra-core 1.3):
+
+- a *template* per shape, the key being the config name, the run mode, every override
+  except the plain values, the keys of the plain values in order, and the size and mtime of
+  every file of the file config sources (an edited config file is a new shape);
+- a job of a known shape is a deep copy of the template with Hydra's own
+  ``_apply_overrides_to_config`` for its values, and the fields Hydra derives from the
+  overrides set as Hydra sets them (``hydra.overrides.task``, ``hydra.job.override_dirname``,
+  ``hydra.runtime.cwd``, ``hydra.job.env_set``): ``tests/test_hydracompose.py`` checks the
+  result equals a full composition;
+- the config a sweeper composed to check a job is handed once to the launcher that composes
+  the same job in the same process (``n_jobs=1``), instead of a second copy.
+
+Anything else (another Hydra version, a failing composition) goes through Hydra unchanged.
+"""
+
+from __future__ import annotations
+
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
+import copy
+import os
+from collections import OrderedDict
+from pathlib import Path
+
+import hydra
+from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import OverrideType
+from hydra.plugins.sweeper import Sweeper
+from omegaconf import open_dict
+
+TEMPLATES = 16  # shapes kept (least recently used dropped)
+HANDOVERS = 64  # checked job configs kept for the launcher of the same process
+_templates: OrderedDict = OrderedDict()
+_handover: OrderedDict = OrderedDict()
+_parser = OverridesParser.create()
+_original = ConfigLoaderImpl._load_configuration_impl
+stats = {"composed": 0, "derived": 0, "handed_over": 0}
+
+
+def _plain(loader, o) -> bool:
+    """A value assignment to a key that is not a config group."""
+    if o.type is not OverrideType.CHANGE or o.is_hydra_override() or o.is_sweep_override():
+        return False
+    if o.package is not None or loader.repository.group_exists(o.key_or_group):
+        return False
+    return isinstance(o.value(), str | int | float | bool | type(None))
+
+
+def _files_signature(loader) -> tuple:
+    """(path, size, mtime) of every file under the file config sources."""
+    out = []
+    for source in loader.repository.get_sources():
+        if source.scheme() != "file":
+            continue
+        root = Path(source.path.removeprefix("file://"))
+        for dirpath, _, files in os.walk(root):
+            for name in files:
+                st = os.stat(os.path.join(dirpath, name))
+                out.append((dirpath, name, st.st_size, st.st_mtime_ns))
+    return tuple(sorted(out))
+
+
+def _shape(loader, config_name, parsed, plain, run_mode, from_shell, validate) -> tuple:
+    fixed = tuple(("value", o.key_or_group) if p else o.input_line
+                  for o, p in zip(parsed, plain, strict=True))
+    return (config_name, str(run_mode), from_shell, validate, fixed, _files_signature(loader))
+
+
+def _derive(template, parsed, plain):
+    """The template's config with this job's plain values, as Hydra would have composed it."""
+    cfg = copy.deepcopy(template)
+    ConfigLoaderImpl._apply_overrides_to_config(
+        [o for o, p in zip(parsed, plain, strict=True) if p], cfg)
+    app = [o for o in parsed if not o.is_hydra_override()]
+    task = list(cfg.hydra.overrides.task)
+    cfg.hydra.overrides.task = task[:len(task) - len(app)] + [o.input_line for o in app]
+    with open_dict(cfg.hydra):
+        for key in cfg.hydra.job.env_copy:
+            cfg.hydra.job.env_set[key] = os.environ[key]
+    cfg.hydra.runtime.cwd = os.getcwd()
+    c = cfg.hydra.job.config.override_dirname
+    cfg.hydra.job.override_dirname = get_overrides_dirname(
+        overrides=app, kv_sep=c.kv_sep, item_sep=c.item_sep, exclude_keys=c.exclude_keys)
+    return cfg
+
+
+_checking = [False]  # inside _check_batch: keep each composed config for the launcher
+
+
+def _load(self, config_name, overrides, run_mode, from_shell=True,
+          validate_sweep_overrides=True):
+    parsed = _parser.parse_overrides(overrides=list(overrides))
+    plain = [_plain(self, o) for o in parsed]
+    shape = _shape(self, config_name, parsed, plain, run_mode, from_shell,
+                   validate_sweep_overrides)
+    exact = (shape, tuple(overrides))
+    if not _checking[0] and exact in _handover:
+        stats["handed_over"] += 1
+        return _handover.pop(exact)
+    template = _templates.get(shape)
+    if template is None:
+        cfg = _original(self, config_name, list(overrides), run_mode, from_shell,
+                        validate_sweep_overrides)
+        stats["composed"] += 1
+        _templates[shape] = copy.deepcopy(cfg)
+        while len(_templates) > TEMPLATES:
+            _templates.popitem(last=False)
+    else:
+        _templates.move_to_end(shape)
+        cfg = _derive(template, parsed, plain)
+        stats["derived"] += 1
+    if _checking[0]:
+        _handover[exact] = cfg
+        while len(_handover) > HANDOVERS:
+            _handover.popitem(last=False)
+    return cfg
+
+
+def _check_batch(self, batch) -> None:
+    """``Sweeper.validate_batch_is_legal`` (every job composed, so a bad one fails the sweep
+    before any ran), keeping each config for a launcher in this process."""
+    loader = self.hydra_context.config_loader if getattr(self, "hydra_context", None) \
+        else self.config_loader
+    _checking[0] = True
+    try:
+        for job in batch:
+            loader.load_sweep_config(master_config=self.config, sweep_overrides=list(job))
+    finally:
+        _checking[0] = False
+
+
+def install() -> bool:
+    """Wrap Hydra's composition (hydra-core 1.3 only; True if installed). Idempotent."""
+    if not hydra.__version__.startswith("1.3."):
+        return False
+    if ConfigLoaderImpl._load_configuration_impl is not _load:
+        ConfigLoaderImpl._load_configuration_impl = _load
+        Sweeper.validate_batch_is_legal = _check_batch
+    return True

@@ -1,0 +1,81 @@
+"""A sweep job's config derived from a composed job of the same shape equals Hydra's own full
+composition of it; another shape (a group, an edited config file) is composed afresh."""
+
+from __future__ import annotations
+
+import shutil
+
+import pytest
+from hydra import initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.errors import ConfigCompositionException
+from hydra.types import RunMode
+from omegaconf import OmegaConf
+
+from experiments import hydracompose, schema, sweepdirs
+from tests.exp_helpers import CONF
+
+BASE = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=1", "sim=kinematic"]
+
+
+@pytest.fixture()
+def loader(tmp_path):
+    """Hydra's config loader over a copy of conf/ (so a test may edit a file)."""
+    schema.register()
+    sweepdirs.register()
+    hydracompose.install()
+    hydracompose._templates.clear()
+    hydracompose._handover.clear()
+    conf = tmp_path / "conf"
+    shutil.copytree(CONF, conf)
+    with initialize_config_dir(config_dir=str(conf), version_base="1.3"):
+        yield GlobalHydra.instance().config_loader(), conf
+
+
+def _compose(loader, overrides, full: bool):
+    fn = hydracompose._original if full else hydracompose._load
+    return fn(loader, "config", overrides, RunMode.RUN)
+
+
+def _same(a, b) -> None:
+    assert OmegaConf.to_yaml(a) == OmegaConf.to_yaml(b)
+    assert OmegaConf.is_struct(a) == OmegaConf.is_struct(b)
+    assert a.hydra.sweep.dir == b.hydra.sweep.dir  # resolved: from hydra.overrides.task
+    assert a.hydra.job.override_dirname == b.hydra.job.override_dirname
+
+
+def test_derived_job_equals_full_composition(loader):
+    ld, _ = loader
+    _compose(ld, [*BASE, "seed=0", "max_cycles=100", "solver.depth_limit=5"], full=False)
+    n = hydracompose.stats["derived"]
+    for values in (["seed=7", "max_cycles=3", "solver.depth_limit=9"],
+                   ["seed=123", "max_cycles=600", "solver.depth_limit=1"]):
+        derived = _compose(ld, [*BASE, *values], full=False)
+        _same(derived, _compose(ld, [*BASE, *values], full=True))
+        assert derived.seed == int(values[0].split("=")[1])
+        assert list(derived.hydra.overrides.task) == ["sim=kinematic", *values]
+    assert hydracompose.stats["derived"] == n + 2
+
+
+def test_other_shapes_are_composed(loader):
+    ld, conf = loader
+    _compose(ld, [*BASE, "seed=0"], full=False)
+    n = hydracompose.stats["composed"]
+    # a config group choice changes the defaults list: composed, and equal to Hydra's
+    _same(_compose(ld, [*BASE, "layout=complete_T", "seed=1"], full=False),
+          _compose(ld, [*BASE, "layout=complete_T", "seed=1"], full=True))
+    assert hydracompose.stats["composed"] == n + 1
+    # an edited config file: a new shape, its new value seen
+    path = conf / "config.yaml"
+    path.write_text(path.read_text().replace("max_cycles: 600", "max_cycles: 599"))
+    cfg = _compose(ld, [*BASE, "seed=2"], full=False)
+    assert cfg.max_cycles == 599 and hydracompose.stats["composed"] == n + 2
+
+
+def test_bad_value_fails_as_in_hydra(loader):
+    ld, _ = loader
+    _compose(ld, [*BASE, "seed=0"], full=False)
+    for full in (True, False):
+        with pytest.raises((ConfigCompositionException, Exception)) as exc:
+            _compose(ld, [*BASE, "seed=abc"], full=full)
+        assert "seed" in str(exc.value) or "abc" in str(exc.value)
