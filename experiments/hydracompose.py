@@ -141,9 +141,14 @@ def _check_batch(self, batch) -> None:
         _checking[0] = False
 
 
+OFF_VARIABLE = "ICARUS_FULL_COMPOSE"  # set (to anything): Hydra composes every job itself
+
+
 def install() -> bool:
-    """Wrap Hydra's composition (hydra-core 1.3 only; True if installed). Idempotent."""
-    if not hydra.__version__.startswith("1.3."):
+    """Wrap Hydra's composition (hydra-core 1.3 only, and not when the environment has
+    :data:`OFF_VARIABLE`, the old path the benchmark compares with; True if installed).
+    Idempotent."""
+    if not hydra.__version__.startswith("1.3.") or os.environ.get(OFF_VARIABLE):
         return False
     if ConfigLoaderImpl._load_configuration_impl is not _load:
         ConfigLoaderImpl._load_configuration_impl = _load

@@ -37,4 +37,5 @@ SECTIONS = {s.name: s for s in (
     Section("mujoco", "experiments.bench.episodes", (3, 1)),
     Section("recording", "experiments.bench.episodes"),
     Section("moves", "experiments.bench.episodes"),
+    Section("sweep", "experiments.bench.sweep"),
 )}
