@@ -16,13 +16,17 @@ from dataclasses import dataclass
 
 import daqp
 import numpy as np
-import pink
 import pinocchio as pin
-from pink.exceptions import PinkError
-from pink.limits import ConfigurationLimit, VelocityLimit
-from pink.tasks import FrameTask, PostureTask
 
 from .joints import GRASP_FRAME, base_se3, ik_model
+
+# pink (and through it qpsolvers and scipy, half a second of imports) is imported only for
+# its path (IKConfig.lean false, or another solver than daqp): see ArmIK._pink_setup.
+CONFIG_LIMIT_GAIN = 0.5  # pink's ConfigurationLimit default: the share of the way to a limit
+
+
+class IKError(RuntimeError):
+    """The lean IK's QP has no solution (the bounds cross: far outside a joint limit)."""
 
 # A comfortable posture [rad] for the torso and right arm (IK model order), hand pointing down.
 POSTURE = {
@@ -73,6 +77,28 @@ class ArmIK:
         self.model.velocityLimit[:] = cfg.velocity_limit
         self.names = tuple(self.model.names[i] for i in range(1, self.model.njoints))
         self.posture = np.array([POSTURE[n] for n in self.names])
+        self.frame_id = self.model.getFrameId(GRASP_FRAME)
+        if cfg.every < 1:
+            raise ValueError(f"IKConfig.every must be at least 1, not {cfg.every}")
+        self.lean = cfg.lean and cfg.solver == "daqp"
+        self._lean_constants()
+        if not self.lean:
+            self._pink_setup()
+        self._set_posture(self.posture)
+        self.ready = self.solve(self.posture, (0.0, 0.0, 0.0), down_pose(*READY, -np.pi / 2))
+        self._set_posture(self.ready)
+
+    def _set_posture(self, q: np.ndarray) -> None:
+        self.posture_target = q
+        if not self.lean:
+            self.posture_task.set_target(q)
+
+    def _pink_setup(self) -> None:
+        """pink's tasks and limits (the old path; imported here, deferred: heavy)."""
+        from pink.limits import ConfigurationLimit, VelocityLimit
+        from pink.tasks import FrameTask, PostureTask
+
+        cfg = self.cfg
         self.frame_task = FrameTask(
             GRASP_FRAME,
             position_cost=cfg.position_cost,
@@ -81,17 +107,7 @@ class ArmIK:
             gain=cfg.frame_gain,
         )
         self.posture_task = PostureTask(cost=cfg.posture_cost)
-        self.posture_task.set_target(self.posture)
-        self.limits = (ConfigurationLimit(self.model), VelocityLimit(self.model))
-        self.frame_id = self.model.getFrameId(GRASP_FRAME)
-        if cfg.every < 1:
-            raise ValueError(f"IKConfig.every must be at least 1, not {cfg.every}")
-        self.lean = cfg.lean and cfg.solver == "daqp"
-        self._lean_constants()
-        self.posture_target = self.posture
-        self.ready = self.solve(self.posture, (0.0, 0.0, 0.0), down_pose(*READY, -np.pi / 2))
-        self.posture_task.set_target(self.ready)
-        self.posture_target = self.ready
+        self.limits = (ConfigurationLimit(self.model, CONFIG_LIMIT_GAIN), VelocityLimit(self.model))
 
     def _lean_constants(self) -> None:
         """What the lean step needs that does not change between steps: the frame task's
@@ -105,8 +121,7 @@ class ArmIK:
         self.eye = np.eye(n)
         self.no_rows = np.zeros((0, n))
         self.sense = np.zeros(n, dtype=np.intc)
-        gain = self.limits[0].config_limit_gain
-        self.limit_gain = gain
+        self.limit_gain = CONFIG_LIMIT_GAIN
 
     def solve(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
               iterations: int = 400, dt: float = 0.02) -> np.ndarray:
@@ -146,6 +161,8 @@ class ArmIK:
     def _pink_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
         """One step through pink (tasks, limits, qpsolvers): the reference the lean step
         reproduces."""
+        import pink  # deferred with _pink_setup
+
         config = pink.Configuration(self.model, self.data, q)
         self.frame_task.set_target(self.local_target(base, target))
         velocity = pink.solve_ik(
@@ -183,7 +200,7 @@ class ArmIK:
         lower = np.maximum(self.limit_gain * (self.q_min - q), -dt * self.v_max)
         dq, _, flag, _ = daqp.solve(h, c, self.no_rows, upper, lower, self.sense)
         if flag <= 0:
-            raise PinkError(f"lean IK: daqp found no solution (exit flag {flag})")
+            raise IKError(f"lean IK: daqp found no solution (exit flag {flag})")
         return pin.integrate(model, q, (dq / dt) * dt)
 
 

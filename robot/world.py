@@ -13,13 +13,13 @@ if __name__ == "__main__":  # a library module, not a script
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
 import math
+import sys
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from pink.exceptions import PinkError
 
 from domains.blocks.layout import Layout
 from icarus.env import Action, ActionStatus, Percept, Status
@@ -27,7 +27,7 @@ from icarus.errors import IcarusError
 
 from . import actions
 from .control import Robot
-from .ik import IKConfig
+from .ik import IKConfig, IKError
 from .primitives import Primitive
 from .scene import SceneConfig, compile_scene, home_qpos
 
@@ -55,6 +55,14 @@ def _quiet_mujoco() -> None:
 
 
 _quiet_mujoco()
+
+
+def _ik_failure(exc: BaseException) -> bool:
+    """An IK step that found no solution: the lean IK's IKError, or pink's PinkError (pink
+    is imported only on its path, so an exception of it needs it loaded)."""
+    pink_errors = sys.modules.get("pink.exceptions")
+    return isinstance(exc, IKError) or (
+        pink_errors is not None and isinstance(exc, pink_errors.PinkError))
 
 
 @dataclass(frozen=True)
@@ -166,7 +174,9 @@ class MujocoWorld:
             action = self._status.action
             try:
                 result, reason = self._controller.tick(self.robot, self.config.control_dt)
-            except PinkError as exc:  # an infeasible IK step fails the action, not the run
+            except Exception as exc:  # an infeasible IK step fails the action, not the run
+                if not _ik_failure(exc):
+                    raise
                 result, reason = Status.FAILED, f"{action.name}: IK failed ({exc})"
                 self.robot.sync_commands()
             if result is Status.ONGOING and (

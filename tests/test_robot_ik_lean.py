@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pink.exceptions import PinkError
 
-from robot.ik import READY, ArmIK, IKConfig, down_pose
+from robot.ik import READY, ArmIK, IKConfig, IKError, down_pose
 from robot.joints import pin_model
 
 
@@ -47,11 +46,24 @@ def test_lean_step_keeps_limits(iks):
         q = q2
 
 
-def test_infeasible_limits_raise_pink_error(iks):
-    """Far outside a joint limit the bounds cross: a PinkError (the world fails the action),
-    as the pink path raises."""
+def test_infeasible_limits_raise_ik_error(iks):
+    """Far outside a joint limit the bounds cross: an IKError (the world fails the action,
+    as for pink's errors on the pink path)."""
     lean, _ = iks
     q = lean.ready.copy()
     q[0] = lean.q_max[0] + 1.0  # the limit pulls back more than the velocity limit allows
-    with pytest.raises(PinkError):
+    with pytest.raises(IKError):
         lean.advance(q, (0.0, 0.0, 0.0), down_pose(*READY, 0.0), 0.02)
+
+
+def test_lean_path_does_not_import_pink():
+    """pink (qpsolvers, scipy: half a second) stays unimported unless its path is asked for."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from robot.world import MujocoWorld; "
+            "from robot.letters import partial_l; MujocoWorld(partial_l()); "
+            "print('pink' in sys.modules, 'scipy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True).stdout.split()
+    assert out == ["False", "False"]

@@ -48,7 +48,7 @@ def run_sweep(sim: str, jobs: int, workers: int, old: bool = False) -> dict:
         if r.returncode != 0:
             raise RuntimeError(f"sweep {sim} x{jobs} failed: {r.stderr.strip()[-500:]}")
         eps = [json.loads(f.read_text())["wall_clock"]["episode_s"]
-               for f in Path(tmp).glob("*/summary.json")]
+               for f in Path(tmp).glob("sweeps/*/*/summary.json")]
     if len(eps) != jobs:
         raise RuntimeError(f"sweep {sim} x{jobs}: {len(eps)} summaries, expected {jobs}")
     return {"sim": sim, "jobs": jobs, "workers": workers, "old_path": old, "wall_s": wall,
