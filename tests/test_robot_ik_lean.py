@@ -67,3 +67,26 @@ def test_lean_path_does_not_import_pink():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True).stdout.split()
     assert out == ["False", "False"]
+
+
+def test_ik_every_k_ticks_follows_the_rate_between_solves():
+    """sim.ik.every=3: one solve per three control ticks, over 3 dt; between solves the arm
+    command goes on at that solve's rate and lands on the solved configuration."""
+    from robot.letters import partial_l
+    from robot.world import MujocoConfig, MujocoWorld
+
+    world = MujocoWorld(partial_l(), MujocoConfig(ik=IKConfig(every=3)))
+    robot, dt = world.robot, world.config.control_dt
+    calls = []
+    real = robot.ik.advance
+    robot.ik.advance = lambda q, b, t, h: calls.append(h) or real(q, b, t, h)
+    target = down_pose(*(robot.hand() + [0.03, 0.0, 0.02]), -np.pi / 2)
+    q0 = robot.q_cmd.copy()
+    solved = real(q0, tuple(robot.base_cmd), target, 3 * dt)
+    for _ in range(3):
+        robot.ik_step(target, dt)
+    assert calls == [pytest.approx(3 * dt)]
+    assert np.abs(robot.q_cmd - solved).max() < 1e-9
+    assert np.abs(robot.qd_cmd - (solved - q0) / (3 * dt)).max() < 1e-9
+    robot.ik_step(target, dt)
+    assert len(calls) == 2

@@ -9,6 +9,7 @@ medians over repeats on whatever machine runs them; compare ratios rather than a
     python experiments/benchmark.py mujoco      # MuJoCo partial_L: wall, RTF, physics/IK/cognition
     python experiments/benchmark.py recording   # recording on/off ratio, run.mcap/run.rrd bytes
     python experiments/benchmark.py moves       # move counts: solvers x layouts x letters
+    python experiments/benchmark.py sweep       # Hydra multirun: per-job overhead, 1 vs 2 workers
 
 Core timings (inference, bindings, kinematic episodes) are CPU time (``time.process_time``;
 wall time too in the JSON): on a shared machine it does not count the waits for a core.
