@@ -55,11 +55,34 @@ def run_sweep(sim: str, jobs: int, workers: int, old: bool = False) -> dict:
             "cpu_s": cpu, "episode_s": statistics.median(eps)}
 
 
-def _overhead(sim: str, n: int, old: bool, runs: list) -> float:
-    """Per-job overhead [s]: (T(2n) - T(n)) / n minus the median episode, one worker."""
+def _overhead(sim: str, n: int, old: bool, runs: list) -> tuple[float, float]:
+    """Per-job overhead [s], one worker: (T(2n) - T(n)) / n minus the median episode, in wall
+    time, and the same in CPU time (the episode's CPU time measured in this process)."""
     a, b = run_sweep(sim, n, 1, old), run_sweep(sim, 2 * n, 1, old)
     runs += [a, b]
-    return (b["wall_s"] - a["wall_s"]) / n - statistics.median([a["episode_s"], b["episode_s"]])
+    wall = (b["wall_s"] - a["wall_s"]) / n - statistics.median([a["episode_s"], b["episode_s"]])
+    return wall, (b["cpu_s"] - a["cpu_s"]) / n - _episode_cpu(sim)
+
+
+def _episode_cpu(sim: str, repeats: int = 3) -> float:
+    """Median CPU time [s] of the sweep's episode (seed 0, recording off) run in this
+    process after a warm-up: what a job would cost with no overhead at all."""
+    from hydra import compose, initialize_config_dir
+
+    from experiments import pipeline, schema, spec
+
+    schema.register()
+    with initialize_config_dir(config_dir=str(cm.ROOT / "conf"), version_base="1.3"):
+        cfg = compose("config", overrides=[f"sim={sim}", "recording=off", "layout=partial_L",
+                                           "seed=0"])
+    s = spec.make_spec(cfg)
+    out = []
+    for _ in range(repeats + 1):
+        with tempfile.TemporaryDirectory() as tmp:
+            c0 = time.process_time()
+            pipeline.execute(s, tmp)
+            out.append(time.process_time() - c0)
+    return statistics.median(out[1:])
 
 
 def sweep(quick: bool, repeats: int | None) -> dict:
@@ -68,11 +91,15 @@ def sweep(quick: bool, repeats: int | None) -> dict:
     for sim, n, jobs in PLAN[quick]:
         row: dict = {"sim": sim, "jobs": jobs}
         if n:
-            row["overhead_s"] = _overhead(sim, n, False, runs)
+            row["overhead_s"], row["overhead_cpu_s"] = _overhead(sim, n, False, runs)
             cm.progress("sweep", f"{sim}: {1e3 * row['overhead_s']:.0f} ms per job beyond "
-                        "the episode")
+                        f"the episode ({1e3 * row['overhead_cpu_s']:.0f} ms CPU)")
             if not quick:
-                row["old_overhead_s"] = _overhead(sim, n, True, runs)
+                row["old_overhead_s"], row["old_overhead_cpu_s"] = _overhead(sim, n, True, runs)
+                same_run.append({"figure": f"sweep {sim} per-job overhead, CPU [ms]",
+                                 "old": 1e3 * row["old_overhead_cpu_s"],
+                                 "new": 1e3 * row["overhead_cpu_s"],
+                                 "old_label": "Hydra composes every job (ICARUS_FULL_COMPOSE=1)"})
                 same_run.append({"figure": f"sweep {sim} per-job overhead [ms]",
                                  "old": 1e3 * row["old_overhead_s"],
                                  "new": 1e3 * row["overhead_s"],
@@ -97,7 +124,8 @@ def sweep_rows(d: dict) -> list[tuple[str, str, str]]:
             old = (f" (Hydra composing every job: {1e3 * r['old_overhead_s']:.0f} ms)"
                    if "old_overhead_s" in r else "")
             out.append((f"sweep, {r['sim']} partial_L", "per-job overhead beyond the episode",
-                        f"{1e3 * r['overhead_s']:.0f} ms{old}; episode "
+                        f"{1e3 * r['overhead_s']:.0f} ms wall, "
+                        f"{1e3 * r['overhead_cpu_s']:.0f} ms CPU{old}; episode "
                         f"{1e3 * r['episode_s']:.0f} ms"))
         out.append((f"sweep, {r['sim']} partial_L", f"{r['jobs']} jobs, 1 vs 2 workers",
                     f"x{r['speedup']:.2f} ({r['one_worker_s']:.2f} s -> "
@@ -110,5 +138,7 @@ def sweep_figures(d: dict) -> dict[str, float]:
     for r in d["rows"]:
         if "overhead_s" in r:
             out[f"sweep {r['sim']} per-job overhead [ms]"] = 1e3 * r["overhead_s"]
+            if "overhead_cpu_s" in r:
+                out[f"sweep {r['sim']} per-job overhead, CPU [ms]"] = 1e3 * r["overhead_cpu_s"]
         out[f"sweep {r['sim']} 2-worker speed-up"] = r["speedup"]
     return out
