@@ -3,6 +3,10 @@ number formatting and the log-log plot frame."""
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 import math
 import random
 import statistics

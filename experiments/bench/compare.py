@@ -3,6 +3,10 @@ run or commit), and the ratios a section measured in the same run with an old co
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 import json
 from pathlib import Path
 

@@ -3,6 +3,10 @@ against the block count (log-log, with the power-law slope)."""
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 from pathlib import Path
 
 from domains.blocks import free_order as _free_order

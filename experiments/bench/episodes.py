@@ -4,6 +4,10 @@ overhead, and the move counts of the solver variants."""
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 import statistics
 import time
 

@@ -15,6 +15,10 @@ Modules are imported when their section runs, so a section's heavy imports stay 
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 import importlib
 from dataclasses import dataclass
 

@@ -26,6 +26,10 @@ Sections are registered in experiments/bench/registry.py (one line each).
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 import argparse
 import json
 import os

@@ -11,6 +11,10 @@ command wall time. The old path (Hydra composing every job itself:
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the command: python experiments/benchmark.py --help")
+
 import json
 import os
 import resource
