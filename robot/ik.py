@@ -14,13 +14,19 @@ if __name__ == "__main__":  # a library module, not a script
 
 from dataclasses import dataclass
 
+import daqp
 import numpy as np
-import pink
 import pinocchio as pin
-from pink.limits import ConfigurationLimit, VelocityLimit
-from pink.tasks import FrameTask, PostureTask
 
 from .joints import GRASP_FRAME, base_se3, ik_model
+
+# pink (and through it qpsolvers and scipy, half a second of imports) is imported only for
+# its path (IKConfig.lean false, or another solver than daqp): see ArmIK._pink_setup.
+CONFIG_LIMIT_GAIN = 0.5  # pink's ConfigurationLimit default: the share of the way to a limit
+
+
+class IKError(RuntimeError):
+    """The lean IK's QP has no solution (the bounds cross: far outside a joint limit)."""
 
 # A comfortable posture [rad] for the torso and right arm (IK model order), hand pointing down.
 POSTURE = {
@@ -51,6 +57,14 @@ class IKConfig:
     damping: float = 1e-8
     velocity_limit: float = 2.0  # [rad/s] per joint
     solver: str = "daqp"
+    # the same QP as pink's, built with pinocchio and solved by daqp directly, with its
+    # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
+    # another solver than daqp always goes through pink)
+    lean: bool = True
+    # control ticks per IK solve; between solves the arm goes on at the last solve's rate.
+    # 1 (50 Hz): on partial_L, 2 (25 Hz) ends 0.19 mm from the spots instead of 0.70 mm but
+    # the hand settles slower (34.5 s -> 45 s simulated) and the IK time does not fall
+    every: int = 1
 
 
 class ArmIK:
@@ -63,6 +77,28 @@ class ArmIK:
         self.model.velocityLimit[:] = cfg.velocity_limit
         self.names = tuple(self.model.names[i] for i in range(1, self.model.njoints))
         self.posture = np.array([POSTURE[n] for n in self.names])
+        self.frame_id = self.model.getFrameId(GRASP_FRAME)
+        if cfg.every < 1:
+            raise ValueError(f"IKConfig.every must be at least 1, not {cfg.every}")
+        self.lean = cfg.lean and cfg.solver == "daqp"
+        self._lean_constants()
+        if not self.lean:
+            self._pink_setup()
+        self._set_posture(self.posture)
+        self.ready = self.solve(self.posture, (0.0, 0.0, 0.0), down_pose(*READY, -np.pi / 2))
+        self._set_posture(self.ready)
+
+    def _set_posture(self, q: np.ndarray) -> None:
+        self.posture_target = q
+        if not self.lean:
+            self.posture_task.set_target(q)
+
+    def _pink_setup(self) -> None:
+        """pink's tasks and limits (the old path; imported here, deferred: heavy)."""
+        from pink.limits import ConfigurationLimit, VelocityLimit
+        from pink.tasks import FrameTask, PostureTask
+
+        cfg = self.cfg
         self.frame_task = FrameTask(
             GRASP_FRAME,
             position_cost=cfg.position_cost,
@@ -71,11 +107,21 @@ class ArmIK:
             gain=cfg.frame_gain,
         )
         self.posture_task = PostureTask(cost=cfg.posture_cost)
-        self.posture_task.set_target(self.posture)
-        self.limits = (ConfigurationLimit(self.model), VelocityLimit(self.model))
-        self.frame_id = self.model.getFrameId(GRASP_FRAME)
-        self.ready = self.solve(self.posture, (0.0, 0.0, 0.0), down_pose(*READY, -np.pi / 2))
-        self.posture_task.set_target(self.ready)
+        self.limits = (ConfigurationLimit(self.model, CONFIG_LIMIT_GAIN), VelocityLimit(self.model))
+
+    def _lean_constants(self) -> None:
+        """What the lean step needs that does not change between steps: the frame task's
+        weights, the posture task's Hessian (cost^2 I plus the Tikhonov damping), the limits."""
+        n, cfg = self.model.nv, self.cfg
+        self.frame_w = np.array([cfg.position_cost] * 3 + [cfg.orientation_cost] * 3)
+        self.h_const = (cfg.posture_cost ** 2 + cfg.damping) * np.eye(n)
+        self.q_max = self.model.upperPositionLimit.copy()
+        self.q_min = self.model.lowerPositionLimit.copy()
+        self.v_max = self.model.velocityLimit.copy()
+        self.eye = np.eye(n)
+        self.no_rows = np.zeros((0, n))
+        self.sense = np.zeros(n, dtype=np.intc)
+        self.limit_gain = CONFIG_LIMIT_GAIN
 
     def solve(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
               iterations: int = 400, dt: float = 0.02) -> np.ndarray:
@@ -99,6 +145,24 @@ class ArmIK:
         """Integrate one IK step of ``dt`` [s] from ``q`` toward the world ``target``.
 
         Returns the new configuration and the remaining position error [m]."""
+        q_new = self.advance(q, base, target, dt)
+        pin.framesForwardKinematics(self.model, self.data, q_new)
+        reached = base_se3(*base) * self.data.oMf[self.frame_id]
+        return q_new, float(np.linalg.norm(reached.translation - target.translation))
+
+    def advance(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
+                dt: float) -> np.ndarray:
+        """:meth:`step` without the error (the control loop's call: no forward kinematics
+        that nobody reads)."""
+        if self.lean:
+            return self._lean_step(q, base, target, dt)
+        return self._pink_step(q, base, target, dt)
+
+    def _pink_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
+        """One step through pink (tasks, limits, qpsolvers): the reference the lean step
+        reproduces."""
+        import pink  # deferred with _pink_setup
+
         config = pink.Configuration(self.model, self.data, q)
         self.frame_task.set_target(self.local_target(base, target))
         velocity = pink.solve_ik(
@@ -110,10 +174,34 @@ class ArmIK:
             limits=self.limits,
             safety_break=False,
         )
-        q_new = config.integrate(velocity, dt)
-        pin.framesForwardKinematics(self.model, self.data, q_new)
-        reached = base_se3(*base) * self.data.oMf[self.frame_id]
-        return q_new, float(np.linalg.norm(reached.translation - target.translation))
+        return config.integrate(velocity, dt)
+
+    def _lean_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
+        """Pink's QP for (frame task, posture task, configuration and velocity limits), built
+        directly: 0.5 dq' H dq + c' dq with box bounds on dq (every IK joint is revolute and
+        limited, so both limits are bounds), solved by daqp.
+
+        Frame task (weights W, gain a, LM damping l): e = log(oMf^-1 T), J = -Jlog6(T^-1 oMf)
+        J_local, H += (WJ)'(WJ) + l |W a e|^2 I, c += (W a e)'(WJ); posture (cost p, gain 1):
+        H += p^2 I, c += p^2 (q - q_posture)."""
+        model, data, cfg = self.model, self.data, self.cfg
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        frame = data.oMf[self.frame_id]
+        goal = self.local_target(base, target)
+        error = pin.log(frame.actInv(goal)).vector
+        jac = -pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
+            model, data, self.frame_id, pin.ReferenceFrame.LOCAL)
+        wj = self.frame_w[:, None] * jac
+        we = self.frame_w * (-cfg.frame_gain * error)
+        h = wj.T @ wj + (cfg.lm_damping * float(we @ we)) * self.eye + self.h_const
+        c = -we @ wj + cfg.posture_cost ** 2 * (q - self.posture_target)
+        upper = np.minimum(self.limit_gain * (self.q_max - q), dt * self.v_max)
+        lower = np.maximum(self.limit_gain * (self.q_min - q), -dt * self.v_max)
+        dq, _, flag, _ = daqp.solve(h, c, self.no_rows, upper, lower, self.sense)
+        if flag <= 0:
+            raise IKError(f"lean IK: daqp found no solution (exit flag {flag})")
+        return pin.integrate(model, q, (dq / dt) * dt)
 
 
 def down_pose(x: float, y: float, z: float, yaw: float) -> pin.SE3:

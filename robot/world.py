@@ -13,14 +13,13 @@ if __name__ == "__main__":  # a library module, not a script
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
 import math
-import time
+import sys
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from pink.exceptions import PinkError
 
 from domains.blocks.layout import Layout
 from icarus.env import Action, ActionStatus, Percept, Status
@@ -28,13 +27,14 @@ from icarus.errors import IcarusError
 
 from . import actions
 from .control import Robot
-from .ik import IKConfig
+from .ik import IKConfig, IKError
 from .primitives import Primitive
 from .scene import SceneConfig, compile_scene, home_qpos
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # warnings after which MuJoCo resets the simulation: the physics has diverged
-UNSTABLE = tuple(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}") for w in ("QPOS", "QVEL", "QACC"))
+UNSTABLE = [int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}")) for w in ("QPOS", "QVEL", "QACC")]
+STEP_TIMER = int(mujoco.mjtTimer.mjTIMER_STEP)
 SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
 WARNINGS: deque[str] = deque(maxlen=8)  # MuJoCo's latest warning texts (see _quiet_mujoco)
 
@@ -55,6 +55,14 @@ def _quiet_mujoco() -> None:
 
 
 _quiet_mujoco()
+
+
+def _ik_failure(exc: BaseException) -> bool:
+    """An IK step that found no solution: the lean IK's IKError, or pink's PinkError (pink
+    is imported only on its path, so an exception of it needs it loaded)."""
+    pink_errors = sys.modules.get("pink.exceptions")
+    return isinstance(exc, IKError) or (
+        pink_errors is not None and isinstance(exc, pink_errors.PinkError))
 
 
 @dataclass(frozen=True)
@@ -93,13 +101,23 @@ class MujocoWorld:
         self._controller: Primitive | None = None
         self._status = ActionStatus(None, Status.IDLE)
         self._action_start = 0.0
-        self.physics_time = 0.0  # [s] wall time in mj_step (benchmark only)
+        self._physics_zero = 0.0  # [s] MuJoCo's mj_step timer when physics_time was zeroed
         self.ticks = 0
         for _ in range(round(config.settle_time / config.control_dt)):
             self._tick()
         self._check_settled()
         self.data.time = 0.0
         self._state_size = mujoco.mj_stateSize(self.model, STATE)
+
+    @property
+    def physics_time(self) -> float:
+        """[s] wall time in ``mj_step`` (benchmark only): MuJoCo's own step timer, so the
+        control loop times nothing itself; assigning sets the origin (``= 0.0``: from now)."""
+        return self.data.timer[STEP_TIMER].duration - self._physics_zero
+
+    @physics_time.setter
+    def physics_time(self, value: float) -> None:
+        self._physics_zero = self.data.timer[STEP_TIMER].duration - value
 
     @classmethod
     def action_names(cls) -> tuple[str, ...]:
@@ -156,7 +174,9 @@ class MujocoWorld:
             action = self._status.action
             try:
                 result, reason = self._controller.tick(self.robot, self.config.control_dt)
-            except PinkError as exc:  # an infeasible IK step fails the action, not the run
+            except Exception as exc:  # an infeasible IK step fails the action, not the run
+                if not _ik_failure(exc):
+                    raise
                 result, reason = Status.FAILED, f"{action.name}: IK failed ({exc})"
                 self.robot.sync_commands()
             if result is Status.ONGOING and (
@@ -168,10 +188,7 @@ class MujocoWorld:
                 self._controller = None
                 self._status = ActionStatus(action, result, reason)
         self.robot.apply()
-        start = time.perf_counter()
-        for _ in range(self.config.control_decimation):
-            mujoco.mj_step(self.model, self.data)
-        self.physics_time += time.perf_counter() - start
+        mujoco.mj_step(self.model, self.data, nstep=self.config.control_decimation)
         self._check_stable()
         self.ticks += 1
         if self.on_tick is not None:
@@ -179,7 +196,7 @@ class MujocoWorld:
 
     def _check_stable(self) -> None:
         """Raise SimulationError if MuJoCo found the state diverged (it then resets it)."""
-        if not any(self.data.warning[w].number for w in UNSTABLE):
+        if not self.data.warning.number[UNSTABLE].any():
             return
         text = WARNINGS[-1] if WARNINGS else "bad position, velocity or acceleration"
         raise SimulationError(
