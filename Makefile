@@ -56,7 +56,7 @@ bench: $(STAMP)
 # block. SIM=mujoco for MuJoCo; ARGS="--random 3".
 SIM ?= kinematic
 report: $(STAMP)
-	$(BIN)/python analysis/report.py --sim $(SIM) --results docs/results.md --readme README.md $(ARGS)
+	$(BIN)/python experiments/report.py --sim $(SIM) --results docs/results.md --readme README.md $(ARGS)
 
 clean:
 	rm -rf $(VENV)

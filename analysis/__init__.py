@@ -1,0 +1,1 @@
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback

@@ -11,14 +11,12 @@ figure.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 from pathlib import Path
 
 import pandas as pd
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import tables
 

@@ -1,6 +1,6 @@
 """The learning experiment's table and plot, read from its runs (nothing is run here).
 
-``analysis/report.py`` runs a sequence of tasks twice: *fresh* (each task with the shipped
+``experiments/standard_sweep.py`` runs a sequence of tasks twice: *fresh* (each task with the shipped
 knowledge only) and *carry* (each task with every skill learned earlier in the sequence), and
 writes ``sequence.json``: one entry per task with its overrides and the two run folders.
 This module reads that file and the runs' summaries (through :func:`runs.load_run`, so a
@@ -9,14 +9,12 @@ broken run shows as broken) into one row per task.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 from pathlib import Path
 
 import pandas as pd
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import figures, runs
 

@@ -13,10 +13,6 @@ placeholder summary it left), else the summary as it is.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import hashlib
 import json
 import math
@@ -26,6 +22,8 @@ from typing import Any
 
 import pandas as pd
 import yaml
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY, MCAP, JOBS = "summary.json", "run.mcap", "jobs.json"

@@ -5,16 +5,12 @@ the tables and the runs' files; runs nothing."""
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 import platform
 import subprocess
 from pathlib import Path
 
-from analysis import compare, figures, learning, tables
+from analysis import compare, figures, tables
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- results -->", "<!-- /results -->"
@@ -75,32 +71,33 @@ def _image(out: Path, name: str, alt: str) -> list[str]:
             f"PNG is {figures.DPI} dpi)"]
 
 
-def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[str]],
-                 res: dict, df, learn_table, elapsed: dict[str, float],
-                 shipped: list[str], solvers: list[str]) -> Path:
+def _resolved_example(out: Path) -> tuple[Path | None, dict]:
+    """One sweep run's ``summary.json`` and its resolved config (``{}`` if unreadable)."""
+    example = next((p for p in sorted((out / "runs").rglob(compare.SUMMARY))), None)
+    if example is None:
+        return None, {}
+    try:
+        return example, json.loads(example.read_text()).get("config", {})
+    except ValueError:
+        return example, {}
+
+
+def _what_was_run(out: Path, run: dict, df, learn_table, elapsed: dict[str, float]) -> list[str]:
+    """The report's first section: command, commit, runs, overrides, times, versions, config."""
+    argv, base, jobs = run["argv"], run["base_overrides"], run["jobs"]
+    shipped, solvers = run["shipped_layouts"], run["solvers"]
     commit = _git("rev-parse", "HEAD") or "unknown"
     dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
-    vers = versions(out / "runs")
-    example = next((p for p in sorted((out / "runs").rglob(compare.SUMMARY))), None)
-    resolved = {}
-    if example is not None:
-        try:
-            resolved = json.loads(example.read_text()).get("config", {})
-        except ValueError:
-            resolved = {}
-    (out / "config.json").write_text(json.dumps(
-        {"argv": argv, "base_overrides": base, "jobs": jobs,
-         "learning_sequence": str(out / "learning" / learning.SEQUENCE)}, indent=1) + "\n")
+    example, resolved = _resolved_example(out)
     broken = df[df["status"] != "ok"]
-    md = [
-        "# icarus-mahru: moves, optimality gaps and learning",
-        "",
+    n_random = sum(1 for j in jobs if "layout=random" in j) // max(len(solvers), 1)
+    return [
         "## What was run",
         "",
-        f"- command: `{' '.join(['python analysis/report.py', *argv])}` (from the repository root)",
+        f"- command: `{' '.join(run.get('command', []))}` (from the repository root)",
         f"- commit: `{commit}`" + (" (with uncommitted changes to tracked files)" if dirty else ""),
         f"- runs: {len(jobs)} sweep jobs ({len(shipped)} shipped layouts "
-        f"{', '.join(shipped)} and {sum(1 for j in jobs if 'layout=random' in j) // len(solvers)} "
+        f"{', '.join(shipped)} and {n_random} "
         f"random layouts, × solvers {', '.join(solvers)}), "
         f"{len(learn_table)} learning tasks × 2 conditions",
         f"- overrides given to every run: `{' '.join(base)}`; each job's overrides are listed in "
@@ -117,7 +114,7 @@ def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[st
         "",
         "| library | version |",
         "|---|---|",
-        *[f"| {k} | {v} |" for k, v in sorted(vers.items())],
+        *[f"| {k} | {v} |" for k, v in sorted(versions(out / "runs").items())],
         "",
         "Resolved config of one run (`" + (str(example.parent.relative_to(out)) if example else "-")
         + "`; the others differ by layout, solver and seed):",
@@ -126,6 +123,17 @@ def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[st
         json.dumps(resolved, indent=1, sort_keys=True),
         "```",
         "",
+    ]
+
+
+def _section(title: str, intro: str, table, more: list[str]) -> list[str]:
+    """``## title``, a paragraph, a Markdown table and what follows it."""
+    return [f"## {title}", "", intro, "", compare.to_markdown(table), *more]
+
+
+def _tables(out: Path, res: dict, df, learn_table) -> list[str]:
+    """The report's sections of tables and figures."""
+    moves = [
         "## Move counts per layout × solver",
         "",
         compare.table_text(res["moves"]),
@@ -136,38 +144,36 @@ def write_report(out: Path, argv: list[str], base: list[str], jobs: list[list[st
         "",
         *_image(out, "moves", "moves per solver per layout"),
         "",
-        "## Optimality gap against `optimal`",
-        "",
-        "Moves above the `optimal` solver's on the same layout and goal (successful runs of both); "
-        "`failed`: the solver failed where `optimal` succeeded. The `random` rows aggregate over "
-        "all random layouts.",
-        "",
-        compare.to_markdown(res["gaps"]),
-        "Gap distribution over the random layouts (number of layouts):",
-        "",
-        compare.to_markdown(res["gap_random"]),
-        *_image(out, "gap_random", "gap distribution over random layouts"),
-        "",
-        "## Learning: skills carried from task to task",
-        "",
-        "Each task runs twice: *fresh* (shipped knowledge) and *carry* (plus every skill learned "
-        "earlier in the carry sequence, `learning/carried/before-NN.lisp`). Problem-solving cycles "
-        "(`ps_*`), moves and success per task:",
-        "",
-        compare.to_markdown(learn_table),
-        *_image(out, "learning", "problem-solving cycles per task, fresh and carry"),
-        "",
-        "Per task (letter, layout/blocks, seed), each run's problem-solving cycles without and "
-        "with previously learned skills loaded (a carried skill may not apply: no averaging):",
-        "",
-        compare.to_markdown(res["ps_cycles"]),
-        "",
     ]
+    gaps = _section(
+        "Optimality gap against `optimal`",
+        "Moves above the `optimal` solver's on the same layout and goal (successful runs of "
+        "both); `failed`: the solver failed where `optimal` succeeded. The `random` rows "
+        "aggregate over all random layouts.", res["gaps"],
+        ["Gap distribution over the random layouts (number of layouts):", "",
+         compare.to_markdown(res["gap_random"]),
+         *_image(out, "gap_random", "gap distribution over random layouts"), ""])
+    learn = _section(
+        "Learning: skills carried from task to task",
+        "Each task runs twice: *fresh* (shipped knowledge) and *carry* (plus every skill learned "
+        "earlier in the carry sequence, `learning/carried/before-NN.lisp`). Problem-solving "
+        "cycles (`ps_*`), moves and success per task:", learn_table,
+        [*_image(out, "learning", "problem-solving cycles per task, fresh and carry"), "",
+         "Per task (letter, layout/blocks, seed), each run's problem-solving cycles without and "
+         "with previously learned skills loaded (a carried skill may not apply: no averaging):",
+         "", compare.to_markdown(res["ps_cycles"]), ""])
+    return moves + gaps + learn
+
+
+def write_report(out: Path, run: dict, res: dict, df, learn_table,
+                 elapsed: dict[str, float]) -> Path:
+    """``report.md`` of the report folder ``out``; ``run`` is its ``config.json`` (what was
+    run), ``res`` the tables, ``df`` the sweep's runs, ``elapsed`` the times [s]."""
+    md = ["# icarus-mahru: moves, optimality gaps and learning", "",
+          *_what_was_run(out, run, df, learn_table, elapsed), *_tables(out, res, df, learn_table)]
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path
-
-
 
 
 # -- the results alone: docs/results.md and the README's block ------------------------------------
@@ -175,11 +181,11 @@ class PublishError(Exception):
     """A results target that cannot be updated (one line, no traceback)."""
 
 
-def results_text(argv: list[str], res: dict, learn_table) -> str:
+def results_text(command: list[str], res: dict, learn_table) -> str:
     """Command, commit, the layout x solver table, the gap to optimal, the learning table."""
     commit = _git("rev-parse", "HEAD") or "unknown"
     dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
-    command = " ".join(["python analysis/report.py", *argv])
+    command = " ".join(command)
     lines = [
         f"Generated by `{command}` at commit `{commit[:12]}`"
         + (" (with uncommitted changes)" if dirty else "") + "; do not edit by hand.",
@@ -214,10 +220,11 @@ def replace_block(text: str, block: str, where: str) -> str:
     return "".join(lines[: starts[0] + 1]) + body + "".join(lines[ends[0]:])
 
 
-def publish(results: Path | None, readme: Path | None, argv: list[str], res: dict,
+def publish(results: Path | None, readme: Path | None, command: list[str], res: dict,
             learn_table) -> list[Path]:
-    """Write the results to ``results`` and into ``readme``'s results block (each optional)."""
-    text = results_text(argv, res, learn_table)
+    """Write the results to ``results`` and into ``readme``'s results block (each optional);
+    ``command``: the report's command line, as words."""
+    text = results_text(command, res, learn_table)
     written = []
     if readme is not None:
         try:

@@ -10,10 +10,6 @@ is a FAILED status with its reason); ``status``, ``advance`` and ``sim_time`` co
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from domains.stepworld import StepWorld
 from icarus.env import Action
 from icarus.errors import ActionError

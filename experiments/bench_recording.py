@@ -23,8 +23,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-from hydra import compose, initialize_config_dir  # noqa: E402
-
 from experiments import pipeline, schema, spec  # noqa: E402
 
 
@@ -34,12 +32,8 @@ def bench(sim: str, repeat: int, overrides: list[str], progress=None) -> dict:
     per-pair ratios of episode wall time and of CPU time (setup, episode, writing run.mcap).
 
     ``progress(text)``, if given, is called after each pair."""
-    schema.register()
-    specs = {}
-    for mode in ("off", "default"):
-        with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-            cfg = compose("config", overrides=[f"sim={sim}", f"recording={mode}", *overrides])
-        specs[mode] = spec.make_spec(cfg)
+    specs = {mode: spec.make_spec(schema.compose([f"sim={sim}", f"recording={mode}", *overrides]))
+             for mode in ("off", "default")}
 
     def execute(mode: str, rrd: bool = False) -> tuple[dict, float, dict[str, int]]:
         with tempfile.TemporaryDirectory() as tmp:

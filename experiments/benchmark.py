@@ -257,8 +257,7 @@ def episode(quick: bool, repeats: int) -> dict:
 
 
 def mujoco(quick: bool, repeats: int) -> dict:
-    from robot.benchmark import EPISODE_FIELDS, episode_row
-    from robot.letters import partial_l, run
+    from experiments.letters import EPISODE_FIELDS, episode_row, partial_l, run
 
     layout = partial_l()
     runs = []

@@ -16,10 +16,6 @@ of what ran is written.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import fcntl
 import json
 import os
@@ -29,6 +25,8 @@ from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .rundir import RunDirError, under
 from .sweepdirs import sweep_jobs

@@ -11,10 +11,6 @@ callbacks, a launcher or a ``_target_`` into the composition.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import os
 import re
 from pathlib import Path
@@ -30,6 +26,8 @@ from hydra.core.override_parser.types import (
     RangeSweep,
 )
 from hydra.errors import HydraException
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import userfiles
 from .schema import SchemaError

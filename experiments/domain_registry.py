@@ -13,10 +13,6 @@ groups do not apply and are left out of its spec. Its summary carries the world'
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path

@@ -16,6 +16,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
 ROOT = Path(__file__).resolve().parents[1]
 
 SOLVERS = {
@@ -76,15 +78,11 @@ def layout_overrides(layout: dict | None, tmp: Path) -> list[str]:
 
 def run_one(overrides: list[str], out: Path, **kw) -> dict:
     """Compose ``overrides`` (a ``hydra.searchpath`` among them is honoured) and execute."""
-    from hydra import compose, initialize_config_dir
-
     from experiments import pipeline, schema, spec
 
-    schema.register()
     dirs = tuple(o.split("=", 1)[1].strip("[]") for o in overrides
                  if o.startswith("hydra.searchpath="))
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        cfg = compose("config", overrides=overrides)
+    cfg = schema.compose(overrides)
     kw = {"record": False, "rrd": False, **kw}
     return pipeline.execute(spec.make_spec(cfg, dirs), out, **kw)
 

@@ -14,10 +14,6 @@ and its imports (dependencies first, each once), and messages are serialized wit
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from typing import Any
 
 from foxglove_schemas_protobuf.Color_pb2 import Color
@@ -36,6 +32,8 @@ from google.protobuf.descriptor_pb2 import FileDescriptorProto, FileDescriptorSe
 from google.protobuf.duration_pb2 import Duration
 from google.protobuf.message import Message
 from google.protobuf.timestamp_pb2 import Timestamp
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 WORLD_FRAME = "world"
 ENCODING = "protobuf"  # MCAP schema encoding and channel message encoding

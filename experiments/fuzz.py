@@ -42,6 +42,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+from domains.blocks import KNOWLEDGE_FILES
+
 ROOT = Path(__file__).resolve().parents[1]
 PY = sys.executable
 _POSITION = re.compile(r"^\S+:\d+:\d+: ")  # file:line:col: message (check's error lines)
@@ -236,7 +239,7 @@ def layout_cases(ws: Workspace, rng: random.Random, n: int) -> list[Case]:
 
 def knowledge_cases(ws: Workspace, rng: random.Random, n: int) -> list[Case]:
     kdir = ROOT / "conf" / "knowledge"
-    files = ["blocks.lisp", "moves.lisp", "letters.lisp"]
+    files = list(KNOWLEDGE_FILES)
     def snippets(canary: Path) -> list[str]:
         return [
         "(create-skills ((foo ?x) :percepts ((block ?x)) :actions ((*explode ?x))))",

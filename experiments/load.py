@@ -30,26 +30,15 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+from domains.blocks import T_GOAL, knowledge_paths  # noqa: E402
 from experiments.callbacks import rss_mb  # noqa: E402
+from experiments.schema import compose  # noqa: E402
 
-K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
-T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
 SOLVERS = (("extended", "none"), ("optimal", "none"), ("original", "name"), ("original", "random"))
 
 
 def peak_mb(who: int = resource.RUSAGE_SELF) -> float:
     return resource.getrusage(who).ru_maxrss / 1024  # Linux: KiB
-
-
-def compose(overrides: list[str]):
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-
-    from experiments import schema
-
-    schema.register()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        return hydra_compose("config", overrides=overrides)
 
 
 def sweep(jobs: int, every: int = 50, out: Path | None = None, log=print) -> dict:
@@ -126,7 +115,7 @@ def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     from icarus.knowledge import load_knowledge, parse_goal
     from icarus.runner import run_episode
 
-    k = load_knowledge(K)
+    k = load_knowledge(knowledge_paths())
     lay = crowded(count)
     percepts = KinematicWorld(lay).percepts()
     inf = Inference(k.concepts)

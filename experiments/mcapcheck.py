@@ -20,12 +20,10 @@ its re-execution byte for byte.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import zlib
 from typing import Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .mcapfields import (
     ATTACHMENT,

@@ -7,11 +7,17 @@ content; integers little-endian, strings and byte arrays length-prefixed.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
+# The schema version of run.mcap; bump when channels or payloads change meaning.
+# 2: icarus.config records the effective MujocoConfig (defaults filled in), kinematic sim = kind.
+# 3: /scene and /tf are Protobuf-encoded Foxglove messages (were JSON).
+# 4: every JSON channel has a real JSON Schema (generated from icarus.record / icarus.events);
+#    /icarus/cycle's problem_solving is the agent's problem-solving cycle (summary.json's
+#    count; was: an impasse or a push, decompose or skill-chain event).
+SCHEMA_VERSION = 4
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = range(1, 8)

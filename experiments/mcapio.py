@@ -6,10 +6,6 @@ chunk, a missing summary and footer) ends the stream instead of raising.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -22,9 +18,8 @@ from mcap.stream_reader import StreamReader
 from icarus.errors import IcarusError
 
 from .mcapcheck import check
-from .mcapfields import CHUNK, MAGIC, Damage
+from .mcapfields import CHUNK, MAGIC, SCHEMA_VERSION, Damage
 from .outfile import OutputError, input_file, replacing
-from .spec import SCHEMA_VERSION
 
 
 class RecordingError(IcarusError):
@@ -109,7 +104,7 @@ class Recording:
         if v != SCHEMA_VERSION:
             raise RecordingError(
                 f"recording schema version {v}; this code reads version {SCHEMA_VERSION} "
-                f"(check out a commit whose experiments/spec.py has SCHEMA_VERSION = {v})"
+                f"(check out a commit whose experiments/mcapfields.py has SCHEMA_VERSION = {v})"
             )
 
 
@@ -278,14 +273,12 @@ def _rewrite(records: list[Any], out: Any, result: Recovered) -> None:
     from mcap.records import DataEnd, Header
     from mcap.writer import Writer
 
-    from .recorder import LIBRARY
-
     w = Writer(out, chunk_size=1 << 20)
     schemas: dict[int, int] = {}
     channels: dict[int, int] = {}
     for r in records:
         if isinstance(r, Header):
-            w.start(profile=r.profile, library=r.library or LIBRARY)
+            w.start(profile=r.profile, library=r.library)  # the source's, as it was
         elif isinstance(r, Schema):
             schemas[r.id] = w.register_schema(r.name, r.encoding, r.data)
         elif isinstance(r, Channel):

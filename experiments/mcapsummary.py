@@ -7,11 +7,9 @@ counts and times of what is in the file, and summary offsets the groups of summa
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from typing import Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .mcapfields import (
     ATTACHMENT_INDEX,

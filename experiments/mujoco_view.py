@@ -18,10 +18,6 @@ Entities (the URDF loader's, under ``world/<robot>``)::
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import re
 import sys
 import tempfile
@@ -31,6 +27,8 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 PREFIX = "world"  # the URDF loader puts the robot at world/<robot name>
 WORLD_FRAME = "tf#/world"  # the implicit frame of the ``world`` entity

@@ -8,10 +8,6 @@ succeeded, so a failure (disk full, an exception, a kill) leaves the old file, i
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import contextlib
 import os
 import stat

@@ -8,11 +8,9 @@ and in site-packages alike (the wheel installs it as the data package ``conf``).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # conf/, experiments/, icarus/ ...
 

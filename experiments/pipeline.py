@@ -7,10 +7,6 @@ around it). ``execute(spec, out_dir)`` runs from a :class:`RunSpec` alone, which
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import hashlib
 import signal
 import tempfile

@@ -12,10 +12,6 @@ the recording is and the commands to look at it.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 import os
 import shlex
@@ -24,6 +20,8 @@ import sys
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, TextIO
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .viewing import ViewError, rerun_program
 

@@ -3,10 +3,6 @@ as recorded), for re-executing it (``replay.py --verify``) or posing its world."
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import hashlib
 import json
 import re

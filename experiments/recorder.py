@@ -27,10 +27,6 @@ Metadata records: ``icarus.run`` (schema version, run id, hash, seed), ``icarus.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import importlib.metadata
 import json
 import platform

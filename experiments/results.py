@@ -3,10 +3,6 @@ the atomic JSON writer of ``summary.json`` and ``run.mcap`` as a run writes it."
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import contextlib
 import hashlib
 import json
@@ -14,6 +10,8 @@ import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .rundir import RunIOError, writing
 from .spec import RunSpec, canonical_json

@@ -22,10 +22,6 @@ carries both (a tick belongs to the last cycle that started at or before it).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 import sys
 from pathlib import Path
@@ -34,6 +30,8 @@ from typing import Any
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import mcapio, outfile
 from .mujoco_view import RobotView, RobotViewError

@@ -13,10 +13,6 @@ removal of what an earlier run left, and the check that a complete recording is 
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import errno
 import fcntl
 import hashlib

@@ -8,10 +8,6 @@ every derived field defaults to ``None`` = "the MujocoConfig default".
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import dataclasses
 import enum
 import importlib
@@ -20,8 +16,13 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, Optional  # noqa: UP035 - OmegaConf needs typing.Optional/List/Dict
 
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
+
+from domains.blocks import T_GOAL
+from experiments.paths import PACKAGE_ROOT
 
 SCHEMA_NAME = "icarus_schema"
 
@@ -196,7 +197,7 @@ class Config:
     # experiments.domain_registry checks them against the domain's world)
     domain: dict[str, Any] = field(default_factory=lambda: {"name": "blocks"})
     seed: int = 0
-    goal: str = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
+    goal: str = T_GOAL
     max_cycles: int = 600
     tolerance: float = 0.005  # [m]
     learning: bool = True
@@ -211,6 +212,17 @@ class Config:
 def register() -> None:
     """Put the primary schema in Hydra's ConfigStore (idempotent)."""
     ConfigStore.instance().store(name=SCHEMA_NAME, node=Config)
+
+
+CONF = PACKAGE_ROOT / "conf"
+
+
+def compose(overrides: list[str]):
+    """The shipped ``config`` composed with ``overrides`` (the schema registered first), as
+    ``experiments/run.py`` would compose it; Hydra's errors as Hydra raises them."""
+    register()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return hydra_compose("config", overrides=overrides)
 
 
 # -- values: ranges, forms, keys (checked before Hydra composes, and again on the result) ------

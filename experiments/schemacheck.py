@@ -6,10 +6,6 @@ Every message starts with the dotted key and says what was expected.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import dataclasses
 import difflib
 import enum
@@ -18,6 +14,8 @@ import re
 import types
 import typing
 from typing import Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .schema import MAX_SETTLE_TICKS, RANGES, Config, SchemaError, mujoco_config_class
 

@@ -7,10 +7,6 @@ so it holds no machine-specific values (no output folder, no wall clock).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import dataclasses
 import hashlib
 import json
@@ -24,17 +20,11 @@ from icarus.errors import IcarusError, LocatedError
 from icarus.textfile import read_text_file
 
 from . import domain_registry
+from .mcapfields import SCHEMA_VERSION  # noqa: F401 - re-exported: the recording's version
 from .rundir import check_name
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF_DIR = ROOT / "conf"
-# Of run.mcap; bump when channels or payloads change meaning.
-# 2: icarus.config records the effective MujocoConfig (defaults filled in), kinematic sim = kind.
-# 3: /scene and /tf are Protobuf-encoded Foxglove messages (were JSON).
-# 4: every JSON channel has a real JSON Schema (generated from icarus.record / icarus.events);
-#    /icarus/cycle's problem_solving is the agent's problem-solving cycle (summary.json's
-#    count; was: an impasse or a push, decompose or skill-chain event).
-SCHEMA_VERSION = 4
 
 # Keys that say where a run goes or what it prints, not what it does: kept out of the hash
 # and the record.

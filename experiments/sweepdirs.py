@@ -17,15 +17,13 @@
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import functools
 import hashlib
 from typing import Any
 
 from omegaconf import OmegaConf
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .rundir import check_name
 

@@ -11,10 +11,6 @@ the group schema's keys. Nothing is written anywhere.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import errno
 import hashlib
 import json
@@ -26,6 +22,8 @@ from typing import Any
 
 import yaml
 from hydra.core.config_store import ConfigStore
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .schemacheck import value_errors
 

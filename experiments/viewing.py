@@ -8,10 +8,6 @@ viewer's HTTP port and the gRPC port its page connects to), both bound to loopba
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import argparse
 import os
 import shutil

@@ -3,10 +3,6 @@ injected faults (nothing runs here; :mod:`experiments.pipeline` runs the episode
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from domains.blocks.faults import FaultConfig, FaultyWorld
 from domains.blocks.layout import Layout, from_mapping
 from domains.blocks.world import KinematicWorld

@@ -17,6 +17,8 @@ import argparse
 import os
 import sys
 
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
 from .cli import add_run_parser
 from .errors import IcarusError, LocatedError
 from .knowledge import DEFAULT_MAX_BYTES, check_knowledge, parse_file

@@ -13,12 +13,10 @@ passed over; the run succeeds when the last one holds). Returns an immutable
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import random
 from dataclasses import dataclass, field
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import learning, strategies
 from .bindings import clause_objects

@@ -18,12 +18,10 @@ budget; running out is an :class:`~icarus.budget.InferenceBudgetError` naming th
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import SOLUTION_COST, Budget, OverBudget, budget_error, charge
 from .domain import Placement, Placements

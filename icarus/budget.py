@@ -11,9 +11,7 @@ holding at most 1e6 solutions.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .errors import IcarusError
 

@@ -10,10 +10,6 @@ and ``DIR/learned_skills.lisp`` (nothing else is written).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import argparse
 import importlib
 import json
@@ -22,6 +18,8 @@ import os
 import re
 import sys
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import strategies
 from .agent import Agent, AgentConfig, SolverConfig

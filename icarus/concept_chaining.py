@@ -9,11 +9,9 @@ else in the clause stay universal (no instance may hold).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass, field
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .bindings import BindingSet, Selection
 from .events import (
@@ -31,7 +29,7 @@ from .execute import holds, unify_head
 from .goals import universal_vars
 from .match import BeliefIndex, substitute
 from .strategies import Request
-from .terms import Concept, Literal, Var
+from .terms import Concept, Literal, Var, canonical_bindings
 from .unparse import literal_text
 
 MAX_RIVALS_SHOWN = 10
@@ -99,7 +97,7 @@ class ConceptChaining:
             if rels:
                 selection = self._select(c, initial, top.goal, pi, bi)
             else:  # only negated relations: the head binds what they need
-                selection = Selection(BindingSet(_sorted_items(initial), (), ()), ())
+                selection = Selection(BindingSet(canonical_bindings(initial), (), ()), ())
             events.append(Decompose(
                 literal_text(top.goal), self.variant, tuple(literal_text(r) for r in rels),
                 _pred_counts(rels), negated=tuple(literal_text(r) for r in negs) or None,
@@ -123,7 +121,7 @@ class ConceptChaining:
         ground = not any(isinstance(a, Var) for a in goal.args)
         free = self.domain.instantiation_order(pi, bi)
         if ground and all(v in initial for r in c.relations for v in r.vars()):
-            b = _sorted_items(initial)
+            b = canonical_bindings(initial)
             rels = [r for r in c.relations if not r.negated]
             sat = tuple(i for i, r in enumerate(rels) if holds(substitute(r, initial), bi))
             left = tuple(i for i in range(len(rels)) if i not in sat)
@@ -252,10 +250,6 @@ def _pred_counts(lits) -> tuple[tuple[str, int], ...]:
 
 def _no_skill(text: str) -> Failure:
     return Failure(text, EndCause.NO_APPLICABLE_SKILL)
-
-
-def _sorted_items(b: dict) -> tuple:
-    return tuple(sorted(b.items(), key=lambda kv: kv[0].name))
 
 
 def _has_vars(lit: Literal) -> bool:

@@ -20,14 +20,12 @@ also register binding strategies of its own (:mod:`icarus.strategies`).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Protocol
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .match import BeliefIndex, PerceptIndex
 from .terms import Concept, Var

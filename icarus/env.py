@@ -15,13 +15,11 @@ Percept vocabulary shared by every world (units: metres):
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Protocol, runtime_checkable
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 Value = float | str | None
 

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 
 @dataclass(frozen=True, slots=True)

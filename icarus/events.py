@@ -8,13 +8,11 @@ optional field (default ``None``) is left out of the JSON while ``None``. The JS
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import enum
 from dataclasses import dataclass, field
 from typing import ClassVar
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .bindings import BindingSet
 from .jsonform import Pairs, Scalar, leaf, record_json

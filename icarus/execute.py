@@ -28,12 +28,10 @@ selection starts from the first call whose effects do not hold.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import Budget, OverBudget, budget_error
 from .env import Action
@@ -41,7 +39,7 @@ from .errors import KnowledgeError, Pos
 from .goals import excluders
 from .interp import compile_expr
 from .match import BeliefIndex, PerceptIndex, located, plan, solve, substitute
-from .terms import V31, Call, Knowledge, Literal, Skill, Var
+from .terms import V31, Call, Knowledge, Literal, Skill, Var, canonical_bindings
 from .unparse import literal_text
 
 MAX_BINDINGS = 64  # binding sets tried per skill per goal before giving up on that skill
@@ -300,7 +298,7 @@ class Executor:
                     yield b0, p.step
         n = 0
         for b in self.instances(i, goal, ctx.pi, ctx.bi, via=via):
-            if (i, tuple(sorted(b.items(), key=_key))) in ctx.prev:
+            if (i, canonical_bindings(b)) in ctx.prev:
                 continue
             yield b, 0
             n += 1
@@ -387,13 +385,9 @@ def _expr_vars(e):
             yield from _expr_vars(a)
 
 
-def _key(item):
-    return (item[0].name, repr(item[1]))
-
-
 def _instance(i: int, s: Skill, b: dict[Var, object]) -> SkillInstance:
     head = substitute(s.head, b)
-    return SkillInstance(i, head, tuple(sorted(b.items(), key=_key)))
+    return SkillInstance(i, head, canonical_bindings(b))
 
 
 def achieved(s: Skill, b: dict[Var, object], goal: Literal) -> Literal:

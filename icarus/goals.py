@@ -8,11 +8,9 @@ by achieving a concept whose definition excludes it (:func:`excluders`).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Iterable, Mapping, Sequence
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .match import substitute
 from .terms import Concept, Literal, Var

@@ -10,11 +10,9 @@ Work is bounded: every cycle has a :class:`~icarus.budget.Budget` of join rows (
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Sequence
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import DEFAULT_BUDGET, Budget, OverBudget, budget_error
 from .env import Percept

@@ -11,11 +11,9 @@ and rejects blocks 1 cm off.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Callable, Mapping
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .errors import EvalError
 from .terms import Call, Expr, Var, lisp_value

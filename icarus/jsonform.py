@@ -17,16 +17,14 @@ schemas); performs no I/O.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import dataclasses
 import enum
 import types
 import typing
 from functools import cache
 from typing import Annotated, Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 OBJECT = "json-object"  # the Annotated marker of Pairs
 Scalar = str | int | float | bool | None

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Sequence
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .errors import KnowledgeError, Pos
 from .infer import _stratify

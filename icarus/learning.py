@@ -14,11 +14,9 @@ is not added twice.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Iterable, Mapping, Sequence
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .execute import holds
 from .match import BeliefIndex

@@ -9,12 +9,10 @@ a negated literal holds when no belief matches it.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from bisect import bisect_left, bisect_right
 from collections.abc import Iterator, Mapping, Sequence
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import SOLUTION_COST, Budget, OverBudget
 from .env import Percept

@@ -16,14 +16,12 @@ symbol (``nan``, ``inf``, ``1_000`` and ``1/2`` are symbols).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import gc
 import re
 from bisect import bisect_right
 from contextlib import contextmanager
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .errors import ParseError, Pos
 

@@ -19,12 +19,10 @@ Every decision is an event (:mod:`icarus.events`); a goal that fails says why wi
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Callable
 from dataclasses import dataclass
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import strategies
 from .concept_chaining import ConceptChaining, Frame, _has_vars

@@ -14,12 +14,10 @@ A domain registers its own (the blocks domain: ``optimal``) with :func:`register
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
 from typing import ClassVar
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .bindings import Selection, select_extended
 from .budget import Budget

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass, field
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .errors import Pos
 from .sexpr import atom_value
@@ -36,6 +34,12 @@ class Var:
 
     def __str__(self) -> str:
         return "?" + self.name
+
+
+def canonical_bindings(b) -> tuple:
+    """A binding (variable -> value) in its one canonical form: its items sorted by the
+    variable's name (hashable, the same whatever order the binding was built in)."""
+    return tuple(sorted(b.items(), key=lambda kv: kv[0].name))
 
 
 Term = Var | Const

@@ -9,13 +9,11 @@ naming the path and what it is.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import os
 import stat
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .errors import LocatedError, Pos
 

@@ -5,9 +5,7 @@ Each skill prints in its own dialect (Stanford or v3.1); ``t`` and ``nil`` are s
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .terms import (  # noqa: F401 - term_text and literal_text re-exported
     V31,

@@ -13,10 +13,6 @@ Both simulators load the SAME text built here, so their kinematics agree by cons
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import functools
 import importlib.metadata
 import re

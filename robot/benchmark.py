@@ -1,17 +1,13 @@
 """Benchmark: the paper's partial_L task, scripted or driven by the ICARUS agent.
 
     python -m robot.benchmark [conf/layout/partial_L.yaml]
-    python -m robot.benchmark --episode [--runs=3] [--letter=t] [conf/layout/partial_L.yaml]
 
 Scripted: three moves (grasp + release each): b5 → (0.05, 0.10), b6 → (0, −0.05),
 b7 → (0, −0.10), no cognitive core. Prints wall time, real-time factor (sim time / wall time)
 and the split between physics (``mj_step``), IK (pink + daqp) and everything else, then the
 placement errors [mm].
 
-``--episode``: the whole agent-driven episode (extended solver builds the letter), ``--runs``
-times in this process; a table per run and the median, split into physics, IK, the
-cognitive cycle (``Agent.step``: perceive, infer, decide, start actions) and the rest
-(primitives, bookkeeping). Exit 1 if a run did not build the letter.
+The agent-driven episode timed the same way: ``python -m experiments.letters --times``.
 """
 
 from __future__ import annotations
@@ -19,7 +15,6 @@ from __future__ import annotations
 if __name__ == "__main__" and not __package__:  # run as a file: relative imports fail
     raise SystemExit("error: run this as `python -m robot.benchmark --help`")
 
-import statistics
 import sys
 import time
 from pathlib import Path
@@ -60,43 +55,6 @@ def load_layout(path: str | Path) -> Layout:
     return from_mapping(yaml.safe_load(Path(path).read_text()), str(path))
 
 
-EPISODE_FIELDS = ("wall_s", "sim_s", "rtf", "physics_s", "ik_s", "cognition_s", "other_s",
-                  "build_s")
-
-
-def episode_row(e) -> dict[str, float]:
-    """Times [s] of one agent episode (:class:`robot.letters.Episode`) by ``EPISODE_FIELDS``;
-    ``other_s`` = wall − physics − IK − cognition (primitives, bookkeeping)."""
-    other = e.wall - e.physics - e.ik - e.cognition
-    values = (e.wall, e.sim_time, e.rtf, e.physics, e.ik, e.cognition, other, e.build)
-    return dict(zip(EPISODE_FIELDS, values, strict=True))
-
-
-def episode_table(runs) -> str:
-    """Per-run rows and the median row of agent episodes (:class:`robot.letters.Episode`)."""
-    cols = ("wall s", "sim s", "RTF", "physics s", "IK s", "cognition s", "other s", "build s")
-    rows = [tuple(episode_row(e).values()) for e in runs]
-    lines = [f"{'run':8}" + "".join(f"{c:>12}" for c in cols)]
-    for i, r in enumerate(rows):
-        lines.append(f"{i + 1:<8}" + "".join(f"{v:12.2f}" for v in r))
-    med = [statistics.median(col) for col in zip(*rows, strict=True)]
-    lines.append(f"{'median':8}" + "".join(f"{v:12.2f}" for v in med))
-    wall = med[0]
-    lines.append(f"{'share':8}" + " " * 36 + "".join(
-        f"{100 * v / wall:11.0f}%" for v in med[3:7]))
-    return "\n".join(lines)
-
-
-def main_episode(layout: Layout, runs: int, letter: str) -> int:
-    from .letters import run, table
-
-    episodes = [run(letter, layout, "mujoco") for _ in range(runs)]
-    print(table(episodes))
-    print()
-    print(episode_table(episodes))
-    return 0 if all(e.success for e in episodes) else 1
-
-
 DEFAULT_LAYOUT = Path(__file__).resolve().parents[1] / "conf/layout/partial_L.yaml"
 
 
@@ -106,14 +64,8 @@ def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="python -m robot.benchmark", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("layout", nargs="?", default=str(DEFAULT_LAYOUT), help="layout YAML")
-    ap.add_argument("--episode", action="store_true",
-                    help="time the agent-driven episode (default: the scripted moves)")
-    ap.add_argument("--runs", type=int, default=3, help="episodes to take the median of")
-    ap.add_argument("--letter", default="t", help="letter concept suffix (t, i, l, ...)")
     a = ap.parse_args(argv)
     layout = load_layout(a.layout)
-    if a.episode:
-        return main_episode(layout, a.runs, a.letter)
     t0 = time.perf_counter()
     world = MujocoWorld(layout, MujocoConfig())
     t_build = time.perf_counter() - t0

@@ -7,16 +7,14 @@ Reading the state goes through :class:`robot.joints.JointMap`; nothing here inde
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 import time
 
 import mujoco
 import numpy as np
 import pinocchio as pin
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .assets import BASE_JOINTS, GRIPPER_JOINT
 from .ik import ArmIK, IKConfig

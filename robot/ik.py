@@ -8,10 +8,6 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +15,8 @@ import pink
 import pinocchio as pin
 from pink.limits import ConfigurationLimit, VelocityLimit
 from pink.tasks import FrameTask, PostureTask
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .joints import GRASP_FRAME, base_se3, ik_model
 

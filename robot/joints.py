@@ -14,15 +14,13 @@ as a MuJoCo site of the same name, both placed from the Pinocchio model.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 import pinocchio as pin
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .assets import ACTIVE_JOINTS, BASE_JOINTS, GRIPPER_JOINT, talos_urdf
 

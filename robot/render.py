@@ -12,10 +12,6 @@ If none does, :class:`RenderUnavailable` says in one line what to install.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import functools
 import importlib
 import os

@@ -19,10 +19,6 @@ Simplifications for speed and robustness (documented in the README):
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
 
 import mujoco

@@ -8,10 +8,6 @@ the same ``mj_getState(mjSTATE_INTEGRATION)`` at every tick, in any process.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 import time
 from collections import deque

@@ -7,6 +7,7 @@ from pathlib import Path
 import yaml
 
 from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks import knowledge_paths
 from domains.blocks.layout import from_mapping
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
@@ -16,7 +17,7 @@ from icarus.runner import run_episode
 
 ROOT = Path(__file__).resolve().parents[1]
 KDIR = ROOT / "conf" / "knowledge"
-DEFAULT = [KDIR / "blocks.lisp", KDIR / "moves.lisp", KDIR / "letters.lisp"]
+DEFAULT = knowledge_paths()
 PRIMITIVE = [KDIR / "blocks.lisp", KDIR / "letters.lisp"]
 T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
 LETTERS = {"t": 7, "i": 5, "l": 7, "f": 8, "e": 11, "h": 11, "u": 11}

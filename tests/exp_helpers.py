@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from hydra import compose, initialize_config_dir
+from experiments import schema
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = ROOT / "conf"
@@ -16,11 +16,7 @@ RERUN = ROOT / ".venv" / "bin" / "rerun"
 
 
 def compose_cfg(overrides: list[str]):
-    from experiments import schema
-
-    schema.register()
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose("config", overrides=overrides)
+    return schema.compose(overrides)
 
 
 def execute(out: Path, overrides: list[str], **kw) -> dict:

@@ -11,11 +11,12 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from analysis import compare, learning, report
+from analysis import compare, learning
+from experiments import standard_sweep
 from tests.exp_helpers import ROOT, run_cli
 
 BASE = ["sim=kinematic", "recording.rrd=false"]
-T = report.goal_override("T")
+T = standard_sweep.goal_override("T")
 JOBS = [
     [T, "layout=partial_L", "solver=original"],
     [T, "layout=partial_L", "solver=original", "solver.grounding=name"],
@@ -33,7 +34,7 @@ JOBS = [
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("sweep")
-    results = report.run_jobs(JOBS, BASE + [f"output_root={root}"], n_workers=1)
+    results = standard_sweep.run_jobs(JOBS, BASE + [f"output_root={root}"], n_workers=1)
     assert not [r for r in results if "error" in r]
     return root
 
@@ -163,7 +164,7 @@ def test_truncated_mcap_alone_is_an_error_with_salvage(sweep, tmp_path):
 def test_learning_carry_over_fewer_problem_solving_cycles(tmp_path):
     tasks = [("T", ["layout=partial_L"], "partial_L"),
              ("I", ["layout=scattered", "layout.generator.count=5"], "scattered/5")]
-    seq = report.run_learning(tmp_path, tasks, 2, BASE)
+    seq = standard_sweep.run_learning(tmp_path, tasks, 2, BASE)
     t = learning.learning_table(seq)
     assert list(t["task"]) == ["T partial_L", "I scattered/5"] * 2
     assert (t["status_fresh"] == "ok").all() and (t["status_carry"] == "ok").all()
@@ -184,7 +185,7 @@ def test_learning_carry_over_fewer_problem_solving_cycles(tmp_path):
 
 def test_report_command_reduced(tmp_path):
     out = tmp_path / "report"
-    r = run_cli("analysis/report.py", "--out", str(out), "--random", "2", "--rounds", "2",
+    r = run_cli("experiments/report.py", "--out", str(out), "--random", "2", "--rounds", "2",
                 "--learning-tasks", "1", timeout=300)
     assert r.returncode == 0, r.stderr
     assert "[ 1/20]" in r.stdout or "[1/20]" in r.stdout.replace("[ ", "[")
@@ -207,7 +208,7 @@ def test_report_command_reduced(tmp_path):
     assert list(lt["ps_carry"]) == [lt["ps_fresh"][0], 0]
     cfg = json.loads((out / "config.json").read_text())
     assert len(cfg["jobs"]) == 20 and cfg["base_overrides"][0] == "sim=kinematic"
-    bad = run_cli("analysis/report.py", "--out", str(out), "--min-blocks", "9",
+    bad = run_cli("experiments/report.py", "--out", str(out), "--min-blocks", "9",
                   "--max-blocks", "7")
     assert bad.returncode == 2 and bad.stderr.startswith("error: --min-blocks 9")
 
@@ -231,7 +232,7 @@ def test_faulted_runs_are_a_condition_of_their_own(tmp_path):
     jobs = [[T, "layout=partial_L", "solver=extended"],
             [T, "layout=partial_L", "solver=optimal"],
             [T, "layout=partial_L", "solver=extended", "faults=push", "faults.block=b5"]]
-    results = report.run_jobs(jobs, BASE + [f"output_root={tmp_path / 'runs'}"], n_workers=1)
+    results = standard_sweep.run_jobs(jobs, BASE + [f"output_root={tmp_path / 'runs'}"], n_workers=1)
     assert not [r for r in results if "error" in r]
     df = compare.load(tmp_path / "runs")
     assert set(df["faults"]) == {"none", "push b5 after move 1"}

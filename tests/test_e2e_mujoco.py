@@ -7,10 +7,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from experiments import letters
+from experiments.letters import TOL, partial_l, run, scattered
 from icarus.agent import SolverConfig
 from icarus.env import Action
-from robot import letters
-from robot.letters import TOL, partial_l, run, scattered
 
 pytestmark = pytest.mark.slow
 

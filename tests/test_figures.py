@@ -14,12 +14,12 @@ import pandas as pd
 import pytest
 from PIL import Image
 
-from analysis import compare, figures, learning, report, tables, writeup
-from experiments import schemacheck, spec
+from analysis import compare, figures, learning, tables, writeup
+from experiments import schemacheck, spec, standard_sweep
 from tests.exp_helpers import compose_cfg, run_cli
 
 BASE = ["sim=kinematic", "recording.rrd=false"]
-T = report.goal_override("T")
+T = standard_sweep.goal_override("T")
 RANDOM = ["layout=random", "layout.generator.count=8", "seed=3"]
 PRESETS = ["solver=original", "solver=original_grounded", "solver=extended", "solver=optimal"]
 JOBS = ([[T, "layout=partial_L", p] for p in PRESETS] + [[T, "layout=complete_T", p] for p in
@@ -29,7 +29,7 @@ JOBS = ([[T, "layout=partial_L", p] for p in PRESETS] + [[T, "layout=complete_T"
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("cmp")
-    results = report.run_jobs(JOBS, BASE + [f"output_root={root}"], n_workers=1)
+    results = standard_sweep.run_jobs(JOBS, BASE + [f"output_root={root}"], n_workers=1)
     assert not [r for r in results if "error" in r]
     return root
 
@@ -38,7 +38,7 @@ def sweep(tmp_path_factory) -> Path:
 def seq(tmp_path_factory) -> Path:
     tasks = [("T", ["layout=partial_L"], "partial_L"),
              ("I", ["layout=scattered", "layout.generator.count=5"], "scattered/5")]
-    return report.run_learning(tmp_path_factory.mktemp("learn"), tasks, 2, BASE)
+    return standard_sweep.run_learning(tmp_path_factory.mktemp("learn"), tasks, 2, BASE)
 
 
 # -- presets and refused combinations -------------------------------------------------------------

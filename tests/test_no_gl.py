@@ -132,9 +132,9 @@ def test_kinematic_run_without_gl(gl, tmp_path):
 
 @pytest.mark.parametrize("gl", GL_CASES)
 def test_render_demo_without_gl_says_what_to_install(gl, tmp_path):
-    """`python -m robot.render_demo OUT.png`: one line naming the package, exit 1, no image."""
+    """`python -m experiments.render_demo OUT.png`: one line naming the package, exit 1, no image."""
     png = tmp_path / "scene.png"
-    line = assert_one_error_line(no_gl([sys.executable, "-m", "robot.render_demo", str(png)], gl))
+    line = assert_one_error_line(no_gl([sys.executable, "-m", "experiments.render_demo", str(png)], gl))
     assert {"unset": "libosmesa6", "osmesa": "libosmesa6", "egl": "libegl1"}[gl] in line
     assert (f"MUJOCO_GL={gl}" in line) == (gl != "unset") and not png.exists()
 

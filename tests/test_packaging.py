@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from domains.blocks import KNOWLEDGE_FILES
 from tests.exp_helpers import PY, ROOT, cli_env
 
 PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
@@ -88,9 +89,9 @@ def test_library_module_run_as_a_file_names_the_commands(tmp_path):
     assert r.returncode == 1 and r.stderr.startswith(f"error: {ROOT / 'icarus' / 'agent.py'} is a "
                                                      "library module, not a script")
     assert "icarus-run" in r.stderr
-    r = _run([PY, str(ROOT / "robot" / "render_demo.py"), "out.png"], tmp_path)
-    assert r.returncode == 1 and "python -m robot.render_demo" in r.stderr
-    r = _run([PY, "-m", "robot.letters", "nosuchletter"], tmp_path)
+    r = _run([PY, str(ROOT / "robot" / "benchmark.py")], tmp_path)
+    assert r.returncode == 1 and "python -m robot.benchmark" in r.stderr
+    r = _run([PY, "-m", "experiments.letters", "nosuchletter"], tmp_path)
     assert r.returncode == 2 and "no letter nosuchletter; shipped: t" in r.stderr
     assert "Traceback" not in r.stderr
 
@@ -194,7 +195,7 @@ def test_wheel_installed_outside_the_checkout(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert len(list(sweep.rglob("run.mcap"))) == 2, r.stdout + r.stderr
 
-    knowledge = [str(conf / "knowledge" / f) for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
+    knowledge = [str(conf / "knowledge" / f) for f in KNOWLEDGE_FILES]
     r = _run([str(bin_ / "icarus"), "check", *knowledge], work, env)
     assert r.returncode == 0 and r.stdout.count(": ok (") == 3, r.stdout + r.stderr
     # a domain's knowledge is installed beside its world (package data of domains.*)

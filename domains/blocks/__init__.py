@@ -9,9 +9,7 @@ registers its ``optimal`` solver variant (:class:`Optimal`).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+from pathlib import Path
 
 from icarus import bindings, strategies
 from icarus.domain import Domain
@@ -33,6 +31,23 @@ DOMAIN = Domain(
 )
 
 free_order = DOMAIN.instantiation_order
+
+
+def letter_goal(letter: str, arity: int) -> str:
+    """``(letter-x ?b1 ... ?bN)``: build the letter ``x`` from any ``arity`` blocks (the goal
+    of ``conf/knowledge/letters.lisp``'s concept ``letter-x`` of that many arguments)."""
+    return f"(letter-{letter.lower()} {' '.join(f'?b{i + 1}' for i in range(arity))})"
+
+
+T_GOAL = letter_goal("t", 7)  # the paper's task: the T of seven blocks
+# The shipped knowledge of the letter task (conf/knowledge/default.yaml lists the same, tested)
+KNOWLEDGE_DIR = Path(__file__).resolve().parents[2] / "conf" / "knowledge"
+KNOWLEDGE_FILES = ("blocks.lisp", "moves.lisp", "letters.lisp")
+
+
+def knowledge_paths() -> list[Path]:
+    """The shipped knowledge files of the letter task, as paths."""
+    return [KNOWLEDGE_DIR / f for f in KNOWLEDGE_FILES]
 
 
 def select_extended(concept, initial, pi, bi, free, tol, exclude=frozenset(), budget=None):

@@ -22,10 +22,6 @@ block, so a draw does not depend on how many draws came before.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 import random
 from dataclasses import dataclass

@@ -11,10 +11,6 @@ anyway, so it is moved into one of the empty cells (:func:`stray_order`).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Mapping
 from dataclasses import dataclass
 

@@ -16,10 +16,6 @@ solver picks the order of its subgoals) goes first. The other placements are the
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Mapping, Sequence
 
 from icarus.bindings import BindingSet, Selection, bind_placement, bounded

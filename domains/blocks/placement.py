@@ -3,10 +3,6 @@ on the table, feasible as both worlds' put-downs decide (:mod:`domains.blocks.ge
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Mapping
 
 from icarus.match import PerceptIndex

@@ -19,10 +19,6 @@ A world is given as text (the Hydra config's form) or as mappings:
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import re
 from collections.abc import Mapping, Sequence
 

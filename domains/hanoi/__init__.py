@@ -5,11 +5,9 @@ Knowledge: ``hanoi.lisp`` (the ICARUS v3.1 dialect). World: :class:`HanoiWorld`.
 --world-arg disks=4``.
 """
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .world import HanoiWorld
 

@@ -13,10 +13,6 @@ moves that succeeded.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from icarus.env import Action, Percept
 from icarus.errors import ActionError
 

@@ -3,11 +3,9 @@
 Knowledge: ``stacking.lisp`` (Stanford ICARUS dialect). World: :class:`StackingWorld`.
 """
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .world import StackingWorld, parse_stacks
 

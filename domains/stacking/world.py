@@ -14,10 +14,6 @@ action name raises :class:`icarus.errors.ActionError`. Every action takes one cy
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import re
 from collections.abc import Sequence
 

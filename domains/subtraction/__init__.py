@@ -5,11 +5,9 @@ Knowledge: ``subtraction.lisp`` (concepts, the column skills and ``create-goals`
 ``(borrowed ?left ?right)``). World: :class:`SubtractionWorld`.
 """
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from pathlib import Path
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .world import SubtractionWorld, parse_number
 

@@ -19,10 +19,6 @@ conditions do not hold fails with a reason; an unknown action name raises
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import re
 from dataclasses import dataclass
 

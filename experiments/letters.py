@@ -1,6 +1,6 @@
 """Agent-driven letter episodes in MuJoCo, measured against the kinematic world.
 
-    python -m robot.letters [LETTER ...]        # default: every shipped letter
+    python -m experiments.letters [LETTER ...]        # default: every shipped letter
 
 For each letter: the extended solver from ``scattered`` with as many blocks as the letter
 needs, in the kinematic world and in MuJoCo. Prints success, moves (both worlds), cycles, sim
@@ -10,7 +10,9 @@ the blocks off the table. Exit 1 if any MuJoCo episode fails a check of :meth:`E
 
 The ideal spots follow the letter's relations (``next-on-x-axis a b``: a = b + (w, 0);
 ``next-on-y-axis a b``: a = b + (0, w)), as offsets from the letter's first block (its
-anchor) in the final binding, read from the last cycle's beliefs.
+anchor) in the final binding: the letter's belief inferred (typed) from the final percepts.
+The episode is run through the public runner (:func:`icarus.runner.run_episode`) on the world
+behind a :class:`Watched` view that times its ``advance`` and keeps the actions started.
 """
 
 from __future__ import annotations
@@ -20,21 +22,21 @@ import statistics
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks import knowledge_paths, letter_goal
 from domains.blocks.geometry import shape
 from domains.blocks.layout import Layout, from_mapping
 from domains.blocks.world import KinematicWorld
 from icarus.agent import Agent, AgentConfig, SolverConfig
+from icarus.env import Action, ActionStatus, Environment, Percept
 from icarus.events import EventKind
 from icarus.knowledge import load_knowledge, parse_goal
 from icarus.runner import run_episode
 from icarus.terms import Concept, Knowledge
+from robot.benchmark import DEFAULT_LAYOUT, load_layout
+from robot.world import MujocoConfig, MujocoWorld
 
-ROOT = Path(__file__).resolve().parents[1]
-KNOWLEDGE = tuple(str(ROOT / "conf/knowledge" / f) for f in
-                  ("blocks.lisp", "moves.lisp", "letters.lisp"))
 MAX_CYCLES = 1500
 TOL = 0.003  # [m] placement and drift tolerance of the checks
 
@@ -75,7 +77,7 @@ class Episode:
 
 
 def knowledge() -> Knowledge:
-    return load_knowledge(KNOWLEDGE)
+    return load_knowledge([str(p) for p in knowledge_paths()])
 
 
 def letter_concept(k: Knowledge, letter: str) -> Concept:
@@ -93,8 +95,7 @@ def shipped_letters(k: Knowledge) -> tuple[str, ...]:
 
 def goal_text(concept: Concept) -> str:
     """``(letter-x ?b1 ... ?bN)``."""
-    n = len(concept.head.args)
-    return f"({concept.head.pred} {' '.join(f'?b{i + 1}' for i in range(n))})"
+    return letter_goal(concept.head.pred.removeprefix("letter-"), len(concept.head.args))
 
 
 def ideal_offsets(concept: Concept, width: float) -> tuple[tuple[float, float], ...]:
@@ -108,13 +109,43 @@ def ideal_offsets(concept: Concept, width: float) -> tuple[tuple[float, float], 
                  for a in concept.head.args)
 
 
-def binding_from_beliefs(beliefs, pred: str) -> tuple[str, ...]:
-    """The arguments of the first ``(pred ...)`` belief, or ()."""
-    for b in beliefs:
-        parts = b.strip("()").split()
-        if parts and parts[0] == pred:
-            return tuple(parts[1:])
-    return ()
+def binding_of(agent: Agent, env: Environment, pred: str) -> tuple[str, ...]:
+    """The arguments of the first ``(pred ...)`` belief that holds in ``env`` now (the
+    beliefs inferred by the agent's own inference, in their sorted order), or ()."""
+    beliefs = agent.inference.infer(env.percepts())
+    return next((tuple(str(a) for a in args) for p, args in beliefs.sorted_items()
+                 if p == pred), ())
+
+
+class Watched:
+    """An :class:`icarus.env.Environment` seen through: the time spent in ``advance`` [s]
+    and the actions started, the rest passed on to the world."""
+
+    def __init__(self, world: Environment):
+        self.world = world
+        self.advance_time = 0.0
+        self.started: list[Action] = []
+
+    @property
+    def sim_time(self) -> float:
+        return self.world.sim_time
+
+    def percepts(self) -> tuple[Percept, ...]:
+        return self.world.percepts()
+
+    def start(self, action: Action) -> None:
+        self.started.append(action)
+        self.world.start(action)
+
+    def status(self) -> ActionStatus:
+        return self.world.status()
+
+    def advance(self) -> None:
+        t = time.perf_counter()
+        try:
+            self.world.advance()
+        finally:
+            self.advance_time += time.perf_counter() - t
 
 
 def scattered(n: int) -> Layout:
@@ -123,10 +154,7 @@ def scattered(n: int) -> Layout:
 
 
 def partial_l() -> Layout:
-    import yaml
-
-    return from_mapping(yaml.safe_load((ROOT / "conf/layout/partial_L.yaml").read_text()),
-                        "partial_L")
+    return load_layout(DEFAULT_LAYOUT)
 
 
 def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MAX_CYCLES,
@@ -140,51 +168,39 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
     agent = Agent(k, parse_goal(goal_text(concept)),
                   AgentConfig(solver or SolverConfig("extended")), BLOCKS)
     t0 = time.perf_counter()
-    if world == "mujoco":
-        from .world import MujocoConfig, MujocoWorld
-
-        env = MujocoWorld(layout, MujocoConfig())
-        env.physics_time = env.robot.ik_time = 0.0
-    elif world == "kinematic":
-        env = KinematicWorld(layout)
-    else:
-        raise ValueError(f"unknown world {world!r}; known: mujoco, kinematic")
+    env = _world(world, layout)
     build = time.perf_counter() - t0
     if on_world is not None:
         on_world(env, agent)
     start = _positions(env)
-    cognition = 0.0
-    step = agent.step
-
-    def timed_step(e):
-        nonlocal cognition
-        s = time.perf_counter()
-        try:
-            return step(e)
-        finally:
-            cognition += time.perf_counter() - s
-
-    agent.step = timed_step
-    released: set[str] = set()
+    watched = Watched(env)
     failed: list[str] = []
-    last = None
     t1 = time.perf_counter()
-    for rec in run_episode(agent, env, max_cycles):
-        last = rec
-        released.update(a.split()[1] for a in rec.actions if a.startswith("(*release"))
+    for rec in run_episode(agent, watched, max_cycles):
         failed.extend(f"{e.action} {e.reason}" for e in rec.events
                       if e.kind is EventKind.ACTION_FAILED)
     wall = time.perf_counter() - t1
     end = _positions(env)
-    binding = binding_from_beliefs(last.beliefs if last else (), concept.head.pred)
+    binding = binding_of(agent, env, concept.head.pred)
     error = placement_error(binding, concept, layout.block_width, end) if binding else float("inf")
+    released = {str(a.args[0]) for a in watched.started if a.name in BLOCKS.moves}
     drift = max((max(abs(end[b][0] - start[b][0]), abs(end[b][1] - start[b][1]))
                  for b in start if b not in released), default=0.0)
     return Episode(
         letter, layout.name, world, bool(agent.success), agent.failure_reason, agent.moves,
         agent.cycle, agent.problem_solving_cycles, env.sim_time, wall, build,
         getattr(env, "physics_time", 0.0), getattr(getattr(env, "robot", None), "ik_time", 0.0),
-        cognition, binding, error, drift, off_table(layout, end), tuple(failed))
+        wall - watched.advance_time, binding, error, drift, off_table(layout, end), tuple(failed))
+
+
+def _world(world: str, layout: Layout) -> Environment:
+    if world == "mujoco":
+        env = MujocoWorld(layout, MujocoConfig())
+        env.physics_time = env.robot.ik_time = 0.0
+        return env
+    if world == "kinematic":
+        return KinematicWorld(layout)
+    raise ValueError(f"unknown world {world!r}; known: mujoco, kinematic")
 
 
 def placement_error(binding, concept: Concept, width: float, pos) -> float:
@@ -230,6 +246,43 @@ def table(rows: list[Episode], kinematic: dict[str, int] | None = None) -> str:
     return "\n".join(lines)
 
 
+EPISODE_FIELDS = ("wall_s", "sim_s", "rtf", "physics_s", "ik_s", "cognition_s", "other_s",
+                  "build_s")
+
+
+def episode_row(e) -> dict[str, float]:
+    """Times [s] of one agent episode (:class:`Episode`) by ``EPISODE_FIELDS``;
+    ``other_s`` = wall − physics − IK − cognition (primitives, bookkeeping)."""
+    other = e.wall - e.physics - e.ik - e.cognition
+    values = (e.wall, e.sim_time, e.rtf, e.physics, e.ik, e.cognition, other, e.build)
+    return dict(zip(EPISODE_FIELDS, values, strict=True))
+
+
+def episode_table(runs) -> str:
+    """Per-run rows and the median row of agent episodes (:class:`Episode`)."""
+    cols = ("wall s", "sim s", "RTF", "physics s", "IK s", "cognition s", "other s", "build s")
+    rows = [tuple(episode_row(e).values()) for e in runs]
+    lines = [f"{'run':8}" + "".join(f"{c:>12}" for c in cols)]
+    for i, r in enumerate(rows):
+        lines.append(f"{i + 1:<8}" + "".join(f"{v:12.2f}" for v in r))
+    med = [statistics.median(col) for col in zip(*rows, strict=True)]
+    lines.append(f"{'median':8}" + "".join(f"{v:12.2f}" for v in med))
+    wall = med[0]
+    lines.append(f"{'share':8}" + " " * 36 + "".join(
+        f"{100 * v / wall:11.0f}%" for v in med[3:7]))
+    return "\n".join(lines)
+
+
+def main_times(layout: Layout, runs: int, letter: str) -> int:
+    """``--times``: ``runs`` MuJoCo episodes of ``letter`` on ``layout``, their table and the
+    split of their wall time; exit 1 if one did not build the letter."""
+    episodes = [run(letter, layout, "mujoco") for _ in range(runs)]
+    print(table(episodes))
+    print()
+    print(episode_table(episodes))
+    return 0 if all(e.success for e in episodes) else 1
+
+
 def main(argv: list[str]) -> int:
     k = knowledge()
     letters = argv or list(shipped_letters(k))
@@ -252,18 +305,25 @@ def main(argv: list[str]) -> int:
 
 
 def cli(argv: list[str] | None = None) -> int:
-    """``python -m robot.letters [LETTER ...]``: the letters checked against the shipped ones
+    """``python -m experiments.letters [LETTER ...]``: the letters checked against the shipped ones
     (an unknown one is a usage error, not a traceback)."""
-    ap = argparse.ArgumentParser(prog="python -m robot.letters", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m experiments.letters", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("letters", nargs="*", metavar="LETTER",
                     help="a letter concept suffix (t, i, l, ...); default: every shipped letter")
-    letters = ap.parse_args(argv).letters
+    ap.add_argument("--times", action="store_true",
+                    help="time --runs MuJoCo episodes of the first letter (default t) on "
+                    "--layout: physics, IK, the cognitive cycle and the rest")
+    ap.add_argument("--runs", type=int, default=3, help="--times: episodes to take the median of")
+    ap.add_argument("--layout", default=str(DEFAULT_LAYOUT), help="--times: layout YAML")
+    a = ap.parse_args(argv)
     shipped = shipped_letters(knowledge())
-    unknown = [x for x in letters if x not in shipped]
+    unknown = [x for x in a.letters if x not in shipped]
     if unknown:
         ap.error(f"no letter {', '.join(unknown)}; shipped: {', '.join(shipped)}")
-    return main(letters)
+    if a.times:
+        return main_times(load_layout(a.layout), a.runs, (a.letters or ["t"])[0])
+    return main(a.letters)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """Render a scene to PNG offscreen (EGL or OSMesa, whichever loads; ``MUJOCO_GL`` to choose).
 
-    python -m robot.render_demo OUT.png [LAYOUT.yaml] [--episode] [--letter=t] [--camera=overview]
+    python -m experiments.render_demo OUT.png [LAYOUT.yaml] [--episode] [--letter=t] [--camera=overview]
 
 Without ``--episode``: the layout as built (default ``conf/layout/partial_L.yaml``). With
 ``--episode``: the ICARUS agent (extended solver) first builds the letter (default the T) in
@@ -10,19 +10,17 @@ MuJoCo, then the final scene is rendered; exit 1 if the letter was not built. Ex
 
 from __future__ import annotations
 
-if __name__ == "__main__" and not __package__:  # run as a file: relative imports fail
-    raise SystemExit("error: run this as `python -m robot.render_demo --help`")
-
 import argparse
 import sys
 
-from .render import RenderUnavailable, backend
+from experiments.letters import run, table
+from robot.benchmark import DEFAULT_LAYOUT, load_layout
+from robot.render import RenderUnavailable, backend
+from robot.world import MujocoWorld
 
 
 def main(argv: list[str]) -> int:
-    from .benchmark import DEFAULT_LAYOUT
-
-    ap = argparse.ArgumentParser(prog="python -m robot.render_demo", description=__doc__,
+    ap = argparse.ArgumentParser(prog="python -m experiments.render_demo", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", help="PNG to write")
     ap.add_argument("layout", nargs="?", default=str(DEFAULT_LAYOUT), help="layout YAML")
@@ -40,9 +38,6 @@ def main(argv: list[str]) -> int:
 
 
 def _render(a: argparse.Namespace) -> int:
-    from .benchmark import load_layout
-    from .letters import run, table
-
     layout = load_layout(a.layout)
     out, camera = a.out, a.camera
     worlds = []
@@ -52,8 +47,6 @@ def _render(a: argparse.Namespace) -> int:
         print(table([episode]))
         world = worlds[0]
     else:
-        from .world import MujocoWorld
-
         episode, world = None, MujocoWorld(layout)
     world.render(out, width=960, height=720, camera=camera)
     print(out)
