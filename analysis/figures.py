@@ -30,11 +30,11 @@ OTHER_COLORS = ["#8c6bb1", "#c44e52", "#55a868", "#64b5cd", "#ccb974"]
 
 
 def plt():
-    # matplotlib is imported on first use: the analysis' tables need none of it
+    # deferred: matplotlib (heavy): only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as pyplot
+    import matplotlib.pyplot as pyplot  # deferred: after choosing the Agg backend
 
     pyplot.rcParams.update({"font.size": FONT, "axes.titlesize": FONT + 1,
                             "legend.fontsize": FONT - 0.5, "pdf.fonttype": 42,
@@ -324,6 +324,7 @@ def _rect(b) -> list[tuple[float, float]]:
 
 def _texts(fig) -> list:
     """The texts a viewer sees: non-empty, visible, tick labels only for ticks in view."""
+    # deferred: matplotlib (heavy), as plt()
     from matplotlib.text import Text
 
     ticks = {}
@@ -341,6 +342,7 @@ def _texts(fig) -> list:
 def overlaps(fig) -> list[str]:
     """Pairs of visible texts whose (rotated) boxes intersect, legends over bars or texts,
     and texts outside the figure, as readable lines (``[]`` = a clean figure)."""
+    # deferred: matplotlib (heavy), as plt()
     from matplotlib.patches import Rectangle
 
     fig.canvas.draw()

@@ -24,6 +24,7 @@ import pandas as pd
 import yaml
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+from experiments.mcapio import read
 
 ROOT = Path(__file__).resolve().parents[1]
 SUMMARY, MCAP, JOBS = "summary.json", "run.mcap", "jobs.json"
@@ -112,8 +113,6 @@ def _result(rec: Any) -> tuple[dict | None, str]:
 
 def _read_mcap(path: Path) -> tuple[Any, str]:
     """(recording or None, problem). Damage keeps what was read before it."""
-    from experiments.mcapio import read
-
     try:
         rec = read(path)
     except Exception as exc:  # noqa: BLE001 - any unreadable file is reported, not raised

@@ -10,7 +10,10 @@ import platform
 import subprocess
 from pathlib import Path
 
+import pandas as pd
+
 from analysis import compare, figures, tables
+from experiments.mcapio import read
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- results -->", "<!-- /results -->"
@@ -27,10 +30,8 @@ def _git(*args: str) -> str:
 
 def versions(runs: Path) -> dict[str, str]:
     """Library versions as recorded in a run's MCAP (``icarus.versions``), plus the analysis'."""
+    # deferred: matplotlib (heavy): its version only
     import matplotlib
-    import pandas as pd
-
-    from experiments.mcapio import read
 
     v = {"python": platform.python_version()}
     for mcap in sorted(runs.rglob(compare.MCAP))[:1]:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import resource
 import sys
 from pathlib import Path
 from typing import Any
@@ -72,8 +73,6 @@ def rss_mb() -> float:
                 return int(line.split()[1]) / 1024
     except OSError:
         pass
-    import resource
-
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
@@ -158,6 +157,7 @@ def job_line(job: str, outcome: dict[str, Any]) -> str:
 def write_table(sweep_dir: Path) -> Path:
     """One row per job (a job without summary.json: complete=False and why); ``sweep_status``
     is the last sweep's outcome of the job (``not run`` if it did not get to it)."""
+    # deferred: pandas (heavy): only for a sweep's table, not in every run
     import pandas as pd
 
     status = {o.get("job"): o.get("status") for o in read_outcomes(sweep_dir)}

@@ -17,6 +17,7 @@ import tempfile
 from pathlib import Path
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+from experiments import pipeline, schema, spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -78,8 +79,6 @@ def layout_overrides(layout: dict | None, tmp: Path) -> list[str]:
 
 def run_one(overrides: list[str], out: Path, **kw) -> dict:
     """Compose ``overrides`` (a ``hydra.searchpath`` among them is honoured) and execute."""
-    from experiments import pipeline, schema, spec
-
     dirs = tuple(o.split("=", 1)[1].strip("[]") for o in overrides
                  if o.startswith("hydra.searchpath="))
     cfg = schema.compose(overrides)

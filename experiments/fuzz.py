@@ -28,6 +28,7 @@ identical). Prints a table; exit 1 when any failure was seen. The campaign is se
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import random
@@ -161,8 +162,6 @@ def _broken(case: Case, rc: int, err: str) -> Result:
     table = Path(case.table)
     if not table.is_file():
         return Result(case, "refused") if rc != 0 else Result(case, "wrong", "no runs.csv written")
-    import csv
-
     with table.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     if not rows or any(r.get("status") != "broken" for r in rows):

@@ -28,6 +28,15 @@ import tempfile
 import time
 from pathlib import Path
 
+from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks.layout import from_mapping
+from domains.blocks.world import KinematicWorld
+from experiments import pipeline
+from icarus.agent import Agent, AgentConfig, SolverConfig
+from icarus.infer import Inference
+from icarus.knowledge import load_knowledge, parse_goal
+from icarus.runner import run_episode
+
 ROOT = Path(__file__).resolve().parents[1]
 
 from domains.blocks import T_GOAL, knowledge_paths  # noqa: E402
@@ -44,8 +53,6 @@ def peak_mb(who: int = resource.RUSAGE_SELF) -> float:
 def sweep(jobs: int, every: int = 50, out: Path | None = None, log=print) -> dict:
     """Run ``jobs`` random-layout kinematic jobs here; a row (job, RSS, peak, ...) every
     ``every`` jobs. Each job's folder is removed once its summary is read."""
-    from experiments import pipeline
-
     tmp = Path(tempfile.mkdtemp(prefix="icarus-load-")) if out is None else out
     cfg = compose(["sim=kinematic", "layout=random", "recording.rrd=false", "force=true",
                    f"output_root={tmp}"])
@@ -94,8 +101,6 @@ def hydra_sweep(jobs: int, log=print) -> dict:
 def crowded(count: int = 100):
     """The paper's partial L at the right and ``count - 4`` blocks on a 6 cm grid at the
     left (1 cm gaps: no relation between them)."""
-    from domains.blocks.layout import from_mapping
-
     xy = [(0.30, 0.10), (0.35, 0.10), (0.35, 0.05), (0.35, 0.0)]
     grid = [(round(-0.55 + 0.06 * i, 3), round(-0.25 + 0.06 * j, 3))
             for i in range(13) for j in range(9)]
@@ -108,13 +113,6 @@ def crowded(count: int = 100):
 
 def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     """Inference and a letter-T episode per solver on ``count`` blocks (medians)."""
-    from domains.blocks import DOMAIN as BLOCKS
-    from domains.blocks.world import KinematicWorld
-    from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.infer import Inference
-    from icarus.knowledge import load_knowledge, parse_goal
-    from icarus.runner import run_episode
-
     k = load_knowledge(knowledge_paths())
     lay = crowded(count)
     percepts = KinematicWorld(lay).percepts()

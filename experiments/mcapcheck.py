@@ -79,10 +79,12 @@ def _decompress(compression: str, body: bytes, size: int) -> bytes:
         raise Bad(f"uncompressed_size {size} is implausible (over {MAX_CHUNK} bytes)", 0)
     try:
         if compression == "zstd":
+            # deferred: an optional codec, only for a chunk compressed with it
             import zstandard
 
             return zstandard.ZstdDecompressor().decompressobj().decompress(body)[:size + 1]
         if compression == "lz4":
+            # deferred: an optional codec, only for a chunk compressed with it
             import lz4.frame
 
             return lz4.frame.LZ4FrameDecompressor().decompress(body, max_length=size + 1)

@@ -6,14 +6,17 @@ chunk, a missing summary and footer) ends the stream instead of raising.
 
 from __future__ import annotations
 
+import io
 import json
+import struct
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, DataEnd, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
+from mcap.writer import Writer
 
 from icarus.errors import IcarusError
 
@@ -40,6 +43,7 @@ class Msg:
     def decoded(self) -> Any:
         """The payload as plain data: JSON parsed, Foxglove Protobuf messages as dicts."""
         if self.encoding == "protobuf":
+            # deferred: the Protobuf messages (heavy), only for a Protobuf payload
             from .foxglove import MESSAGES, decode
 
             if self.schema not in MESSAGES:
@@ -141,19 +145,18 @@ def read_bytes(path: str | Path) -> bytes:
 def _salvage_chunk(content: bytes) -> list[Any]:
     """The complete records at the start of a chunk cut short: decompress what is there
     (zstd and lz4 frames decode incrementally) and parse records up to the cut."""
-    import io
-    import struct
-
     try:
         head = 8 + 8 + 8 + 4
         n = struct.unpack_from("<I", content, head)[0]
         compression = content[head + 4 : head + 4 + n].decode()
         body = content[head + 4 + n + 8 :]
         if compression == "zstd":
+            # deferred: an optional codec, only for a chunk compressed with it
             import zstandard
 
             raw = zstandard.ZstdDecompressor().decompressobj().decompress(body)
         elif compression == "lz4":
+            # deferred: an optional codec, only for a chunk compressed with it
             import lz4.frame
 
             raw = lz4.frame.LZ4FrameDecompressor().decompress(body)
@@ -177,8 +180,6 @@ def iter_records(path: str | Path, data: bytes | None = None) -> Iterator[Any]:
     (the whole file when it checks): then the complete records of a chunk cut short, a
     :class:`_Cut` saying what is wrong and where, and the stream ends. An empty or non-MCAP
     file raises :class:`RecordingError`."""
-    import io
-
     data = read_bytes(path) if data is None else data
     _check_magic(Path(path), data)
     damage = check(data)
@@ -270,9 +271,6 @@ def recover(src: str | Path, dst: str | Path) -> Recovered:
 
 
 def _rewrite(records: list[Any], out: Any, result: Recovered) -> None:
-    from mcap.records import DataEnd, Header
-    from mcap.writer import Writer
-
     w = Writer(out, chunk_size=1 << 20)
     schemas: dict[int, int] = {}
     channels: dict[int, int] = {}

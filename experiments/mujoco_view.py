@@ -87,6 +87,7 @@ class RobotView:
     def from_recording(cls, blocks: list[str]) -> RobotView | None:
         """The Talos view for a run with these blocks, or ``None`` (a line on stderr says
         why) when the robot description is not installed."""
+        # deferred: robot/ (mujoco, heavy), only when a robot is drawn
         from robot.assets import talos_urdf  # example-robot-data; no mujoco import
 
         try:

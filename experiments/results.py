@@ -13,6 +13,7 @@ from typing import Any
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
+from .recorder import McapRecorder
 from .rundir import RunIOError, writing
 from .spec import RunSpec, canonical_json
 
@@ -98,8 +99,6 @@ class McapFile:
     def __init__(self, path: Path, spec: RunSpec, blocks: list[dict], world,
                  initial_state: Callable[[Any], tuple]) -> None:
         """Open ``path``; in a MuJoCo world record ``initial_state(world)`` and every tick."""
-        from .recorder import McapRecorder
-
         self.path, self.failed = path, False
         with writing(path):
             self.stream = open(path, "wb")  # noqa: SIM115 - closed by close()

@@ -15,8 +15,10 @@ from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import HydraException
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 # Absolute imports: launcher subprocesses (joblib, submitit, ray) import this file again by
 # name; they find the project as every process does, installed (``pip install -e .``, `make`).
@@ -142,9 +144,6 @@ def hydra_error_line(exc: BaseException) -> str:
 def run_main() -> None:
     """Hydra's composition errors are raised to here (HYDRA_FULL_ERROR) and printed as one
     ``error:`` line; a user who set HYDRA_FULL_ERROR gets Hydra's traceback as asked."""
-    from hydra.errors import HydraException
-    from omegaconf.errors import OmegaConfBaseException
-
     asked = "HYDRA_FULL_ERROR" in os.environ
     os.environ.setdefault("HYDRA_FULL_ERROR", "1")
     try:

@@ -16,6 +16,7 @@ import typing
 from typing import Any
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+from icarus.sexpr import Atom, SList, read
 
 from .schema import MAX_SETTLE_TICKS, RANGES, Config, SchemaError, mujoco_config_class
 
@@ -155,8 +156,6 @@ def _num(x: float) -> str:
 def goal_errors(text: str) -> list[str]:
     """A goal is ``(concept arg ...)`` whose arguments are symbols or ``?variables``; a
     goal that does not parse is left to the run's parser (its message has line:column)."""
-    from icarus.sexpr import Atom, SList, read
-
     try:
         forms = read(text, "<config goal>")
     except Exception:  # noqa: BLE001 - the run's own goal parser reports it with its place
@@ -182,15 +181,11 @@ def goal_errors(text: str) -> list[str]:
 
 def _is_not(form: Any) -> bool:
     """``(not (...))``."""
-    from icarus.sexpr import Atom, SList
-
     return (isinstance(form, SList) and len(form.items) == 2 and isinstance(form.items[0], Atom)
             and form.items[0].value == "not" and isinstance(form.items[1], SList))
 
 
 def _form_text(a: Any) -> str:
-    from icarus.sexpr import SList
-
     if isinstance(a, SList):
         return "(" + " ".join(_form_text(x) for x in a.items) + ")"
     return str(a.value)

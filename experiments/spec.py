@@ -16,6 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue
+
 from icarus.errors import IcarusError, LocatedError
 from icarus.textfile import read_text_file
 
@@ -66,9 +69,6 @@ class RunSpec:
 
 def to_plain(cfg: Any) -> dict[str, Any]:
     """A composed DictConfig (or a dict) as resolved JSON-native data, enums as strings."""
-    from omegaconf import DictConfig, OmegaConf
-    from omegaconf.errors import MissingMandatoryValue
-
     if isinstance(cfg, DictConfig):
         try:
             data = OmegaConf.to_container(
@@ -164,6 +164,7 @@ def build_dataclass(cls: type, given: dict, where: str):
 def mujoco_config(sim: dict[str, Any]):
     """The :class:`robot.world.MujocoConfig` a ``sim`` config section means (unset = default)."""
     try:
+        # deferred: robot/ (mujoco, heavy), only for sim=mujoco
         from robot.world import MujocoConfig
     except ImportError as exc:
         raise ConfigError(f"sim=mujoco needs robot.world (not importable: {exc})") from None

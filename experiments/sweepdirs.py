@@ -21,6 +21,9 @@ import functools
 import hashlib
 from typing import Any
 
+from hydra._internal.config_loader_impl import get_overrides_dirname
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
@@ -38,8 +41,6 @@ def _hash8(lines: list[str]) -> str:
 
 @functools.cache
 def _parser() -> Any:
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
     return OverridesParser.create()
 
 
@@ -89,9 +90,6 @@ def register() -> None:
 
 def sweep_jobs(config: Any) -> list[str]:
     """The folder (relative to the sweep's) of every job the basic sweeper will launch."""
-    from hydra._internal.config_loader_impl import get_overrides_dirname
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-
     hc = config.hydra
     od = hc.job.config.override_dirname
     exclude = list(od.exclude_keys)

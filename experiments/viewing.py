@@ -53,6 +53,7 @@ def fresh_rrd(mcap: Path) -> Path:
     except OSError:
         fresh = False
     if not fresh:
+        # deferred: rerun (heavy), only when a view is wanted
         from .rrd import mcap_to_rrd  # rerun's logging side, only when a view is wanted
 
         print(f"deriving {rrd} from {mcap}", file=sys.stderr)

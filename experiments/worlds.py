@@ -75,6 +75,7 @@ def check_world_actions(spec: RunSpec, knowledge) -> None:
         if kind == "kinematic":
             world = KinematicWorld
         elif kind == "mujoco":  # deferred: mujoco, pinocchio and pink are heavy
+            # deferred: robot/ (mujoco, heavy), only for sim=mujoco
             from robot.world import MujocoWorld as world
         elif "domain" in spec.config:
             world = domain_registry.lookup(spec.config["domain"]).world
@@ -94,6 +95,7 @@ def build_plain_world(spec: RunSpec, layout: Layout):
         return KinematicWorld(layout)
     if kind == "mujoco":
         try:  # deferred: mujoco, pinocchio and pink are heavy (and optional here)
+            # deferred: robot/ (mujoco, heavy), only for sim=mujoco
             from robot.world import MujocoWorld
         except ImportError as exc:
             raise RunError(f"sim=mujoco needs robot.world (not importable: {exc})") from None

@@ -15,9 +15,12 @@ from __future__ import annotations
 if __name__ == "__main__" and not __package__:  # run as a file: relative imports fail
     raise SystemExit("error: run this as `python -m robot.benchmark --help`")
 
+import argparse
 import sys
 import time
 from pathlib import Path
+
+import yaml
 
 from domains.blocks.layout import Layout, from_mapping
 from icarus.env import Action, ActionStatus, Status
@@ -50,8 +53,6 @@ def run_moves(world: MujocoWorld, moves) -> list[ActionStatus]:
 
 
 def load_layout(path: str | Path) -> Layout:
-    import yaml
-
     return from_mapping(yaml.safe_load(Path(path).read_text()), str(path))
 
 
@@ -59,8 +60,6 @@ DEFAULT_LAYOUT = Path(__file__).resolve().parents[1] / "conf/layout/partial_L.ya
 
 
 def main(argv: list[str]) -> int:
-    import argparse
-
     ap = argparse.ArgumentParser(prog="python -m robot.benchmark", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("layout", nargs="?", default=str(DEFAULT_LAYOUT), help="layout YAML")
