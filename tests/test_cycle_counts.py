@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from rerun.chunk import RrdReader
 
-from analysis import runs
+from analysis import checks
 from domains.stacking import KNOWLEDGE, StackingWorld
 from experiments import mcapio, pipeline, rrd, spec
 from experiments.recorder import McapRecorder
@@ -45,7 +45,7 @@ def counts(mcap: Path, summary_count: int, tmp: Path) -> dict[str, int]:
     # what analysis salvages from the cycle records alone (a run killed before its result)
     cut = dataclasses.replace(rec, metadata={k: v for k, v in rec.metadata.items()
                                              if k != "icarus.result"})
-    salvaged, source = runs._from_mcap(cut)
+    salvaged, source = checks.from_mcap(cut)
     assert source == "mcap-cycles"
     return {"summary": summary_count, "mcap": sum(flags), "rrd": rrd_count(out),
             "analysis": salvaged["problem_solving_cycles"]}

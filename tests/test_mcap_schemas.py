@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from mcap.reader import make_reader
 
-from analysis import runs
+from analysis import checks, runs
 from domains.stacking import KNOWLEDGE, StackingWorld
 from experiments import mcapio, pipeline, spec
 from experiments.recorder import ICARUS_CHANNELS, SCHEMAS, McapRecorder
@@ -142,6 +142,6 @@ def test_older_schema_version_is_refused(tmp_path):
     assert row["source"] == "mcap-result" and row["problem_solving_cycles"] == 0
     cut = dataclasses.replace(rec, metadata={k: v for k, v in rec.metadata.items()
                                              if k != "icarus.result"})
-    salvaged, source = runs._from_mcap(cut)
+    salvaged, source = checks.from_mcap(cut)
     assert source == "mcap-cycles" and salvaged["cycles"] >= 1
     assert salvaged["problem_solving_cycles"] is None
