@@ -58,20 +58,18 @@ class BlockSchema:
 
 
 @dataclass
-class TableSchema:
-    xmin: float = -0.6  # [m]
-    xmax: float = 0.6
-    ymin: float = -0.3
-    ymax: float = 0.3
-    height: float = 0.75
-
-
-@dataclass
 class ReachSchema:
     xmin: float = -0.6  # [m]
     xmax: float = 0.6
     ymin: float = -0.3
     ymax: float = 0.3
+
+
+@dataclass
+class TableSchema(ReachSchema):
+    """The table top's extent (as the reach's) and its height."""
+
+    height: float = 0.75  # [m]
 
 
 @dataclass

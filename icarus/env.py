@@ -15,7 +15,7 @@ Percept vocabulary shared by every world (units: metres):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import StrEnum
 from typing import Protocol, runtime_checkable
 
@@ -85,7 +85,6 @@ class ActionStatus:
     action: Action | None
     status: Status
     reason: str = ""
-    extra: tuple[tuple[str, Value], ...] = field(default=())
 
 
 @runtime_checkable
