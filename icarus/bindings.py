@@ -173,24 +173,7 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
     adj = [{j for j in range(n) if j != i and var_sets[i] & var_sets[j]} for i in range(n)]
 
     def bind(k: int, fact: tuple, b: dict, used: set) -> list[Var] | None:
-        added: list[Var] = []
-        for a, v in zip(subgoals[k].args, fact, strict=True):
-            if isinstance(a, Var):
-                if a in b:
-                    ok = b[a] == v
-                else:
-                    ok = v not in used and (a not in types or (types[a], v) in pi.by_name)
-                    if ok:
-                        b[a] = v
-                        used.add(v)
-                        added.append(a)
-            else:
-                ok = a == v
-            if not ok:
-                for x in added:
-                    used.discard(b.pop(x))
-                return None
-        return added
+        return _bind(subgoals[k], fact, b, used, types, pi)
 
     out: list[tuple[tuple[int, ...], dict, dict]] = []
 
@@ -228,6 +211,31 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
             for x in added:
                 used0.discard(b0.pop(x))
     return out
+
+
+def _bind(lit: Literal, fact: tuple, b: dict, used: set, types: dict,
+          pi: PerceptIndex) -> list[Var] | None:
+    """Extend ``b`` (and ``used``, the objects bound) so that ``lit`` matches ``fact``: a new
+    variable takes a distinct object of its type. The variables added, or None (``b`` and
+    ``used`` as they were) if ``fact`` does not fit."""
+    added: list[Var] = []
+    for a, v in zip(lit.args, fact, strict=True):
+        if isinstance(a, Var):
+            if a in b:
+                ok = b[a] == v
+            else:
+                ok = v not in used and (a not in types or (types[a], v) in pi.by_name)
+                if ok:
+                    b[a] = v
+                    used.add(v)
+                    added.append(a)
+        else:
+            ok = a == v
+        if not ok:
+            for x in added:
+                used.discard(b.pop(x))
+            return None
+    return added
 
 
 def _facts(lit: Literal, b: dict, bi: BeliefIndex):
