@@ -16,13 +16,11 @@ of view of the model.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 
 import numpy as np
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 # name -> (azimuth [deg], elevation [deg], distance factor, margin [m])
 VIEWS = {

@@ -4,12 +4,10 @@ log channel of run.mcap (``recorder.py``)."""
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 from typing import Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 LEVELS = {
     "failed": "ERROR", "action-failed": "ERROR", "no-bindings": "ERROR",

@@ -4,10 +4,6 @@ the cycle record typed with them, for the recorder's channel schemas."""
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
 
 from domains.blocks.events import Fault

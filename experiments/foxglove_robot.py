@@ -24,10 +24,6 @@ the Foxglove view and the recorded state cannot disagree, and no MuJoCo call is 
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +43,8 @@ from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.duration_pb2 import Duration
 from google.protobuf.message import Message
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import foxglove
 from .tickcodec import ProtoTemplate, sentinels, timestamp_bytes
@@ -113,6 +111,7 @@ class RobotScene:
 
     @classmethod
     def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
+        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
         from robot.assets import share_dir, talos_urdf  # example-robot-data; no mujoco import
 
         return cls(talos_urdf(), blocks, table, block_width, share_dir())

@@ -24,10 +24,6 @@ Anything else (another Hydra version, a failing composition) goes through Hydra 
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import copy
 import os
 from collections import OrderedDict
@@ -39,6 +35,8 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import OverrideType
 from hydra.plugins.sweeper import Sweeper
 from omegaconf import open_dict
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 TEMPLATES = 16  # shapes kept (least recently used dropped)
 HANDOVERS = 64  # checked job configs kept for the launcher of the same process

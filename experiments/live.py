@@ -8,15 +8,13 @@ per cycle (one column batch per joint), so streaming costs little per tick.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 from typing import Any
 
 import numpy as np
 import rerun as rr
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .mcapio import Msg
 from .mujoco_view import RobotView, RobotViewError

@@ -28,12 +28,21 @@ import tempfile
 import time
 from pathlib import Path
 
+from domains.blocks import DOMAIN as BLOCKS
+from domains.blocks.layout import from_mapping
+from domains.blocks.world import KinematicWorld
+from experiments import pipeline
+from icarus.agent import Agent, AgentConfig, SolverConfig
+from icarus.infer import Inference
+from icarus.knowledge import load_knowledge, parse_goal
+from icarus.runner import run_episode
+
 ROOT = Path(__file__).resolve().parents[1]
 
+from domains.blocks import T_GOAL, knowledge_paths  # noqa: E402
 from experiments.callbacks import rss_mb  # noqa: E402
+from experiments.schema import compose  # noqa: E402
 
-K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
-T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
 SOLVERS = (("extended", "none"), ("optimal", "none"), ("original", "name"), ("original", "random"))
 
 
@@ -41,22 +50,9 @@ def peak_mb(who: int = resource.RUSAGE_SELF) -> float:
     return resource.getrusage(who).ru_maxrss / 1024  # Linux: KiB
 
 
-def compose(overrides: list[str]):
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-
-    from experiments import schema
-
-    schema.register()
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
-        return hydra_compose("config", overrides=overrides)
-
-
 def sweep(jobs: int, every: int = 50, out: Path | None = None, log=print) -> dict:
     """Run ``jobs`` random-layout kinematic jobs here; a row (job, RSS, peak, ...) every
     ``every`` jobs. Each job's folder is removed once its summary is read."""
-    from experiments import pipeline
-
     tmp = Path(tempfile.mkdtemp(prefix="icarus-load-")) if out is None else out
     cfg = compose(["sim=kinematic", "layout=random", "recording.rrd=false", "force=true",
                    f"output_root={tmp}"])
@@ -105,8 +101,6 @@ def hydra_sweep(jobs: int, log=print) -> dict:
 def crowded(count: int = 100):
     """The paper's partial L at the right and ``count - 4`` blocks on a 6 cm grid at the
     left (1 cm gaps: no relation between them)."""
-    from domains.blocks.layout import from_mapping
-
     xy = [(0.30, 0.10), (0.35, 0.10), (0.35, 0.05), (0.35, 0.0)]
     grid = [(round(-0.55 + 0.06 * i, 3), round(-0.25 + 0.06 * j, 3))
             for i in range(13) for j in range(9)]
@@ -119,14 +113,7 @@ def crowded(count: int = 100):
 
 def blocks(count: int = 100, repeats: int = 3, log=print) -> dict:
     """Inference and a letter-T episode per solver on ``count`` blocks (medians)."""
-    from domains.blocks import DOMAIN as BLOCKS
-    from domains.blocks.world import KinematicWorld
-    from icarus.agent import Agent, AgentConfig, SolverConfig
-    from icarus.infer import Inference
-    from icarus.knowledge import load_knowledge, parse_goal
-    from icarus.runner import run_episode
-
-    k = load_knowledge(K)
+    k = load_knowledge(knowledge_paths())
     lay = crowded(count)
     percepts = KinematicWorld(lay).percepts()
     inf = Inference(k.concepts)

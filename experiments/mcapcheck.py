@@ -20,12 +20,10 @@ its re-execution byte for byte.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import zlib
 from typing import Any
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .mcapfields import (
     ATTACHMENT,
@@ -81,10 +79,12 @@ def _decompress(compression: str, body: bytes, size: int) -> bytes:
         raise Bad(f"uncompressed_size {size} is implausible (over {MAX_CHUNK} bytes)", 0)
     try:
         if compression == "zstd":
+            # deferred: an optional codec, only for a chunk compressed with it
             import zstandard
 
             return zstandard.ZstdDecompressor().decompressobj().decompress(body)[:size + 1]
         if compression == "lz4":
+            # deferred: an optional codec, only for a chunk compressed with it
             import lz4.frame
 
             return lz4.frame.LZ4FrameDecompressor().decompress(body, max_length=size + 1)

@@ -18,10 +18,6 @@ Entities (the URDF loader's, under ``world/<robot>``)::
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import sys
 import tempfile
 from pathlib import Path
@@ -29,6 +25,8 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .urdfmodel import RobotViewError, moving_joints, view_urdf
 
@@ -52,6 +50,7 @@ class RobotView:
     def from_recording(cls, blocks: list[str]) -> RobotView | None:
         """The Talos view for a run with these blocks, or ``None`` (a line on stderr says
         why) when the robot description is not installed."""
+        # deferred: robot/ (example-robot-data), only when a robot is drawn
         from robot.assets import talos_urdf  # example-robot-data; no mujoco import
 
         try:

@@ -25,8 +25,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from experiments import mcapio, outfile, pipeline, viewing
-from experiments.cameras import CAMERAS
+from experiments.cameras import CAMERAS, free_camera
 from experiments.recorder import DETERMINISTIC_TOPICS  # noqa: F401 - compared channels
 from experiments.replay_verify import diff, recorded_spec, verify  # noqa: F401
 from icarus.errors import IcarusError
@@ -152,10 +154,6 @@ def render(rec: mcapio.Recording, k: int | str, out: Path, width: int, height: i
     the default: rest for ``last``, as recorded for a cycle."""
     if not (1 <= width <= MAX_SIZE and 1 <= height <= MAX_SIZE):
         raise mcapio.RecordingError(f"--size {width} {height}: each side must be 1..{MAX_SIZE} px")
-    import numpy as np
-
-    from experiments.cameras import free_camera
-
     spec = recorded_spec(rec)
     if spec.config["sim"]["kind"] != "mujoco":
         raise mcapio.RecordingError("--render needs a MuJoCo run (sim=mujoco)")
@@ -180,9 +178,13 @@ def _rest_arm(world: Any) -> None:
     """Torso, arm and gripper joints at the URDF's zero pose (upright, the arm hanging at the
     robot's side), set kinematically (``mj_forward``): nothing is simulated, the blocks and
     the base stay as recorded."""
+    # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
     import mujoco
 
+    # deferred: the URDF model, only when a robot is drawn
     from experiments.urdfmodel import moving_joints
+
+    # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
     from robot.assets import talos_urdf
 
     _, joints = moving_joints(talos_urdf())
@@ -247,6 +249,7 @@ def _run(args: argparse.Namespace) -> int:
         print(f"identical: {n} messages compared, the file byte for byte")
         return 0
     if args.rrd:
+        # deferred: rerun (heavy), only when a view is wanted
         from experiments.rrd import mcap_to_rrd
 
         outfile.refuse_input(args.rrd, args.mcap)

@@ -3,10 +3,6 @@ the atomic JSON writer of ``summary.json`` and ``run.mcap`` as a run writes it."
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import contextlib
 import hashlib
 import json
@@ -15,6 +11,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
+from .recorder import McapRecorder
 from .rundir import RunIOError, writing
 from .spec import RunSpec, canonical_json
 
@@ -101,8 +100,6 @@ class McapFile:
                  initial_state: Callable[[Any], tuple], live: Any = None) -> None:
         """Open ``path``; in a MuJoCo world record ``initial_state(world)`` and every tick.
         ``live`` (a :class:`experiments.live.LiveView`) sees every message written."""
-        from .recorder import McapRecorder
-
         self.path, self.failed = path, False
         with writing(path):
             self.stream = open(path, "wb")  # noqa: SIM115 - closed by close()
@@ -163,6 +160,7 @@ class McapFile:
 
 def _robot_scene(world, blocks: list[dict]):
     """The robot and blocks of a MuJoCo world for the Foxglove channels of run.mcap."""
+    # deferred: example-robot-data meshes, only for MuJoCo runs
     from .foxglove_robot import RobotScene
 
     t = world.layout.table

@@ -7,10 +7,6 @@ so it holds no machine-specific values (no output folder, no wall clock).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import dataclasses
 import hashlib
 import json
@@ -20,24 +16,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import MissingMandatoryValue
+
 from icarus.errors import IcarusError, LocatedError
 from icarus.textfile import read_text_file
 
 from . import domain_registry
+from .mcapfields import SCHEMA_VERSION  # noqa: F401 - re-exported: the recording's version
 from .rundir import check_name
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF_DIR = ROOT / "conf"
-# Of run.mcap; bump when channels or payloads change meaning.
-# 2: icarus.config records the effective MujocoConfig (defaults filled in), kinematic sim = kind.
-# 3: /scene and /tf are Protobuf-encoded Foxglove messages (were JSON).
-# 4: every JSON channel has a real JSON Schema (generated from icarus.record / icarus.events);
-#    /icarus/cycle's problem_solving is the agent's problem-solving cycle (summary.json's
-#    count; was: an impasse or a push, decompose or skill-chain event).
-# 5: /log (foxglove.Log); MuJoCo runs: /scene and /tf at every control tick (were: per cycle,
-#    from the percepts), the robot on /robot/scene, /robot/tf_static, /robot/tf and
-#    /robot/joint_states.
-SCHEMA_VERSION = 5
 
 # Keys that say where a run goes or what it prints, not what it does: kept out of the hash
 # and the record.
@@ -79,9 +69,6 @@ class RunSpec:
 
 def to_plain(cfg: Any) -> dict[str, Any]:
     """A composed DictConfig (or a dict) as resolved JSON-native data, enums as strings."""
-    from omegaconf import DictConfig, OmegaConf
-    from omegaconf.errors import MissingMandatoryValue
-
     if isinstance(cfg, DictConfig):
         try:
             data = OmegaConf.to_container(
@@ -177,6 +164,7 @@ def build_dataclass(cls: type, given: dict, where: str):
 def mujoco_config(sim: dict[str, Any]):
     """The :class:`robot.world.MujocoConfig` a ``sim`` config section means (unset = default)."""
     try:
+        # deferred: robot/ (mujoco, heavy), only for sim=mujoco
         from robot.world import MujocoConfig
     except ImportError as exc:
         raise ConfigError(f"sim=mujoco needs robot.world (not importable: {exc})") from None

@@ -23,10 +23,6 @@ the constant parts and fill in only what changed:
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import json
 import struct
 from typing import Any
@@ -34,6 +30,8 @@ from typing import Any
 import numpy as np
 from google.protobuf.descriptor import FieldDescriptor
 from google.protobuf.message import Message
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 _SENTINEL = 0x7FFAB00000000000  # a quiet NaN; the low 32 bits carry the slot index
 _SENTINEL_MASK = 0xFFFFFFFF00000000

@@ -10,14 +10,12 @@ each, then one free joint per block, blocks sorted by name.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 MOVING = ("revolute", "continuous", "prismatic")
 

@@ -8,10 +8,6 @@ viewer's HTTP port and the gRPC port its page connects to), both bound to loopba
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import argparse
 import os
 import re
@@ -59,6 +55,7 @@ def fresh_rrd(mcap: Path) -> Path:
     except OSError:
         fresh = False
     if not fresh:
+        # deferred: rerun (heavy), only when a view is wanted
         from .rrd import mcap_to_rrd  # rerun's logging side, only when a view is wanted
 
         print(f"deriving {rrd} from {mcap}", file=sys.stderr)

@@ -3,10 +3,6 @@ injected faults (nothing runs here; :mod:`experiments.pipeline` runs the episode
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from domains.blocks.faults import FaultConfig, FaultyWorld
 from domains.blocks.layout import Layout, from_mapping
 from domains.blocks.world import KinematicWorld
@@ -79,6 +75,7 @@ def check_world_actions(spec: RunSpec, knowledge) -> None:
         if kind == "kinematic":
             world = KinematicWorld
         elif kind == "mujoco":  # deferred: mujoco, pinocchio and pink are heavy
+            # deferred: robot/ (mujoco, heavy), only for sim=mujoco
             from robot.world import MujocoWorld as world
         elif "domain" in spec.config:
             world = domain_registry.lookup(spec.config["domain"]).world
@@ -98,6 +95,7 @@ def build_plain_world(spec: RunSpec, layout: Layout):
         return KinematicWorld(layout)
     if kind == "mujoco":
         try:  # deferred: mujoco, pinocchio and pink are heavy (and optional here)
+            # deferred: robot/ (mujoco, heavy), only for sim=mujoco
             from robot.world import MujocoWorld
         except ImportError as exc:
             raise RunError(f"sim=mujoco needs robot.world (not importable: {exc})") from None

@@ -18,12 +18,10 @@ budget; running out is an :class:`~icarus.budget.InferenceBudgetError` naming th
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from collections.abc import Sequence
 from dataclasses import dataclass
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import SOLUTION_COST, Budget, OverBudget, budget_error, charge
 from .domain import Placement, Placements
@@ -180,24 +178,7 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
     adj = [{j for j in range(n) if j != i and var_sets[i] & var_sets[j]} for i in range(n)]
 
     def bind(k: int, fact: tuple, b: dict, used: set) -> list[Var] | None:
-        added: list[Var] = []
-        for a, v in zip(subgoals[k].args, fact, strict=True):
-            if isinstance(a, Var):
-                if a in b:
-                    ok = b[a] == v
-                else:
-                    ok = v not in used and (a not in types or (types[a], v) in pi.by_name)
-                    if ok:
-                        b[a] = v
-                        used.add(v)
-                        added.append(a)
-            else:
-                ok = a == v
-            if not ok:
-                for x in added:
-                    used.discard(b.pop(x))
-                return None
-        return added
+        return _bind(subgoals[k], fact, b, used, types, pi)
 
     out: list[tuple[tuple[int, ...], dict, dict]] = []
 
@@ -235,6 +216,31 @@ def _connected_matches(subgoals, initial: dict, bi: BeliefIndex, pi: PerceptInde
             for x in added:
                 used0.discard(b0.pop(x))
     return out
+
+
+def _bind(lit: Literal, fact: tuple, b: dict, used: set, types: dict,
+          pi: PerceptIndex) -> list[Var] | None:
+    """Extend ``b`` (and ``used``, the objects bound) so that ``lit`` matches ``fact``: a new
+    variable takes a distinct object of its type. The variables added, or None (``b`` and
+    ``used`` as they were) if ``fact`` does not fit."""
+    added: list[Var] = []
+    for a, v in zip(lit.args, fact, strict=True):
+        if isinstance(a, Var):
+            if a in b:
+                ok = b[a] == v
+            else:
+                ok = v not in used and (a not in types or (types[a], v) in pi.by_name)
+                if ok:
+                    b[a] = v
+                    used.add(v)
+                    added.append(a)
+        else:
+            ok = a == v
+        if not ok:
+            for x in added:
+                used.discard(b.pop(x))
+            return None
+    return added
 
 
 def _facts(lit: Literal, b: dict, bi: BeliefIndex):

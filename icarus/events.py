@@ -11,13 +11,11 @@ experiment layer records them beside these (:mod:`experiments.eventtypes`).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import enum
 from dataclasses import dataclass
 from typing import ClassVar
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .bindings import BindingSet
 from .jsonform import Pairs, Scalar, leaf, record_json

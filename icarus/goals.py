@@ -8,12 +8,10 @@ by achieving a concept whose definition excludes it (:func:`excluders`).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import random
 from collections.abc import Iterable, Mapping, Sequence
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .bindings import clause_objects
 from .domain import Domain

@@ -6,11 +6,9 @@ chained onto skills that delete it, or onto a concept whose definition excludes 
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from typing import NamedTuple
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .events import Exclude, SkillChain
 from .execute import holds

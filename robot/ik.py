@@ -8,15 +8,13 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 from dataclasses import dataclass
 
 import daqp
 import numpy as np
 import pinocchio as pin
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .joints import GRASP_FRAME, base_se3, ik_model
 
@@ -95,7 +93,10 @@ class ArmIK:
 
     def _pink_setup(self) -> None:
         """pink's tasks and limits (the old path; imported here, deferred: heavy)."""
+        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
         from pink.limits import ConfigurationLimit, VelocityLimit
+
+        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
         from pink.tasks import FrameTask, PostureTask
 
         cfg = self.cfg
@@ -161,6 +162,7 @@ class ArmIK:
     def _pink_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
         """One step through pink (tasks, limits, qpsolvers): the reference the lean step
         reproduces."""
+        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
         import pink  # deferred with _pink_setup
 
         config = pink.Configuration(self.model, self.data, q)

@@ -8,10 +8,6 @@ the same ``mj_getState(mjSTATE_INTEGRATION)`` at every tick, in any process.
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
-
 import math
 import sys
 from collections import deque
@@ -252,6 +248,7 @@ class MujocoWorld:
     def render(self, path: str, width: int = 640, height: int = 480,
                camera: str = "overview") -> None:
         """Offscreen PNG of the scene (set ``MUJOCO_GL=osmesa`` before importing mujoco)."""
+        # deferred: robot.render (OpenGL probe), only when a render is asked for
         from .render import render_png
 
         render_png(self.model, self.data, path, width, height, camera)

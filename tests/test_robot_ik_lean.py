@@ -62,7 +62,7 @@ def test_lean_path_does_not_import_pink():
     import sys
 
     code = ("import sys; from robot.world import MujocoWorld; "
-            "from robot.letters import partial_l; MujocoWorld(partial_l()); "
+            "from experiments.letters import partial_l; MujocoWorld(partial_l()); "
             "print('pink' in sys.modules, 'scipy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120, check=True).stdout.split()
@@ -72,7 +72,7 @@ def test_lean_path_does_not_import_pink():
 def test_ik_every_k_ticks_follows_the_rate_between_solves():
     """sim.ik.every=3: one solve per three control ticks, over 3 dt; between solves the arm
     command goes on at that solve's rate and lands on the solved configuration."""
-    from robot.letters import partial_l
+    from experiments.letters import partial_l
     from robot.world import MujocoConfig, MujocoWorld
 
     world = MujocoWorld(partial_l(), MujocoConfig(ik=IKConfig(every=3)))

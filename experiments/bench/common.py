@@ -3,10 +3,6 @@ number formatting and the log-log plot frame."""
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the command: python experiments/benchmark.py --help")
-
 import math
 import random
 import statistics
@@ -115,9 +111,11 @@ def markdown(rows, header=("benchmark", "case", "result")) -> str:
 # -- plots ---------------------------------------------------------------------------------
 def pyplot():
     """matplotlib's pyplot on the Agg backend (deferred: only the plots need it)."""
+    # deferred: matplotlib (heavy), only when a figure is drawn
     import matplotlib
 
     matplotlib.use("Agg")
+    # deferred: matplotlib (heavy), only when a figure is drawn
     import matplotlib.pyplot as plt
 
     return plt

@@ -4,10 +4,6 @@ overhead, and the move counts of the solver variants."""
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the command: python experiments/benchmark.py --help")
-
 import statistics
 import time
 
@@ -58,8 +54,8 @@ SPLIT = ("physics_s", "ik_s", "cognition_s", "other_s")
 def _mujoco_episode(config, label: str) -> dict:
     """One MuJoCo partial_L episode with ``config`` (a robot.world.MujocoConfig): its times,
     moves, cycles and placement error."""
-    from robot.benchmark import episode_row
-    from robot.letters import partial_l, run
+    # deferred: pulls in robot/ (mujoco, heavy), only for this section
+    from experiments.letters import episode_row, partial_l, run
 
     c0 = time.process_time()
     e = run("t", partial_l(), "mujoco", mujoco_config=config)
@@ -74,8 +70,13 @@ def mujoco(quick: bool, repeats: int) -> dict:
     """The MuJoCo partial_L episode, ``repeats`` times, each beside one with the old IK path
     (pink builds and solves the QP every control tick: ``sim.ik.lean=false``), interleaved so
     their ratio is measured under the same load."""
-    from robot.benchmark import EPISODE_FIELDS
+    # deferred: pulls in robot/ (mujoco, heavy), only for this section
+    from experiments.letters import EPISODE_FIELDS
+
+    # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
     from robot.ik import IKConfig
+
+    # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
     from robot.world import MujocoConfig
 
     variants = {"new": MujocoConfig(), "pink_ik": MujocoConfig(ik=IKConfig(lean=False))}
@@ -113,6 +114,7 @@ def _over_physics(m: dict) -> float:
 
 
 def recording(quick: bool, repeats: int) -> dict:
+    # deferred: pulls in robot/ (mujoco, heavy), only for this section
     from experiments.bench_recording import bench
 
     rows = [bench(sim, repeats or pairs, ["layout=partial_L"],

@@ -26,11 +26,8 @@ Sections are registered in experiments/bench/registry.py (one line each).
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the command: python experiments/benchmark.py --help")
-
 import argparse
+import importlib.metadata as md
 import json
 import os
 import platform
@@ -54,8 +51,6 @@ DOCS_BASELINE = ROOT / "docs/benchmark.json"
 
 def machine() -> dict:
     """What the figures are attributable to (not part of any run)."""
-    import importlib.metadata as md
-
     def version(pkg: str) -> str | None:
         try:
             return md.version(pkg)

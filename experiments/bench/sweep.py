@@ -11,10 +11,6 @@ command wall time. The old path (Hydra composing every job itself:
 
 from __future__ import annotations
 
-if __name__ == "__main__":  # a library module, not a script
-    raise SystemExit(f"error: {__file__} is a library module, not a script; "
-                     "the command: python experiments/benchmark.py --help")
-
 import json
 import os
 import resource
@@ -71,8 +67,10 @@ def _overhead(sim: str, n: int, old: bool, runs: list) -> tuple[float, float]:
 def _episode_cpu(sim: str, repeats: int = 3) -> float:
     """Median CPU time [s] of the sweep's episode (seed 0, recording off) run in this
     process after a warm-up: what a job would cost with no overhead at all."""
+    # deferred: Hydra (slow start-up), only for this section
     from hydra import compose, initialize_config_dir
 
+    # deferred: pulls in robot/ (mujoco, heavy), only for this section
     from experiments import pipeline, schema, spec
 
     schema.register()
