@@ -3,8 +3,9 @@
 Never enumerates permutations: conditions are ordered so each one is joined on variables
 already bound (hash lookups on beliefs, name lookups on percepts) and numeric tests that
 pin a percept attribute to a bound value are turned into range lookups (bisect on a
-sorted attribute index). Two percept patterns of one clause never match the same percept;
-a negated literal holds when no belief matches it.
+sorted attribute index); the plans are compiled in :mod:`icarus.plans`. Two percept
+patterns of one clause never match the same percept; a negated literal holds when no
+belief matches it.
 """
 
 from __future__ import annotations
@@ -19,11 +20,16 @@ from collections.abc import Iterator, Mapping, Sequence
 from .budget import SOLUTION_COST, Budget, OverBudget
 from .env import Percept
 from .errors import EvalError
-from .interp import DEFAULT_TOLERANCE, UNBOUND, compile_expr
-from .terms import Call, Expr, Literal, PerceptPattern, Var, lisp_value
+from .interp import DEFAULT_TOLERANCE, UNBOUND
+from .plans import _BIND, _CONST, _SAME, INF, Plan, _located, located, plan
+from .terms import Literal, Var, lisp_value
+
+__all__ = ["BeliefIndex", "Bindings", "PerceptIndex", "Plan", "located", "plan", "run", "solve",
+           "substitute"]
 
 Bindings = dict[Var, object]
-INF = float("inf")
+UNB = UNBOUND
+
 class PerceptIndex:
     """The perceptual buffer of one cycle, indexed by type, name and sorted attributes."""
 
@@ -104,214 +110,10 @@ def _sort_key(x):
     return repr(x)
 
 
-# -- plans -----------------------------------------------------------------------------
-#
-# A plan fixes the order of the conditions once, so which variables are bound before each
-# step is known when planning. Variables live in the slots of a list (faster than hashing
-# Var objects); each step is a tuple of precomputed instructions.
-
-UNB = UNBOUND
-_CONST, _BOUND, _BIND, _SAME = 0, 1, 2, 3  # how a term meets a value at its step
-
-
-class Plan:
-    """Compiled conditions: ``steps`` over slot ``slots`` (Var -> index)."""
-
-    __slots__ = ("steps", "slots", "names", "bound")
-
-    def __init__(self, steps, slots: dict[Var, int], bound: frozenset[Var]):
-        self.steps = steps
-        self.slots = slots
-        self.names = tuple(sorted(slots, key=lambda v: slots[v]))
-        self.bound = bound
-
-    def __len__(self) -> int:
-        return len(self.steps)
-
-
-def plan(
-    percepts: tuple[PerceptPattern, ...],
-    literals: tuple[Literal, ...],
-    tests: tuple[Expr, ...],
-    bound: frozenset[Var],
-    tol: float = DEFAULT_TOLERANCE,
-) -> Plan:
-    """Order the conditions so each joins on what is bound; tests as early as possible."""
-    slots: dict[Var, int] = {}
-
-    def slot(v: Var) -> int:
-        if v not in slots:
-            slots[v] = len(slots)
-        return slots[v]
-
-    for v in sorted(bound, key=lambda v: v.name):
-        slot(v)
-    bound_now = set(bound)
-    pos_vars: set[Var] = set(bound)
-    for p in percepts:
-        pos_vars.update(p.vars())
-    for lit in literals:
-        if not lit.negated:
-            pos_vars.update(lit.vars())
-    todo_p = list(percepts)
-    todo_l = [x for x in literals if not x.negated]
-    todo_n = [x for x in literals if x.negated]
-    todo_t = [(t, frozenset(_vars(t))) for t in tests]
-    order: list[tuple[str, object, tuple]] = []
-
-    def flush() -> None:
-        for t, vs in list(todo_t):
-            if vs <= bound_now:
-                order.append(("test", t, ()))
-                todo_t.remove((t, vs))
-        for n in list(todo_n):
-            if all(v in bound_now for v in n.vars() if v in pos_vars):
-                order.append(("neg", n, frozenset(bound_now)))
-                todo_n.remove(n)
-
-    flush()
-    while todo_p or todo_l:
-        best, best_cost, best_ranges = None, INF, ()
-        for lit in todo_l:
-            nb = sum(1 for a in lit.args if not isinstance(a, Var) or a in bound_now)
-            cost = 0 if nb == len(lit.args) else (2 if nb else 3)
-            if cost < best_cost:
-                best, best_cost, best_ranges = lit, cost, ()
-        for p in todo_p:
-            if not isinstance(p.name, Var) or p.name in bound_now:
-                cost, ranges = 1, ()
-            else:
-                ranges = _ranges(p, bound_now, todo_t)
-                cost = 2.5 if ranges else 4
-            if cost < best_cost:
-                best, best_cost, best_ranges = p, cost, ranges
-        before = frozenset(bound_now)
-        if isinstance(best, PerceptPattern):
-            todo_p.remove(best)
-            order.append(("percept", best, (before, best_ranges)))
-        else:
-            todo_l.remove(best)
-            order.append(("lit", best, (before,)))
-        bound_now.update(best.vars())
-        flush()
-    for n in todo_n:
-        order.append(("neg", n, frozenset(bound_now)))
-    for t, _ in todo_t:  # unbound variables: the parser rejects these; kept for safety
-        order.append(("test", t, ()))
-    for v in sorted(pos_vars | set(bound), key=lambda v: v.name):
-        slot(v)
-    for kind, c, _ in order:
-        if kind == "neg":
-            for v in c.vars():
-                slot(v)
-        if kind == "test":
-            for v in _vars(c):
-                slot(v)
-
-    steps = []
-    for kind, c, extra in order:
-        if kind == "test":
-            test = (compile_expr(c, tol, slots), c)
-            if steps and steps[-1][0] == "test":  # consecutive tests: one step
-                steps[-1] = ("test", steps[-1][1] + (test,))
-            else:
-                steps.append(("test", (test,)))
-        elif kind == "neg":
-            mask, key = _lit_key(c.args, extra, slots)
-            steps.append(("neg", c.pred, mask, key))
-        elif kind == "lit":
-            before = extra[0]
-            mask, key = _lit_key(c.args, before, slots)
-            steps.append(("lit", c.pred, mask, key, _term_specs(c.args, before, slots), len(c.args)))
-        else:
-            before, ranges = extra
-            name_spec = _term_specs((c.name,), before, slots)[0]
-            seen = set(before) | ({c.name} if isinstance(c.name, Var) else set())
-            attrs = []
-            for a, t in c.attrs:
-                spec = _term_specs((t,), seen, slots)[0]
-                attrs.append((a,) + spec)
-                if isinstance(t, Var):
-                    seen.add(t)
-            rng = tuple((at, op, compile_expr(e, tol, slots), tol) for at, op, e in ranges)
-            steps.append(("percept", c.type, name_spec, tuple(attrs), rng))
-    return Plan(tuple(steps), slots, frozenset(bound))
-
-
-def _located(exc: EvalError, e: Expr, what: str) -> EvalError:
-    from .unparse import expr_text
-
-    return EvalError(f"{getattr(e, 'pos', None) or '<expr>'}: in {what} {expr_text(e)}: {exc}")
-
-
-def located(fn, e: Expr, what: str):
-    """``fn`` with its EvalErrors naming where the expression is in its file."""
-
-    def run(env):
-        try:
-            return fn(env)
-        except EvalError as exc:
-            raise _located(exc, e, what) from None
-
-    return run
-
-
-def _term_specs(args, bound, slots):
-    """(mode, slot-or-const) per argument, given what is bound before the step."""
-    out, seen = [], set()
-    for a in args:
-        if not isinstance(a, Var):
-            out.append((_CONST, a))
-        elif a in bound:
-            out.append((_BOUND, slots[a]))
-        elif a in seen:
-            out.append((_SAME, slots[a]))
-        else:
-            out.append((_BIND, slots[a]))
-            seen.add(a)
-    return tuple(out)
-
-
-def _lit_key(args, bound, slots):
-    mask, key = [], []
-    for i, a in enumerate(args):
-        if not isinstance(a, Var):
-            mask.append(i)
-            key.append((False, a))
-        elif a in bound:
-            mask.append(i)
-            key.append((True, slots[a]))
-    return tuple(mask), tuple(key)
-
-
-_FLIP = {"=": "=", "equal": "=", "eq": "=", "<=": ">=", ">=": "<=", "<": ">", ">": "<"}
-
-
-def _ranges(p: PerceptPattern, bound: set[Var], tests) -> tuple:
-    """Range lookups for ``p``: tests ``(op ?v e)`` where ``?v`` is an attribute of ``p``
-    and ``e`` is bound already. Equality first; otherwise lower/upper bounds."""
-    attr_of = {t: a for a, t in p.attrs if isinstance(t, Var) and t not in bound}
-    found = []
-    for t, _ in tests:
-        if not (isinstance(t, Call) and t.fn in _FLIP and len(t.args) == 2):
-            continue
-        a, b = t.args
-        for v, other, op in ((a, b, t.fn), (b, a, _FLIP[t.fn])):
-            if isinstance(v, Var) and v in attr_of and set(_vars(other)) <= bound:
-                found.append((attr_of[v], "=" if op in ("equal", "eq") else op, other))
-    found.sort(key=lambda r: r[1] != "=")  # an equality makes the best primary attribute
-    return tuple(found)
-
-
-def _vars(e: Expr) -> Iterator[Var]:
-    if isinstance(e, Var):
-        yield e
-    elif isinstance(e, Call):
-        for a in e.args:
-            yield from _vars(a)
-
-
 # -- execution -------------------------------------------------------------------------
+#
+# A depth-first search over the plan's steps: one handler per kind of step, each calling
+# the next step's handler on what it bound. The search's state is one _Search.
 
 
 class _Stop(Exception):
@@ -322,6 +124,21 @@ class _Over(Exception):
     pass
 
 
+class _Search:
+    __slots__ = ("steps", "handlers", "n", "env", "out", "emit", "limit", "cap", "spent",
+                 "used", "pi", "bi", "seed")
+
+    def __init__(self, pl: Plan, pi: PerceptIndex, bi: BeliefIndex, env: list, emit, limit, cap,
+                 seed):
+        self.steps, self.n = pl.steps, len(pl.steps)
+        self.handlers = tuple(_HANDLERS[st[0]] for st in pl.steps) + (_solution,)
+        self.env, self.emit, self.limit, self.cap = env, emit, limit, cap
+        self.out: list = []
+        self.spent = 0
+        self.used: set[int] = set()
+        self.pi, self.bi, self.seed = pi, bi, seed
+
+
 def run(
     pl: Plan,
     pi: PerceptIndex,
@@ -330,131 +147,145 @@ def run(
     emit=None,
     limit: int | None = None,
     budget: Budget | None = None,
+    seed: Sequence | None = None,
 ) -> list:
     """Every solution of the plan, in a stable order: ``emit(env)`` of each (default: a
     dict Var -> value of the bound variables), at most ``limit`` of them. Rows tried and
-    solutions are charged to ``budget``: :class:`OverBudget` when it runs out."""
+    solutions are charged to ``budget``: :class:`OverBudget` when it runs out. ``seed``:
+    the candidates of the first step instead of its look-up (percept indexes of the type
+    and name it wants, or beliefs of the arity and constants it wants; a seeded plan,
+    :func:`icarus.plans.plan` with ``first``)."""
     env = [UNB] * len(pl.slots)
     for v, x in (bindings or {}).items():
         if v in pl.slots:
             env[pl.slots[v]] = x
-    out: list = []
-    steps = pl.steps
-    n = len(steps)
-    names = pl.names
     if emit is None:
+        names = pl.names
+
         def emit(e):
             return {names[i]: x for i, x in enumerate(e) if x is not UNB}
-    used: set[int] = set()
-    percepts, attrs_of, by_name, by_type = pi.percepts, pi.attrs, pi.by_name, pi.by_type
     cap = INF if budget is None else budget.limit - budget.spent
-    spent = 0
-
-    def step(k: int) -> None:
-        nonlocal spent
-        if k == n:
-            spent += SOLUTION_COST
-            if spent > cap:
-                raise _Over
-            out.append(emit(env))
-            if limit is not None and len(out) >= limit:
-                raise _Stop
-            return
-        st = steps[k]
-        kind = st[0]
-        if kind == "test":
-            for fn, expr in st[1]:
-                try:
-                    x = fn(env)
-                except EvalError as exc:
-                    raise _located(exc, expr, "test") from None
-                if x is None or x is False or x == "nil":
-                    return
-            step(k + 1)
-            return
-        if kind == "neg":
-            key = tuple(env[s] if isvar else s for isvar, s in st[3])
-            if not bi.lookup(st[1], st[2], key):
-                step(k + 1)
-            return
-        if kind == "lit":
-            _, pred, mask, keyspec, specs, arity = st
-            key = tuple(env[s] if isvar else s for isvar, s in keyspec)
-            facts = bi.lookup(pred, mask, key)
-            spent += len(facts)
-            if spent > cap:
-                raise _Over
-            for fact in facts:
-                if len(fact) != arity:
-                    continue
-                bound = []
-                ok = True
-                for (mode, s), v in zip(specs, fact, strict=True):
-                    if mode == _BIND:
-                        env[s] = v
-                        bound.append(s)
-                    elif mode == _SAME:
-                        if env[s] != v:
-                            ok = False
-                            break
-                    # _CONST and _BOUND positions matched through the index key
-                if ok:
-                    step(k + 1)
-                for s in bound:
-                    env[s] = UNB
-            return
-        # percept
-        _, ptype, (nmode, ns), attrs, ranges = st
-        if nmode == _CONST or nmode == _BOUND:
-            name = ns if nmode == _CONST else env[ns]
-            i = by_name.get((ptype, name))
-            cands = () if i is None else (i,)  # at most one row per row before: not charged
-        else:
-            cands = _range_candidates(pi, ptype, ranges, env) if ranges else by_type.get(ptype, ())
-            spent += len(cands)
-            if spent > cap:
-                raise _Over
-        for i in cands:
-            if i in used:
-                continue
-            a = attrs_of[i]
-            bound = []
-            ok = True
-            if nmode == _BIND:
-                env[ns] = percepts[i].name
-                bound.append(ns)
-            for attr, mode, s in attrs:
-                if attr not in a:
-                    ok = False
-                    break
-                v = a[attr]
-                if mode == _BIND:
-                    env[s] = v
-                    bound.append(s)
-                elif mode == _CONST:
-                    if v != s:
-                        ok = False
-                        break
-                elif env[s] != v:
-                    ok = False
-                    break
-            if ok:
-                used.add(i)
-                step(k + 1)
-                used.discard(i)
-            for s in bound:
-                env[s] = UNB
-
+    s = _Search(pl, pi, bi, env, emit, limit, cap, seed)
     try:
-        step(0)
+        s.handlers[0](s, 0)
     except _Stop:
         pass
     except _Over:
         raise OverBudget(f"join budget of {budget.limit} rows per cycle exhausted") from None
     finally:
         if budget is not None:
-            budget.spent += spent
-    return out
+            budget.spent += s.spent
+    return s.out
+
+
+def _solution(s: _Search, k: int) -> None:
+    s.spent += SOLUTION_COST
+    if s.spent > s.cap:
+        raise _Over
+    s.out.append(s.emit(s.env))
+    if s.limit is not None and len(s.out) >= s.limit:
+        raise _Stop
+
+
+def _test(s: _Search, k: int) -> None:
+    env = s.env
+    for fn, expr in s.steps[k][1]:
+        try:
+            x = fn(env)
+        except EvalError as exc:
+            raise _located(exc, expr, "test") from None
+        if x is None or x is False or x == "nil":
+            return
+    s.handlers[k + 1](s, k + 1)
+
+
+def _neg(s: _Search, k: int) -> None:
+    st = s.steps[k]
+    env = s.env
+    key = tuple(env[x] if isvar else x for isvar, x in st[3])
+    if not s.bi.lookup(st[1], st[2], key):
+        s.handlers[k + 1](s, k + 1)
+
+
+def _lit(s: _Search, k: int) -> None:
+    _, pred, mask, keyspec, specs, arity = s.steps[k]
+    env = s.env
+    if k == 0 and s.seed is not None:
+        facts = s.seed
+    else:
+        facts = s.bi.lookup(pred, mask, tuple(env[x] if isvar else x for isvar, x in keyspec))
+    s.spent += len(facts)
+    if s.spent > s.cap:
+        raise _Over
+    nxt = s.handlers[k + 1]
+    for fact in facts:
+        if len(fact) != arity:
+            continue
+        bound = []
+        ok = True
+        for (mode, x), v in zip(specs, fact, strict=True):
+            if mode == _BIND:
+                env[x] = v
+                bound.append(x)
+            elif mode == _SAME:
+                if env[x] != v:
+                    ok = False
+                    break
+            # _CONST and _BOUND positions matched through the index key (or the seed)
+        if ok:
+            nxt(s, k + 1)
+        for x in bound:
+            env[x] = UNB
+
+
+def _percept(s: _Search, k: int) -> None:
+    _, ptype, (nmode, ns), attrs, ranges = s.steps[k]
+    env, pi = s.env, s.pi
+    if k == 0 and s.seed is not None:
+        cands = s.seed
+        s.spent += len(cands)
+    elif nmode != _BIND:
+        i = pi.by_name.get((ptype, ns if nmode == _CONST else env[ns]))
+        cands = () if i is None else (i,)  # at most one row per row before: not charged
+    else:
+        cands = _range_candidates(pi, ptype, ranges, env) if ranges else pi.by_type.get(ptype, ())
+        s.spent += len(cands)
+    if s.spent > s.cap:
+        raise _Over
+    used, attrs_of, percepts, nxt = s.used, pi.attrs, pi.percepts, s.handlers[k + 1]
+    for i in cands:
+        if i in used:
+            continue
+        a = attrs_of[i]
+        bound = []
+        ok = True
+        if nmode == _BIND:
+            env[ns] = percepts[i].name
+            bound.append(ns)
+        for attr, mode, x in attrs:
+            if attr not in a:
+                ok = False
+                break
+            v = a[attr]
+            if mode == _BIND:
+                env[x] = v
+                bound.append(x)
+            elif mode == _CONST:
+                if v != x:
+                    ok = False
+                    break
+            elif env[x] != v:
+                ok = False
+                break
+        if ok:
+            used.add(i)
+            nxt(s, k + 1)
+            used.discard(i)
+        for x in bound:
+            env[x] = UNB
+
+
+_HANDLERS = {"test": _test, "neg": _neg, "lit": _lit, "percept": _percept}
 
 
 def _range_candidates(pi: PerceptIndex, ptype: str, ranges, env):
