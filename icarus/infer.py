@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from .budget import DEFAULT_BUDGET, Budget, OverBudget, budget_error
 from .env import Percept
 from .errors import KnowledgeError
+from .incremental import Maintained
 from .interp import DEFAULT_TOLERANCE
 from .match import BeliefIndex, PerceptIndex, plan, run
 from .terms import Concept, Var
@@ -27,10 +28,13 @@ from .unparse import literal_text
 
 class Inference:
     """Compiled inference for one set of concepts (plans built once, reused every cycle).
-    ``budget``: join rows one :meth:`infer` may explore (see :class:`~icarus.budget.Budget`)."""
+    ``budget``: join rows one :meth:`infer` may explore (see :class:`~icarus.budget.Budget`).
+    ``incremental``: keep the beliefs from call to call and recompute only what depends on
+    percepts that changed since the last call (:mod:`icarus.incremental`; the same beliefs
+    as a full recomputation, for less work: the budget is charged the work done)."""
 
     def __init__(self, concepts: Sequence[Concept], tol: float = DEFAULT_TOLERANCE,
-                 budget: int = DEFAULT_BUDGET):
+                 budget: int = DEFAULT_BUDGET, incremental: bool = False):
         self.concepts = tuple(concepts)
         self.tol = tol
         self.budget = Budget(budget).limit  # checked here, at construction
@@ -38,37 +42,53 @@ class Inference:
         self._plans = {
             id(c): plan(c.percepts, c.relations, c.tests, frozenset(), tol) for c in self.concepts
         }
+        self.incremental = incremental
+        self._kept = Maintained(self.strata, tol, self._stratum, self._failed) \
+            if incremental else None
 
     def infer(self, percepts: Sequence[Percept] | PerceptIndex,
               budget: Budget | None = None) -> BeliefIndex:
         """Every belief that holds. ``budget``: the cycle's (shared with skill matching);
-        by default a fresh one of ``self.budget`` rows."""
+        by default a fresh one of ``self.budget`` rows. The index returned is never changed
+        afterwards (an incremental inference shares what did not change with the next)."""
         pi = percepts if isinstance(percepts, PerceptIndex) else PerceptIndex(percepts)
         budget = Budget(self.budget) if budget is None else budget
+        if self._kept is not None:
+            bi = self._kept.infer(pi, budget)
+            if bi is not None:
+                return bi
         bi = BeliefIndex()
-        for stratum, recursive in self.strata:
-            while True:
-                new = False
-                for c in stratum:
-                    pl = self._plans[id(c)]
-                    spec = tuple((True, pl.slots[a]) if isinstance(a, Var) else (False, a)
-                                 for a in c.head.args)
-
-                    def emit(env, spec=spec):
-                        return tuple(env[s] if v else s for v, s in spec)
-
-                    pred = c.head.pred
-                    try:
-                        found = run(pl, pi, bi, None, emit, None, budget)
-                    except OverBudget:
-                        n = sum(len(f) for f in bi.facts.values())
-                        raise budget_error(f"concept {literal_text(c.head)}", c.pos, budget,
-                                           n) from None
-                    for args in found:
-                        new |= bi.add(pred, args)
-                if not (recursive and new):
-                    break
+        for i in range(len(self.strata)):
+            self._stratum(i, pi, bi, budget)
         return bi
+
+    def _stratum(self, i: int, pi: PerceptIndex, bi: BeliefIndex, budget: Budget) -> None:
+        """Add stratum ``i``'s beliefs to ``bi`` (those of the strata below are there)."""
+        stratum, recursive = self.strata[i]
+        while True:
+            new = False
+            for c in stratum:
+                pl = self._plans[id(c)]
+                spec = tuple((True, pl.slots[a]) if isinstance(a, Var) else (False, a)
+                             for a in c.head.args)
+
+                def emit(env, spec=spec):
+                    return tuple(env[s] if v else s for v, s in spec)
+
+                pred = c.head.pred
+                try:
+                    found = run(pl, pi, bi, None, emit, None, budget)
+                except OverBudget:
+                    raise self._failed(c, budget, bi) from None
+                for args in found:
+                    new |= bi.add(pred, args)
+            if not (recursive and new):
+                break
+
+    @staticmethod
+    def _failed(c: Concept, budget: Budget, bi: BeliefIndex) -> Exception:
+        n = sum(len(f) for f in bi.facts.values())
+        return budget_error(f"concept {literal_text(c.head)}", c.pos, budget, n)
 
 
 def _stratify(concepts: Sequence[Concept]) -> list[tuple[list[Concept], bool]]:

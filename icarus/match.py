@@ -14,7 +14,7 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-from bisect import bisect_left, bisect_right
+from bisect import bisect_left, bisect_right, insort
 from collections.abc import Iterator, Mapping, Sequence
 
 from .budget import SOLUTION_COST, Budget, OverBudget
@@ -84,6 +84,27 @@ class BeliefIndex:
             del self._idx[pred]
         return True
 
+    def fork(self) -> BeliefIndex:
+        """A copy sharing this index's belief sets and hash indexes; :meth:`apply` on the
+        copy replaces what it changes, so this index never changes."""
+        new = BeliefIndex.__new__(BeliefIndex)
+        new.facts = dict(self.facts)
+        new._idx = {p: dict(m) for p, m in self._idx.items()}
+        return new
+
+    def apply(self, pred: str, added: set[tuple], removed: set[tuple]) -> None:
+        """Beliefs of ``pred`` added (none held) and removed (all held): its set and hash
+        indexes are replaced by updated copies (a :meth:`fork` shares the old ones)."""
+        facts = (self.facts.get(pred, set()) - removed) | added
+        if not facts:  # as a fresh index: no entry for a predicate without beliefs
+            self.facts.pop(pred, None)
+            self._idx.pop(pred, None)
+            return
+        self.facts[pred] = facts
+        by_mask = self._idx.get(pred)
+        if by_mask:
+            self._idx[pred] = {m: _updated(idx, m, added, removed) for m, idx in by_mask.items()}
+
     def holds(self, pred: str, args: tuple) -> bool:
         return args in self.facts.get(pred, ())
 
@@ -108,6 +129,34 @@ class BeliefIndex:
 
 def _sort_key(x):
     return repr(x)
+
+
+def _updated(idx: dict[tuple, list[tuple]], mask: tuple[int, ...], added, removed) -> dict:
+    """A copy of the hash index ``idx`` with ``removed`` taken out and ``added`` put in,
+    each key's beliefs still in :func:`_sort_key` order (lists of ``idx`` are not touched)."""
+    new = dict(idx)
+    own: set[tuple] = set()  # keys whose list is this copy's
+    for f in removed:
+        k = tuple(f[i] for i in mask)
+        lst = new[k] if k in own else list(new[k])
+        lst.remove(f)
+        if lst:
+            new[k] = lst
+            own.add(k)
+        else:
+            del new[k]
+            own.discard(k)
+    for f in added:
+        k = tuple(f[i] for i in mask)
+        lst = new.get(k)
+        if lst is None:
+            new[k] = [f]
+        else:
+            if k not in own:
+                lst = new[k] = list(lst)
+            insort(lst, f, key=_sort_key)
+        own.add(k)
+    return new
 
 
 # -- execution -------------------------------------------------------------------------

@@ -1,0 +1,342 @@
+"""Incremental belief inference: each cycle recomputes only what depends on changed percepts.
+
+Every solution of a concept's conditions is kept (its positive variables' values, which fix
+the percepts and beliefs it used), with a count of solutions per belief, and indexed by what
+it depends on: the percepts it matched (by type and name), the beliefs its positive
+relations matched, and the keys its negated relations looked up. A cycle compares the
+percepts with the last cycle's (the same type and name with other attributes is a change)
+and goes through the strata in order (counting suffices without recursion):
+
+* solutions that matched a changed or vanished percept, a belief that no longer holds, or
+  whose negated relation now has a match are dropped;
+* new solutions are found by *seeded* plans (:func:`icarus.plans.plan` with ``first``):
+  the concept's conditions joined from one changed percept, from one new belief of a
+  relation, or from the bindings under which a negated relation lost its last match;
+* a belief holds while its count is positive; what changed feeds the strata above.
+
+A recursive stratum (a loop of positive relations) is recomputed whole when anything it
+depends on changed. A cycle with no changed percept returns the last beliefs as they are.
+Percepts that share a type and name (only the first answers a look-up by name) fall back
+to a full recomputation. All joins charge the cycle's :class:`~icarus.budget.Budget`.
+"""
+
+from __future__ import annotations
+
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
+from collections.abc import Callable, Sequence
+from operator import itemgetter
+
+from .budget import Budget, OverBudget
+from .match import BeliefIndex, PerceptIndex, run
+from .plans import Plan, plan
+from .terms import Concept, Var
+
+Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
+
+
+class _Rule:
+    """One concept compiled for maintenance: its plans, its solutions and their indexes.
+    A solution is the tuple of its positive variables' values (sorted by name)."""
+
+    def __init__(self, c: Concept, tol: float):
+        self.concept, self.tol = c, tol
+        pos = sorted({v for p in c.percepts for v in p.vars()}
+                     | {v for r in c.relations if not r.negated for v in r.vars()},
+                     key=lambda v: v.name)
+        self.vars = tuple(pos)
+        at = {v: i for i, v in enumerate(pos)}
+        self.head = _spec(c.head.args, at)
+        self.pids = tuple((p.type, _spec((p.name,), at)[0]) for p in c.percepts)
+        self.lits = tuple(r for r in c.relations if not r.negated)
+        self.facts = tuple((r.pred, _spec(r.args, at)) for r in self.lits)
+        self.negs = tuple(r for r in c.relations if r.negated)
+        self.neg_keys = tuple(_neg_key(r, at) for r in self.negs)
+        self.types = frozenset(p.type for p in c.percepts)
+        self.preds = frozenset(r.pred for r in c.relations)
+        self.main = self._plan(frozenset(), None)
+        self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
+        self.sols: dict[tuple, tuple] = {}  # solution -> head arguments
+        self.by_pid: dict[tuple, set[tuple]] = {}
+        self.by_fact: dict[tuple, set[tuple]] = {}
+        self.by_neg: dict[tuple, set[tuple]] = {}
+
+    def _plan(self, bound: frozenset[Var], first) -> tuple[Plan, Callable]:
+        c = self.concept
+        pl = plan(c.percepts, c.relations, c.tests, bound, self.tol, first)
+        slots = [pl.slots[v] for v in self.vars]
+        if len(slots) > 1:
+            return pl, itemgetter(*slots)
+        return pl, (lambda env, s=slots[0]: (env[s],)) if slots else (lambda env: ())
+
+    def seeded(self, kind: str, j: int) -> tuple[Plan, Callable]:
+        """The plan joined from percept pattern ``j`` ("p"), positive relation ``j`` ("l")
+        or with negated relation ``j``'s looked-up variables bound ("n"); built once."""
+        key = (kind, j)
+        if key not in self._seeded:
+            if kind == "p":
+                self._seeded[key] = self._plan(frozenset(), self.concept.percepts[j])
+            elif kind == "l":
+                self._seeded[key] = self._plan(frozenset(), self.lits[j])
+            else:
+                self._seeded[key] = self._plan(frozenset(self.neg_keys[j][2]), None)
+        return self._seeded[key]
+
+    def keys(self, sol: tuple):
+        """What ``sol`` depends on: (index, key) pairs."""
+        for ptype, (isvar, x) in self.pids:
+            yield self.by_pid, (ptype, sol[x] if isvar else x)
+        for pred, spec in self.facts:
+            yield self.by_fact, (pred, _args(spec, sol))
+        for pred, mask, _, spec in self.neg_keys:
+            yield self.by_neg, (pred, mask, _args(spec, sol))
+
+    def add(self, sol: tuple) -> tuple | None:
+        """Keep ``sol``: its head, or None when it was kept already."""
+        if sol in self.sols:
+            return None
+        head = self.sols[sol] = _args(self.head, sol)
+        for index, key in self.keys(sol):
+            s = index.get(key)
+            if s is None:
+                index[key] = {sol}
+            else:
+                s.add(sol)
+        return head
+
+    def drop(self, sol: tuple) -> tuple:
+        head = self.sols.pop(sol)
+        for index, key in self.keys(sol):
+            s = index.get(key)
+            if s is not None:
+                s.discard(sol)
+                if not s:
+                    del index[key]
+        return head
+
+
+def _spec(args, at: dict[Var, int]) -> tuple:
+    return tuple((True, at[a]) if isinstance(a, Var) else (False, a) for a in args)
+
+
+def _args(spec, sol: tuple) -> tuple:
+    return tuple(sol[x] if isvar else x for isvar, x in spec)
+
+
+def _neg_key(r, at: dict[Var, int]) -> tuple:
+    """(pred, mask, variables, spec): a negated relation looks up the beliefs of ``pred``
+    agreeing with it at ``mask`` (its constants and positive variables, as planned)."""
+    mask = tuple(i for i, a in enumerate(r.args) if not isinstance(a, Var) or a in at)
+    spec = _spec(tuple(r.args[i] for i in mask), at)
+    return r.pred, mask, frozenset(a for a in r.args if isinstance(a, Var) and a in at), spec
+
+
+class Stratum:
+    """Concepts inferred together: one predicate's (counted), or a recursive loop's."""
+
+    def __init__(self, index: int, concepts: Sequence[Concept], recursive: bool, tol: float):
+        self.index, self.recursive = index, recursive
+        self.preds = frozenset(c.head.pred for c in concepts)
+        self.rules = [] if recursive else [_Rule(c, tol) for c in concepts]
+        self.types = frozenset(p.type for c in concepts for p in c.percepts)
+        self.deps = frozenset(r.pred for c in concepts for r in c.relations) - self.preds
+        self.count: dict[tuple, int] = {}
+
+
+class Maintained:
+    """The beliefs of one set of concepts, kept up to date from cycle to cycle.
+    ``full_stratum(i, pi, bi, budget)``: adds stratum ``i``'s beliefs to ``bi`` from
+    scratch (the recursive strata); ``failed(concept, budget, bi)``: the error to raise
+    when a concept's match runs out of budget."""
+
+    def __init__(self, strata, tol: float, full_stratum, failed):
+        self.strata = [Stratum(i, cs, rec, tol) for i, (cs, rec) in enumerate(strata)]
+        self.full_stratum, self.failed = full_stratum, failed
+        self.pi: PerceptIndex | None = None
+        self.bi: BeliefIndex | None = None
+
+    def infer(self, pi: PerceptIndex, budget: Budget) -> BeliefIndex | None:
+        """This cycle's beliefs; None when the percepts share a type and name (infer them
+        in full)."""
+        if len(pi.by_name) != len(pi.percepts):
+            self.pi = self.bi = None
+            return None
+        prev, self.pi, old, self.bi = self.pi, None, self.bi, None  # until it all worked
+        if prev is None or old is None:
+            bi = self._build(pi, budget)
+        else:
+            gone, fresh = percept_changes(prev, pi)
+            bi = old if not gone and not fresh else self._update(pi, old, gone, fresh, budget)
+        self.pi, self.bi = pi, bi
+        return bi
+
+    def _build(self, pi: PerceptIndex, budget: Budget) -> BeliefIndex:
+        bi = BeliefIndex()
+        for st in self.strata:
+            if st.recursive:
+                self.full_stratum(st.index, pi, bi, budget)
+                continue
+            st.count.clear()
+            for r in st.rules:
+                r.sols.clear()
+                r.by_pid.clear()
+                r.by_fact.clear()
+                r.by_neg.clear()
+                pl, emit = r.main
+                for sol in self._run(r, pl, pi, bi, None, emit, budget, None):
+                    head = r.add(sol)
+                    if head is not None:
+                        st.count[head] = st.count.get(head, 0) + 1
+            for pred in st.preds:
+                bi.apply(pred, set(st.count), set())
+        return bi
+
+    def _run(self, r: _Rule, pl, pi, bi, bindings, emit, budget, seed) -> list:
+        try:
+            return run(pl, pi, bi, bindings, emit, None, budget, seed)
+        except OverBudget:
+            raise self.failed(r.concept, budget, bi) from None
+
+    def _update(self, pi, old: BeliefIndex, gone: set, fresh: dict, budget) -> BeliefIndex:
+        bi = old.fork()
+        delta: Delta = {}
+        types = {t for t, _ in gone} | set(fresh)
+        for st in self.strata:
+            if not (st.types & types or st.deps & delta.keys()):
+                continue
+            if st.recursive:
+                _recompute(self.full_stratum, st, pi, bi, budget, delta)
+                continue
+            touched: set[tuple] = set()
+            for r in st.rules:
+                if r.types & types or r.preds & delta.keys():
+                    self._drop(st, r, gone, delta, touched)
+                    self._seed(st, r, pi, bi, fresh, delta, budget, touched)
+            (pred,) = st.preds
+            held = bi.facts.get(pred, ())
+            added = {h for h in touched if h in st.count and h not in held}
+            removed = {h for h in touched if h not in st.count and h in held}
+            if added or removed:
+                delta[pred] = (added, removed)
+                bi.apply(pred, added, removed)
+        return bi
+
+    def _drop(self, st: Stratum, r: _Rule, gone, delta: Delta, touched: set) -> None:
+        """Forget the solutions of ``r`` that no longer hold."""
+        dead: set[tuple] = set()
+        for pid in gone:
+            dead |= r.by_pid.get(pid, set())
+        for pred, (added, removed) in delta.items():
+            if pred not in r.preds:
+                continue
+            for f in removed:
+                dead |= r.by_fact.get((pred, f), set())
+            for npred, mask, _, _ in r.neg_keys:
+                if npred == pred:
+                    for f in added:
+                        dead |= r.by_neg.get((pred, mask, tuple(f[i] for i in mask)), set())
+        count = st.count
+        for sol in dead:
+            head = r.drop(sol)
+            n = count[head] - 1
+            if n:
+                count[head] = n
+            else:
+                del count[head]
+            touched.add(head)
+
+    def _seed(self, st, r: _Rule, pi, bi, fresh: dict, delta: Delta, budget, touched) -> None:
+        """Find and keep the new solutions of ``r``."""
+        found = []
+        for j, p in enumerate(r.concept.percepts):
+            cands = fresh.get(p.type)
+            if cands and not isinstance(p.name, Var):
+                cands = [i for i in cands if pi.percepts[i].name == p.name]
+            if cands:
+                pl, emit = r.seeded("p", j)
+                found += self._run(r, pl, pi, bi, None, emit, budget, cands)
+        for j, lit in enumerate(r.lits):
+            if lit.pred in delta:
+                seed = _matching(lit.args, delta[lit.pred][0])
+                if seed:
+                    pl, emit = r.seeded("l", j)
+                    found += self._run(r, pl, pi, bi, None, emit, budget, seed)
+        for j, (pred, mask, _, _) in enumerate(r.neg_keys):
+            if pred in delta:
+                for b in _released(r.negs[j], mask, delta[pred][1], bi):
+                    pl, emit = r.seeded("n", j)
+                    found += self._run(r, pl, pi, bi, b, emit, budget, None)
+        count = st.count
+        for sol in found:
+            head = r.add(sol)
+            if head is not None:
+                count[head] = count.get(head, 0) + 1
+                touched.add(head)
+
+
+def _matching(args, facts: set[tuple]) -> list[tuple]:
+    """The ``facts`` a literal with ``args`` can match (arity, constants), sorted."""
+    n = len(args)
+    consts = [(i, a) for i, a in enumerate(args) if not isinstance(a, Var)]
+    return sorted((f for f in facts if len(f) == n and all(f[i] == a for i, a in consts)),
+                  key=repr)
+
+
+def _released(lit, mask, removed: set[tuple], bi: BeliefIndex) -> list[dict]:
+    """Bindings of ``lit``'s looked-up variables under which the negated ``lit`` lost its
+    last matching belief (one of ``removed`` was it), sorted."""
+    out: dict[tuple, dict] = {}
+    for f in removed:
+        key = tuple(f[i] for i in mask)
+        if key in out or bi.lookup(lit.pred, mask, key):
+            continue
+        b: dict = {}
+        for i in mask:
+            a = lit.args[i]
+            if not isinstance(a, Var):
+                ok = f[i] == a
+            else:
+                ok = b.setdefault(a, f[i]) == f[i]
+            if not ok:
+                break
+        else:
+            out[key] = b
+    return [out[k] for k in sorted(out, key=repr)]
+
+
+def _recompute(full_stratum, st: Stratum, pi, bi: BeliefIndex, budget, delta: Delta) -> None:
+    """A recursive stratum from scratch, and what changed in it."""
+    old = {p: bi.facts.get(p, set()) for p in st.preds}
+    for p in st.preds:
+        bi.apply(p, set(), old[p])
+    full_stratum(st.index, pi, bi, budget)
+    for p in st.preds:
+        new = bi.facts.get(p, set())
+        if new != old[p]:
+            delta[p] = (new - old[p], old[p] - new)
+
+
+def percept_changes(prev: PerceptIndex, pi: PerceptIndex) -> tuple[set, dict[str, list[int]]]:
+    """(type, name) of the percepts of ``prev`` that changed or vanished in ``pi``, and the
+    indexes in ``pi`` of those new or changed, by type. Attributes change when they differ
+    in value or in type (1 and 1.0 and t are not the same percept)."""
+    gone: set[tuple] = set()
+    fresh: dict[str, list[int]] = {}
+    old, by_name = prev.percepts, prev.by_name
+    added = 0
+    for i, p in enumerate(pi.percepts):
+        j = by_name.get((p.type, p.name))
+        if j is None:
+            added += 1
+        else:
+            q = old[j]
+            if q is p or (q.attrs == p.attrs and all(
+                    type(a) is type(b) for (_, a), (_, b) in zip(q.attrs, p.attrs, strict=True))):
+                continue
+            gone.add((p.type, p.name))
+        fresh.setdefault(p.type, []).append(i)
+    if len(pi.percepts) - added < len(old):  # some vanished
+        gone.update(k for k in by_name if k not in pi.by_name)
+    return gone, fresh
