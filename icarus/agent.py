@@ -77,6 +77,9 @@ class AgentConfig:
     # join rows one cycle's matching (inference and skill matching) may explore; more is an
     # icarus.budget.InferenceBudgetError naming the concept (see icarus.budget)
     inference_budget: int = DEFAULT_BUDGET
+    # beliefs kept from cycle to cycle, only what depends on changed percepts recomputed
+    # (icarus.incremental: the same beliefs); False: every belief from scratch every cycle
+    incremental: bool = True
 
     def __post_init__(self):
         Budget(self.inference_budget)  # a positive whole number, or ValueError
@@ -102,7 +105,8 @@ class Agent:
         self.goal = self.goals[0]  # the first goal (the only one, as most runs have)
         # (goal text, holds) per goal, in the last cycle's state
         self.goal_status: tuple[tuple[str, bool], ...] = ()
-        self.inference = Inference(knowledge.concepts, tol, config.inference_budget)
+        self.inference = Inference(knowledge.concepts, tol, config.inference_budget,
+                                   config.incremental)
         self.executor = Executor(knowledge, tol)
         self.solver = ProblemSolver(
             self.executor, knowledge.concepts, config.solver.variant,

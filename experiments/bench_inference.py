@@ -1,0 +1,222 @@
+"""Incremental inference against full recomputation, and the 1,000-block scale (issue 16).
+
+    python experiments/bench_inference.py [--quick] [--out DIR]
+
+:func:`bench` returns the figures (a dict for ``benchmark.json``): all shipped concepts, one
+cycle, at 7, 100 and 1,000 blocks, for three cases ("nothing changed", "one block moved",
+"every block moved"), incremental vs full (``icarus.infer.Inference(incremental=...)``) in
+one run, with their ratios; at 1,000 blocks also binding selection for letter T and one
+letter-T kinematic episode per solver, with incremental inference on and off. Times are CPU
+time (``time.process_time``), medians; a cycle includes indexing its percepts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script
+    sys.path.insert(0, str(ROOT))
+
+from domains.blocks import DOMAIN as BLOCKS  # noqa: E402
+from domains.blocks import free_order, select_extended  # noqa: E402
+from domains.blocks.layout import Layout, from_mapping  # noqa: E402
+from domains.blocks.optimal import select_optimal  # noqa: E402
+from domains.blocks.world import KinematicWorld  # noqa: E402
+from icarus.agent import Agent, AgentConfig, SolverConfig  # noqa: E402
+from icarus.env import Percept  # noqa: E402
+from icarus.infer import Inference  # noqa: E402
+from icarus.knowledge import load_knowledge, parse_goal  # noqa: E402
+from icarus.match import PerceptIndex  # noqa: E402
+from icarus.runner import run_episode  # noqa: E402
+
+K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
+SIZES = ((7, 100, 1000), (7, 30))  # (full, quick)
+SCALE = (1000, 60)  # blocks for binding selection and the episodes
+CYCLES = (15, 3)  # timed cycles per case
+CASES = ("nothing changed", "one block moved", "every block moved")
+T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
+SOLVERS = (("extended", "none"), ("optimal", "none"))
+L_CELLS = ((-0.05, 0.10), (0.0, 0.10), (0.0, 0.05), (0.0, 0.0))  # the paper's partial T
+TOL = 0.005  # [m] the interpreter's default numeric tolerance
+
+
+def big_layout(n: int, seed: int = 0) -> Layout:
+    """``n`` blocks: the paper's partial T, the cells the T still needs kept free, and seeded
+    random blocks on a 5 cm grid (jittered by 4 mm: some touch) on a table grown to hold
+    them at most half full."""
+    cells_x = max(24, math.ceil(math.sqrt(4.4 * n)))
+    cells_y = max(12, math.ceil(cells_x / 2))
+    half_x, half_y = cells_x * 0.025, cells_y * 0.025
+    rng = random.Random(seed)
+    cells = [(round(-half_x + 0.05 * (i + 0.5) + rng.uniform(-0.004, 0.004), 4),
+              round(-half_y + 0.05 * (j + 0.5) + rng.uniform(-0.004, 0.004), 4))
+             for i in range(cells_x) for j in range(cells_y)]
+    rng.shuffle(cells)
+    xy = list(L_CELLS)
+    for x, y in cells:
+        if len(xy) >= n:
+            break
+        if -0.13 < x < 0.13 and -0.18 < y < 0.18:  # the T's cells and room around them
+            continue
+        if all(abs(x - a) >= 0.05 or abs(y - b) >= 0.05 for a, b in xy):
+            xy.append((x, y))
+    table = {"xmin": -half_x, "xmax": half_x, "ymin": -half_y, "ymax": half_y}
+    return from_mapping({"name": f"big{n}", "table": table, "blocks": [
+        {"name": f"b{i + 1}", "x": x, "y": y} for i, (x, y) in enumerate(xy[:n])]})
+
+
+def _moved(p: Percept, x: float, y: float) -> Percept:
+    return Percept(p.type, p.name, tuple((k, round(x, 4) if k == "x" else round(y, 4)
+                                          if k == "y" else v) for k, v in p.attrs))
+
+
+def move_block(ps, rng: random.Random) -> list[Percept]:
+    """The percepts with one block moved next to another (relations appear and vanish)."""
+    ps = list(ps)
+    blocks = [i for i, p in enumerate(ps) if p.type == "block"]
+    i, j = rng.choice(blocks), rng.choice(blocks)
+    dx, dy = rng.choice(((0.05, 0.0), (-0.05, 0.0), (0.0, 0.05), (0.0, -0.05)))
+    ps[i] = _moved(ps[i], ps[j].get("x") + dx, ps[j].get("y") + dy)
+    return ps
+
+
+def move_all(ps, rng: random.Random) -> list[Percept]:
+    """Every block moved by up to 2 mm (every percept of a block changes)."""
+    return [_moved(p, p.get("x") + rng.uniform(-0.002, 0.002), p.get("y")
+                   + rng.uniform(-0.002, 0.002)) if p.type == "block" else p for p in ps]
+
+
+def _cpu_ms(fn) -> float:
+    c = time.process_time()
+    fn()
+    return (time.process_time() - c) * 1e3
+
+
+def _case(concepts, start, step, cycles: int, incremental: bool) -> tuple[float, int]:
+    """Median CPU ms of one cycle (after a first full one) over ``cycles`` steps of the
+    trace ``step`` makes from ``start`` (the same trace for both modes); the beliefs of the
+    last cycle (checked equal between the modes by the caller)."""
+    inf = Inference(concepts, incremental=incremental)
+    rng = random.Random(7)
+    ps = list(start)
+    inf.infer(ps)
+    times = []
+    for _ in range(cycles):
+        ps = step(ps, rng)
+        times.append(_cpu_ms(lambda p=ps: inf.infer(p)))
+    return statistics.median(times), len(inf.infer(ps).sorted_items())
+
+
+def inference(quick: bool, log=print) -> dict:
+    k = load_knowledge(K)
+    steps = {"nothing changed": lambda ps, rng: [Percept(p.type, p.name, p.attrs) for p in ps],
+             "one block moved": move_block, "every block moved": move_all}
+    rows = []
+    for n in SIZES[quick]:
+        start = KinematicWorld(big_layout(n)).percepts()
+        cycles = max(3, CYCLES[quick] // (3 if n >= 1000 else 1))
+        for case in CASES:
+            full, bf = _case(k.concepts, start, steps[case], cycles, False)
+            inc, bi = _case(k.concepts, start, steps[case], cycles, True)
+            if bf != bi:
+                raise RuntimeError(f"{n} blocks, {case}: {bi} beliefs incremental, {bf} full")
+            rows.append({"blocks": n, "case": case, "beliefs": bf, "full_ms": full,
+                         "incremental_ms": inc, "speedup": full / inc if inc else None})
+            log(f"[inference] {n} blocks, {case}: full {full:.3f} ms, incremental "
+                f"{inc:.3f} ms (x{full / max(inc, 1e-9):.0f})")
+    return {"unit": "ms CPU time per cycle (all shipped concepts), median", "rows": rows,
+            "slope": _slopes(rows, ("full_ms", "incremental_ms")),
+            "targets_ms": {"7 blocks, one block moved": 0.3, "100 blocks, one block moved": 5.0}}
+
+
+def _slopes(rows, fields) -> dict:
+    from experiments.benchmark import slope  # the benchmark's (it imports this module late)
+
+    return {f"{case} {f}": slope((r["blocks"], r[f]) for r in rows if r["case"] == case)
+            for case in CASES for f in fields}
+
+
+def scale(quick: bool, log=print) -> dict:
+    """Binding selection for letter T and one letter-T episode per solver at many blocks."""
+    k = load_knowledge(K)
+    n = SCALE[quick]
+    lay = big_layout(n)
+    pi = PerceptIndex(KinematicWorld(lay).percepts())
+    bi = Inference(k.concepts).infer(pi)
+    free = free_order(pi, bi)
+    c = next(c for c in k.concepts if c.head.pred == "letter-t")
+    sel = {"extended": _cpu_ms(lambda: select_extended(c, {}, pi, bi, free, TOL)),
+           "optimal": _cpu_ms(lambda: select_optimal(c, {}, pi, TOL, free))}
+    log(f"[scale] {n} blocks, binding selection: {sel}")
+    episodes = []
+    for variant, grounding in SOLVERS:
+        for incremental in (False, True):
+            a = Agent(k, parse_goal(T_GOAL),
+                      AgentConfig(SolverConfig(variant, grounding), incremental=incremental), BLOCKS)
+            ms = _cpu_ms(lambda a=a: [None for _ in run_episode(a, KinematicWorld(lay), 400)])
+            episodes.append({"solver": variant, "incremental": incremental, "ms": ms,
+                             "cycles": a.cycle, "moves": a.moves, "success": bool(a.success)})
+            log(f"[scale] {n} blocks, {variant} episode, incremental={incremental}: "
+                f"{ms:.0f} ms, {a.cycle} cycles, success {a.success}")
+    return {"blocks": len(lay.blocks), "binding_selection_ms": sel, "episodes": episodes,
+            "unit": "ms CPU time"}
+
+
+def bench(quick: bool = False, log=print) -> dict:
+    """Both parts: ``{"inference": ..., "scale": ...}``."""
+    return {"inference": inference(quick, log), "scale": scale(quick, log)}
+
+
+def plot(data: dict, out: Path) -> str:
+    """Per case, full and incremental ms per cycle against blocks, log-log, with slopes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows, slopes = data["rows"], data["slope"]
+    fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 3.6))
+    for ax, case in zip(axes, CASES, strict=True):
+        for f, style in (("full_ms", "o-"), ("incremental_ms", "s-")):
+            pts = [(r["blocks"], r[f]) for r in rows if r["case"] == case]
+            s = slopes.get(f"{case} {f}")
+            ax.plot(*zip(*pts, strict=True), style,
+                    label=f"{f.removesuffix('_ms')} (slope {s:.2f})" if s is not None else f)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("blocks on the table")
+        ax.set_ylabel("ms per cycle, median")
+        ax.set_title(case)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "inference_incremental.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=None)
+    args = ap.parse_args(argv)
+    data = bench(args.quick, lambda t: print(t, file=sys.stderr, flush=True))
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        data["plot"] = plot(data["inference"], args.out)
+        (args.out / "bench_inference.json").write_text(json.dumps(data, indent=1))
+    print(json.dumps(data, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
