@@ -31,9 +31,13 @@ from operator import itemgetter
 
 from .budget import Budget, OverBudget
 from .match import BeliefIndex, PerceptIndex, run
+from .percept_delta import inherit_sorted, percept_changes
 from .plans import Plan, plan
 from .terms import Concept, Var
 
+# changes per percept beyond which a cycle recomputes all (measured: following one change
+# costs about a tenth of a full recomputation on 100 blocks)
+REBUILD = 0.125
 Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
 
 
@@ -50,11 +54,14 @@ class _Rule:
         at = {v: i for i, v in enumerate(pos)}
         self.head = _spec(c.head.args, at)
         self.pids = tuple((p.type, _spec((p.name,), at)[0]) for p in c.percepts)
+        # per percept pattern: its type and the attributes it reads (a change of others
+        # leaves its matches as they are)
+        self.reads = tuple((p.type, frozenset(a for a, _ in p.attrs)) for p in c.percepts)
         self.lits = tuple(r for r in c.relations if not r.negated)
         self.facts = tuple((r.pred, _spec(r.args, at)) for r in self.lits)
         self.negs = tuple(r for r in c.relations if r.negated)
         self.neg_keys = tuple(_neg_key(r, at) for r in self.negs)
-        self.types = frozenset(p.type for p in c.percepts)
+        self.watch = _watch(self.reads)
         self.preds = frozenset(r.pred for r in c.relations)
         self.main = self._plan(frozenset(), None)
         self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
@@ -65,7 +72,7 @@ class _Rule:
 
     def _plan(self, bound: frozenset[Var], first) -> tuple[Plan, Callable]:
         c = self.concept
-        pl = plan(c.percepts, c.relations, c.tests, bound, self.tol, first)
+        pl = _compiled(c, self.tol, bound, first)
         slots = [pl.slots[v] for v in self.vars]
         if len(slots) > 1:
             return pl, itemgetter(*slots)
@@ -86,8 +93,8 @@ class _Rule:
 
     def keys(self, sol: tuple):
         """What ``sol`` depends on: (index, key) pairs."""
-        for ptype, (isvar, x) in self.pids:
-            yield self.by_pid, (ptype, sol[x] if isvar else x)
+        for j, (ptype, (isvar, x)) in enumerate(self.pids):
+            yield self.by_pid, (j, ptype, sol[x] if isvar else x)
         for pred, spec in self.facts:
             yield self.by_fact, (pred, _args(spec, sol))
         for pred, mask, _, spec in self.neg_keys:
@@ -117,6 +124,33 @@ class _Rule:
         return head
 
 
+_PLANS: dict[tuple, tuple[Concept, Plan]] = {}  # (id(concept), tol, bound, first) -> plan
+MAX_PLANS = 20_000
+
+
+def _compiled(c: Concept, tol: float, bound: frozenset[Var], first) -> Plan:
+    """The plan of ``c``'s conditions, compiled once per process for each concept object
+    (agents built from one loaded knowledge share them; the entry holds its concept, so
+    its id names no other)."""
+    key = (id(c), tol, bound, id(first))
+    hit = _PLANS.get(key)
+    if hit is None or hit[0] is not c:
+        if len(_PLANS) >= MAX_PLANS:
+            _PLANS.clear()
+        hit = _PLANS[key] = (c, plan(c.percepts, c.relations, c.tests, bound, tol, first))
+    return hit[1]
+
+
+def _watch(reads) -> frozenset:
+    """The percept changes that concern patterns reading ``reads``: (type, attribute), and
+    (type, None) for a percept of the type that came or went."""
+    return frozenset({(t, a) for t, attrs in reads for a in attrs} | {(t, None) for t, _ in reads})
+
+
+def _concerns(change: frozenset | None, attrs: frozenset) -> bool:
+    return change is None or not change.isdisjoint(attrs)
+
+
 def _spec(args, at: dict[Var, int]) -> tuple:
     return tuple((True, at[a]) if isinstance(a, Var) else (False, a) for a in args)
 
@@ -140,7 +174,8 @@ class Stratum:
         self.index, self.recursive = index, recursive
         self.preds = frozenset(c.head.pred for c in concepts)
         self.rules = [] if recursive else [_Rule(c, tol) for c in concepts]
-        self.types = frozenset(p.type for c in concepts for p in c.percepts)
+        self.watch = _watch([(p.type, frozenset(a for a, _ in p.attrs))
+                             for c in concepts for p in c.percepts])
         self.deps = frozenset(r.pred for c in concepts for r in c.relations) - self.preds
         self.count: dict[tuple, int] = {}
 
@@ -168,7 +203,13 @@ class Maintained:
             bi = self._build(pi, budget)
         else:
             gone, fresh = percept_changes(prev, pi)
-            bi = old if not gone and not fresh else self._update(pi, old, gone, fresh, budget)
+            inherit_sorted(prev, pi, fresh)
+            if not gone and not fresh:
+                bi = old
+            elif len(gone) + sum(map(len, fresh.values())) > REBUILD * len(pi.percepts):
+                bi = self._build(pi, budget)  # cheaper than following every change
+            else:
+                bi = self._update(pi, old, gone, fresh, budget)
         self.pi, self.bi = pi, bi
         return bi
 
@@ -199,19 +240,20 @@ class Maintained:
         except OverBudget:
             raise self.failed(r.concept, budget, bi) from None
 
-    def _update(self, pi, old: BeliefIndex, gone: set, fresh: dict, budget) -> BeliefIndex:
+    def _update(self, pi, old: BeliefIndex, gone: dict, fresh: dict, budget) -> BeliefIndex:
         bi = old.fork()
         delta: Delta = {}
-        types = {t for t, _ in gone} | set(fresh)
+        changes = {(t, a) for (t, _), ch in gone.items() for a in (ch or (None,))}
+        changes |= {(t, a) for t, new in fresh.items() for _, ch in new for a in (ch or (None,))}
         for st in self.strata:
-            if not (st.types & types or st.deps & delta.keys()):
+            if st.watch.isdisjoint(changes) and st.deps.isdisjoint(delta):
                 continue
             if st.recursive:
                 _recompute(self.full_stratum, st, pi, bi, budget, delta)
                 continue
             touched: set[tuple] = set()
             for r in st.rules:
-                if r.types & types or r.preds & delta.keys():
+                if not (r.watch.isdisjoint(changes) and r.preds.isdisjoint(delta)):
                     self._drop(st, r, gone, delta, touched)
                     self._seed(st, r, pi, bi, fresh, delta, budget, touched)
             (pred,) = st.preds
@@ -226,8 +268,10 @@ class Maintained:
     def _drop(self, st: Stratum, r: _Rule, gone, delta: Delta, touched: set) -> None:
         """Forget the solutions of ``r`` that no longer hold."""
         dead: set[tuple] = set()
-        for pid in gone:
-            dead |= r.by_pid.get(pid, set())
+        for j, (ptype, attrs) in enumerate(r.reads):
+            for pid, change in gone.items():
+                if pid[0] == ptype and _concerns(change, attrs):
+                    dead |= r.by_pid.get((j, *pid), set())
         for pred, (added, removed) in delta.items():
             if pred not in r.preds:
                 continue
@@ -251,7 +295,7 @@ class Maintained:
         """Find and keep the new solutions of ``r``."""
         found = []
         for j, p in enumerate(r.concept.percepts):
-            cands = fresh.get(p.type)
+            cands = [i for i, change in fresh.get(p.type, ()) if _concerns(change, r.reads[j][1])]
             if cands and not isinstance(p.name, Var):
                 cands = [i for i in cands if pi.percepts[i].name == p.name]
             if cands:
@@ -316,27 +360,3 @@ def _recompute(full_stratum, st: Stratum, pi, bi: BeliefIndex, budget, delta: De
         new = bi.facts.get(p, set())
         if new != old[p]:
             delta[p] = (new - old[p], old[p] - new)
-
-
-def percept_changes(prev: PerceptIndex, pi: PerceptIndex) -> tuple[set, dict[str, list[int]]]:
-    """(type, name) of the percepts of ``prev`` that changed or vanished in ``pi``, and the
-    indexes in ``pi`` of those new or changed, by type. Attributes change when they differ
-    in value or in type (1 and 1.0 and t are not the same percept)."""
-    gone: set[tuple] = set()
-    fresh: dict[str, list[int]] = {}
-    old, by_name = prev.percepts, prev.by_name
-    added = 0
-    for i, p in enumerate(pi.percepts):
-        j = by_name.get((p.type, p.name))
-        if j is None:
-            added += 1
-        else:
-            q = old[j]
-            if q is p or (q.attrs == p.attrs and all(
-                    type(a) is type(b) for (_, a), (_, b) in zip(q.attrs, p.attrs, strict=True))):
-                continue
-            gone.add((p.type, p.name))
-        fresh.setdefault(p.type, []).append(i)
-    if len(pi.percepts) - added < len(old):  # some vanished
-        gone.update(k for k in by_name if k not in pi.by_name)
-    return gone, fresh

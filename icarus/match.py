@@ -180,7 +180,9 @@ class _Search:
     def __init__(self, pl: Plan, pi: PerceptIndex, bi: BeliefIndex, env: list, emit, limit, cap,
                  seed):
         self.steps, self.n = pl.steps, len(pl.steps)
-        self.handlers = tuple(_HANDLERS[st[0]] for st in pl.steps) + (_solution,)
+        if pl.handlers is None:
+            pl.handlers = tuple(_HANDLERS[st[0]] for st in pl.steps) + (_solution,)
+        self.handlers = pl.handlers
         self.env, self.emit, self.limit, self.cap = env, emit, limit, cap
         self.out: list = []
         self.spent = 0

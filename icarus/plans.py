@@ -27,10 +27,11 @@ _CONST, _BOUND, _BIND, _SAME = 0, 1, 2, 3  # how a term meets a value at its ste
 class Plan:
     """Compiled conditions: ``steps`` over slot ``slots`` (Var -> index)."""
 
-    __slots__ = ("steps", "slots", "names", "bound")
+    __slots__ = ("steps", "slots", "names", "bound", "handlers")
 
     def __init__(self, steps, slots: dict[Var, int], bound: frozenset[Var]):
         self.steps = steps
+        self.handlers = None  # how icarus.match.run executes the steps (set on first run)
         self.slots = slots
         self.names = tuple(sorted(slots, key=lambda v: slots[v]))
         self.bound = bound

@@ -20,7 +20,7 @@ from domains.stacking import StackingWorld
 from domains.subtraction import KNOWLEDGE as SUBTRACTION
 from domains.subtraction import SubtractionWorld
 from experiments import pipeline, spec
-from experiments.bench_inference import big_layout, move_block
+from experiments.bench_inference import big_layout, move_all, move_block
 from icarus.env import Percept
 from icarus.errors import EvalError
 from icarus.infer import Inference
@@ -110,8 +110,12 @@ def _trace(concepts, percepts, seed: int, cycles: int, mutate=_mutate) -> int:
             with pytest.raises(EvalError):
                 inc.infer(PerceptIndex(ps))
             continue
-        bi = inc.infer(PerceptIndex(ps))
+        pi = PerceptIndex(ps)
+        bi = inc.infer(pi)
         assert _facts(bi) == want, f"seed {seed}, cycle {cycle}"
+        fresh = PerceptIndex(ps)
+        for key, entry in pi._sorted.items():  # carried over from the last cycle's
+            assert entry == fresh.sorted_attr(*key), (seed, cycle, key)
         for pred in list(bi.facts)[:6]:  # the lookups the next cycle's joins make
             bi.lookup(pred, (0,), (next(iter(bi.facts[pred]))[0],))
         _check_lookups(bi)
@@ -134,7 +138,10 @@ def test_blocks_moves_traces(seed):
     world = KinematicWorld(big_layout(20, seed))
 
     def mutate(rng, ps, cycle):
-        if rng.random() < 0.8:
+        r = rng.random()
+        if r < 0.1:
+            ps[:] = move_all(ps, rng)  # many changes: recomputed in full
+        elif r < 0.8:
             ps[:] = move_block(ps, rng)
         else:
             _mutate(rng, ps, cycle)
