@@ -41,6 +41,7 @@ K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters
 SIZES = ((7, 100, 1000), (7, 30))  # (full, quick)
 SCALE = (1000, 60)  # blocks for binding selection and the episodes
 CYCLES = (15, 3)  # timed cycles per case
+WARM = 3  # untimed cycles first
 CASES = ("nothing changed", "one block moved", "every block moved")
 T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
 SOLVERS = (("extended", "none"), ("optimal", "none"))
@@ -108,6 +109,9 @@ def _case(concepts, start, step, cycles: int, incremental: bool) -> tuple[float,
     rng = random.Random(7)
     ps = list(start)
     inf.infer(ps)
+    for _ in range(WARM):  # the plans a change needs are compiled on first use
+        ps = step(ps, rng)
+        inf.infer(ps)
     times = []
     for _ in range(cycles):
         ps = step(ps, rng)
@@ -173,6 +177,30 @@ def scale(quick: bool, log=print) -> dict:
 def bench(quick: bool = False, log=print) -> dict:
     """Both parts: ``{"inference": ..., "scale": ...}``."""
     return {"inference": inference(quick, log), "scale": scale(quick, log)}
+
+
+def table_rows(d: dict, fmt=lambda v: f"{v:.3g}") -> list[tuple[str, str, str]]:
+    """(benchmark, case, result) rows for the benchmark's table."""
+    out = []
+    inf = d["inference"]
+    for case in CASES:
+        rs = [r for r in inf["rows"] if r["case"] == case]
+        ns = "/".join(str(r["blocks"]) for r in rs)
+        out.append((f"incremental inference, {case}", f"CPU ms at {ns} blocks: full -> "
+                    "incremental (speed-up)", ", ".join(
+                        f"{fmt(r['full_ms'])} -> {fmt(r['incremental_ms'])} "
+                        f"(x{fmt(r['speedup'])})" for r in rs)
+                    + f"; slopes {inf['slope'][f'{case} full_ms'] or 0:.2f} -> "
+                      f"{inf['slope'][f'{case} incremental_ms'] or 0:.2f}"))
+    sc = d["scale"]
+    out.append((f"binding selection, letter T, {sc['blocks']} blocks", "CPU ms",
+                ", ".join(f"{k} {fmt(v)}" for k, v in sc["binding_selection_ms"].items())))
+    for e in sc["episodes"]:
+        out.append((f"letter-T kinematic episode, {sc['blocks']} blocks",
+                    f"{e['solver']}, incremental {'on' if e['incremental'] else 'off'}",
+                    f"{fmt(e['ms'])} ms CPU, {e['cycles']} cycles, "
+                    f"{'success' if e['success'] else 'failure'}"))
+    return out
 
 
 def plot(data: dict, out: Path) -> str:

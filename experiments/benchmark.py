@@ -9,6 +9,7 @@ medians over repeats on whatever machine runs them; compare ratios rather than a
     python experiments/benchmark.py mujoco      # MuJoCo partial_L: wall, RTF, physics/IK/cognition
     python experiments/benchmark.py recording   # recording on/off ratio, run.mcap/run.rrd bytes
     python experiments/benchmark.py moves       # move counts: solvers x layouts x letters
+    python experiments/benchmark.py incremental # incremental vs full inference; 1,000 blocks
 
 Core timings (inference, bindings, kinematic episodes) are CPU time (``time.process_time``;
 wall time too in the JSON): on a shared machine it does not count the waits for a core.
@@ -334,8 +335,15 @@ def moves(quick: bool, repeats: int) -> dict:
             "note": "fail = run ended unsuccessful; original/none = the underspecified goal"}
 
 
+def incremental(quick: bool, repeats: int) -> dict:
+    """Incremental inference vs full recomputation, and the 1,000-block scale."""
+    from experiments.bench_inference import bench
+
+    return bench(quick, lambda t: progress("incremental", t))
+
+
 SECTIONS = {"inference": inference, "bindings": bindings, "episode": episode, "mujoco": mujoco,
-            "recording": recording, "moves": moves}
+            "recording": recording, "moves": moves, "incremental": incremental}
 
 
 # -- formatting ----------------------------------------------------------------------------
@@ -364,6 +372,10 @@ def table_rows(name: str, d: dict) -> list[tuple[str, str, str]]:
             out.append((f"inference per cycle, {label}", f"CPU ms at {ns} blocks",
                         " / ".join(_g(r[f"{s}_ms"]) for r in d["rows"])
                         + f" ({_slope_text(d['slope'][s])})"))
+    elif name == "incremental":
+        from experiments.bench_inference import table_rows as incremental_rows
+
+        out += incremental_rows(d, _g)
     elif name == "bindings":
         stopped = {(s["solver"], s["letter"]): s for s in d["stopped"]}
         curves: dict = {}
@@ -502,6 +514,10 @@ def plots(data: dict, out: Path) -> list[str]:
                               f"{_slope_text(bnd['slope'][f'{solver} {letter}'])})")
             _loglog(ax, f"binding selection, {solver}", "ms CPU")
         written.append(_save(fig, out / "bindings.png"))
+    if "incremental" in data["sections"] and "inference" in data["sections"]["incremental"]:
+        from experiments.bench_inference import plot as incremental_plot
+
+        written.append(incremental_plot(data["sections"]["incremental"]["inference"], out))
     return written
 
 
