@@ -35,8 +35,8 @@ from .percept_delta import inherit_sorted, percept_changes
 from .plans import Plan, plan
 from .terms import Concept, Var
 
-# changes per percept beyond which a cycle recomputes all (measured: following one change
-# costs about a tenth of a full recomputation on 100 blocks)
+# changes per percept beyond which a cycle is inferred in full (measured: following one
+# change costs about a tenth of a full recomputation on 100 blocks)
 REBUILD = 0.125
 Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
 
@@ -189,25 +189,31 @@ class Maintained:
     def __init__(self, strata, tol: float, full_stratum, failed):
         self.strata = [Stratum(i, cs, rec, tol) for i, (cs, rec) in enumerate(strata)]
         self.full_stratum, self.failed = full_stratum, failed
-        self.pi: PerceptIndex | None = None
+        self.pi: PerceptIndex | None = None  # the percepts the beliefs kept are of
         self.bi: BeliefIndex | None = None
+        self.seen: PerceptIndex | None = None  # the last percepts given
 
     def infer(self, pi: PerceptIndex, budget: Budget) -> BeliefIndex | None:
-        """This cycle's beliefs; None when the percepts share a type and name (infer them
-        in full)."""
+        """This cycle's beliefs; None for "infer them in full": when percepts share a type
+        and name, or when many changed since the last cycle (following each change would
+        cost more; the beliefs are kept again once a cycle changes little)."""
         if len(pi.by_name) != len(pi.percepts):
-            self.pi = self.bi = None
+            self.pi = self.bi = self.seen = None
             return None
-        prev, self.pi, old, self.bi = self.pi, None, self.bi, None  # until it all worked
-        if prev is None or old is None:
+        prev, old, seen = self.pi, self.bi, self.seen
+        self.pi = self.bi = None  # until it all worked
+        self.seen = pi
+        if old is None:
+            if seen is not None and _many(*percept_changes(seen, pi), pi):
+                return None
             bi = self._build(pi, budget)
         else:
             gone, fresh = percept_changes(prev, pi)
             inherit_sorted(prev, pi, fresh)
             if not gone and not fresh:
                 bi = old
-            elif len(gone) + sum(map(len, fresh.values())) > REBUILD * len(pi.percepts):
-                bi = self._build(pi, budget)  # cheaper than following every change
+            elif _many(gone, fresh, pi):
+                return None
             else:
                 bi = self._update(pi, old, gone, fresh, budget)
         self.pi, self.bi = pi, bi
@@ -318,6 +324,10 @@ class Maintained:
             if head is not None:
                 count[head] = count.get(head, 0) + 1
                 touched.add(head)
+
+
+def _many(gone: dict, fresh: dict, pi: PerceptIndex) -> bool:
+    return len(gone) + sum(map(len, fresh.values())) > REBUILD * len(pi.percepts)
 
 
 def _matching(args, facts: set[tuple]) -> list[tuple]:
