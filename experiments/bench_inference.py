@@ -142,10 +142,16 @@ def inference(quick: bool, log=print) -> dict:
 
 
 def _slopes(rows, fields) -> dict:
-    from experiments.benchmark import slope  # the benchmark's (it imports this module late)
-
-    return {f"{case} {f}": slope((r["blocks"], r[f]) for r in rows if r["case"] == case)
-            for case in CASES for f in fields}
+    """Per case and field: the least-squares slope of log(ms) over log(blocks)."""
+    out = {}
+    for case in CASES:
+        for f in fields:
+            pts = [(math.log(r["blocks"]), math.log(r[f])) for r in rows
+                   if r["case"] == case and r[f] > 0]
+            xs = [x for x, _ in pts]
+            out[f"{case} {f}"] = statistics.linear_regression(xs, [y for _, y in pts]).slope \
+                if len(set(xs)) > 1 else None
+    return out
 
 
 def scale(quick: bool, log=print) -> dict:

@@ -3,9 +3,9 @@
 Never enumerates permutations: conditions are ordered so each one is joined on variables
 already bound (hash lookups on beliefs, name lookups on percepts) and numeric tests that
 pin a percept attribute to a bound value are turned into range lookups (bisect on a
-sorted attribute index); the plans are compiled in :mod:`icarus.plans`. Two percept
-patterns of one clause never match the same percept; a negated literal holds when no
-belief matches it.
+sorted attribute index); the plans are compiled in :mod:`icarus.plans`, the indexes
+are :mod:`icarus.indexes`. Two percept patterns of one clause never match the same
+percept; a negated literal holds when no belief matches it.
 """
 
 from __future__ import annotations
@@ -14,150 +14,21 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
-from bisect import bisect_left, bisect_right, insort
+from bisect import bisect_left, bisect_right
 from collections.abc import Iterator, Mapping, Sequence
 
 from .budget import SOLUTION_COST, Budget, OverBudget
-from .env import Percept
 from .errors import EvalError
+from .indexes import BeliefIndex, PerceptIndex
 from .interp import DEFAULT_TOLERANCE, UNBOUND
 from .plans import _BIND, _CONST, _SAME, INF, Plan, _located, located, plan
-from .terms import Literal, Var, lisp_value
+from .terms import Literal, Var
 
 __all__ = ["BeliefIndex", "Bindings", "PerceptIndex", "Plan", "located", "plan", "run", "solve",
            "substitute"]
 
 Bindings = dict[Var, object]
 UNB = UNBOUND
-
-class PerceptIndex:
-    """The perceptual buffer of one cycle, indexed by type, name and sorted attributes."""
-
-    def __init__(self, percepts: Sequence[Percept]):
-        self.percepts = tuple(percepts)
-        # values as the language sees them: None/False -> nil, True -> t (never 1 or 0)
-        self.attrs = [{k: lisp_value(v) for k, v in p.attrs} for p in self.percepts]
-        self.by_type: dict[str, list[int]] = {}
-        self.by_name: dict[tuple[str, str], int] = {}
-        for i, p in enumerate(self.percepts):
-            self.by_type.setdefault(p.type, []).append(i)
-            self.by_name.setdefault((p.type, p.name), i)
-        self._sorted: dict[tuple[str, str], tuple[list[float], list[int]]] = {}
-
-    def sorted_attr(self, ptype: str, attr: str) -> tuple[list[float], list[int], list[int]]:
-        """Numeric values of ``attr`` sorted, with their percepts; and the percepts whose
-        ``attr`` is not a number (range look-ups keep those: their tests decide)."""
-        key = (ptype, attr)
-        if key not in self._sorted:
-            pairs, other = [], []
-            for i in self.by_type.get(ptype, ()):
-                if attr not in self.attrs[i]:
-                    continue
-                v = self.attrs[i][attr]
-                if isinstance(v, (int, float)) and not isinstance(v, bool):
-                    pairs.append((v, i))
-                else:
-                    other.append(i)
-            pairs.sort()
-            self._sorted[key] = ([v for v, _ in pairs], [i for _, i in pairs], other)
-        return self._sorted[key]
-
-
-class BeliefIndex:
-    """Beliefs by predicate, with hash indexes built on demand per bound-argument mask.
-
-    Indexes of a predicate are dropped when a belief of it is added (during inference);
-    afterwards the index is read-only for the rest of the cycle."""
-
-    def __init__(self, beliefs: Mapping[str, set[tuple]] | None = None):
-        self.facts: dict[str, set[tuple]] = {k: set(v) for k, v in (beliefs or {}).items()}
-        self._idx: dict[str, dict[tuple[int, ...], dict[tuple, list[tuple]]]] = {}
-
-    def add(self, pred: str, args: tuple) -> bool:
-        s = self.facts.get(pred)
-        if s is None:
-            s = self.facts[pred] = set()
-        elif args in s:
-            return False
-        s.add(args)
-        if pred in self._idx:
-            del self._idx[pred]
-        return True
-
-    def fork(self) -> BeliefIndex:
-        """A copy sharing this index's belief sets and hash indexes; :meth:`apply` on the
-        copy replaces what it changes, so this index never changes."""
-        new = BeliefIndex.__new__(BeliefIndex)
-        new.facts = dict(self.facts)
-        new._idx = {p: dict(m) for p, m in self._idx.items()}
-        return new
-
-    def apply(self, pred: str, added: set[tuple], removed: set[tuple]) -> None:
-        """Beliefs of ``pred`` added (none held) and removed (all held): its set and hash
-        indexes are replaced by updated copies (a :meth:`fork` shares the old ones)."""
-        facts = (self.facts.get(pred, set()) - removed) | added
-        if not facts:  # as a fresh index: no entry for a predicate without beliefs
-            self.facts.pop(pred, None)
-            self._idx.pop(pred, None)
-            return
-        self.facts[pred] = facts
-        by_mask = self._idx.get(pred)
-        if by_mask:
-            self._idx[pred] = {m: _updated(idx, m, added, removed) for m, idx in by_mask.items()}
-
-    def holds(self, pred: str, args: tuple) -> bool:
-        return args in self.facts.get(pred, ())
-
-    def lookup(self, pred: str, mask: tuple[int, ...], key: tuple) -> Sequence[tuple]:
-        facts = self.facts.get(pred)
-        if not facts:
-            return ()
-        by_mask = self._idx.get(pred)
-        if by_mask is None:
-            by_mask = self._idx[pred] = {}
-        idx = by_mask.get(mask)
-        if idx is None:
-            idx = {}
-            for f in sorted(facts, key=_sort_key):
-                idx.setdefault(tuple(f[i] for i in mask), []).append(f)
-            by_mask[mask] = idx
-        return idx.get(key, ())
-
-    def sorted_items(self) -> list[tuple[str, tuple]]:
-        return sorted(((p, a) for p, s in self.facts.items() for a in s), key=_sort_key)
-
-
-def _sort_key(x):
-    return repr(x)
-
-
-def _updated(idx: dict[tuple, list[tuple]], mask: tuple[int, ...], added, removed) -> dict:
-    """A copy of the hash index ``idx`` with ``removed`` taken out and ``added`` put in,
-    each key's beliefs still in :func:`_sort_key` order (lists of ``idx`` are not touched)."""
-    new = dict(idx)
-    own: set[tuple] = set()  # keys whose list is this copy's
-    for f in removed:
-        k = tuple(f[i] for i in mask)
-        lst = new[k] if k in own else list(new[k])
-        lst.remove(f)
-        if lst:
-            new[k] = lst
-            own.add(k)
-        else:
-            del new[k]
-            own.discard(k)
-    for f in added:
-        k = tuple(f[i] for i in mask)
-        lst = new.get(k)
-        if lst is None:
-            new[k] = [f]
-        else:
-            if k not in own:
-                lst = new[k] = list(lst)
-            insort(lst, f, key=_sort_key)
-        own.add(k)
-    return new
-
 
 # -- execution -------------------------------------------------------------------------
 #

@@ -105,7 +105,8 @@ def _trace(concepts, percepts, seed: int, cycles: int, mutate=_mutate) -> int:
         if cycle:
             mutate(rng, ps, cycle)
         try:
-            want = _facts(full.infer(ps))
+            got = full.infer(ps)
+            want = _facts(got)
         except EvalError:  # a test on a value of the wrong type: incremental fails too
             with pytest.raises(EvalError):
                 inc.infer(PerceptIndex(ps))
@@ -113,6 +114,7 @@ def _trace(concepts, percepts, seed: int, cycles: int, mutate=_mutate) -> int:
         pi = PerceptIndex(ps)
         bi = inc.infer(pi)
         assert _facts(bi) == want, f"seed {seed}, cycle {cycle}"
+        assert bi.sorted_items() == got.sorted_items()  # updated from the last cycle's
         fresh = PerceptIndex(ps)
         for key, entry in pi._sorted.items():  # carried over from the last cycle's
             assert entry == fresh.sorted_attr(*key), (seed, cycle, key)
