@@ -38,6 +38,7 @@ from .terms import Concept, Var
 # changes per percept beyond which a cycle is inferred in full (measured: following one
 # change costs about a tenth of a full recomputation on 100 blocks)
 REBUILD = 0.125
+RUN_COST = 4  # rows a seeded plan's run is reckoned to cost beyond those it charges
 Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
 
 
@@ -65,6 +66,7 @@ class _Rule:
         self.preds = frozenset(r.pred for r in c.relations)
         self.main = self._plan(frozenset(), None)
         self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
+        self.cost = 1  # join rows its full plan took last time
         self.sols: dict[tuple, tuple] = {}  # solution -> head arguments
         self.by_pid: dict[tuple, set[tuple]] = {}
         self.by_fact: dict[tuple, set[tuple]] = {}
@@ -232,7 +234,10 @@ class Maintained:
                 r.by_fact.clear()
                 r.by_neg.clear()
                 pl, emit = r.main
-                for sol in self._run(r, pl, pi, bi, None, emit, budget, None):
+                start = budget.spent
+                found = self._run(r, pl, pi, bi, None, emit, budget, None)
+                r.cost = max(1, budget.spent - start)
+                for sol in found:
                     head = r.add(sol)
                     if head is not None:
                         st.count[head] = st.count.get(head, 0) + 1
@@ -298,26 +303,19 @@ class Maintained:
             touched.add(head)
 
     def _seed(self, st, r: _Rule, pi, bi, fresh: dict, delta: Delta, budget, touched) -> None:
-        """Find and keep the new solutions of ``r``."""
-        found = []
-        for j, p in enumerate(r.concept.percepts):
-            cands = [i for i, change in fresh.get(p.type, ()) if _concerns(change, r.reads[j][1])]
-            if cands and not isinstance(p.name, Var):
-                cands = [i for i in cands if pi.percepts[i].name == p.name]
-            if cands:
-                pl, emit = r.seeded("p", j)
-                found += self._run(r, pl, pi, bi, None, emit, budget, cands)
-        for j, lit in enumerate(r.lits):
-            if lit.pred in delta:
-                seed = _matching(lit.args, delta[lit.pred][0])
-                if seed:
-                    pl, emit = r.seeded("l", j)
-                    found += self._run(r, pl, pi, bi, None, emit, budget, seed)
-        for j, (pred, mask, _, _) in enumerate(r.neg_keys):
-            if pred in delta:
-                for b in _released(r.negs[j], mask, delta[pred][1], bi):
-                    pl, emit = r.seeded("n", j)
-                    found += self._run(r, pl, pi, bi, b, emit, budget, None)
+        """Find and keep the new solutions of ``r``: by its seeded plans, or by its full
+        plan once they cost more than it did (many changes, or many places a change fits)."""
+        found: list = []
+        start = budget.spent
+        runs = 0
+        for pl, emit, b, seed in _seeds(r, pi, bi, fresh, delta):
+            if budget.spent - start + RUN_COST * runs > r.cost:
+                pl, emit = r.main
+                found = self._run(r, pl, pi, bi, None, emit, budget, None)
+                r.cost = max(1, budget.spent - start)
+                break
+            runs += 1
+            found += self._run(r, pl, pi, bi, b, emit, budget, seed)
         count = st.count
         for sol in found:
             head = r.add(sol)
@@ -326,8 +324,31 @@ class Maintained:
                 touched.add(head)
 
 
+def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta):
+    """The seeded plans (plan, emit, bindings, seed) that find ``r``'s new solutions: from
+    each changed percept a pattern reads, each new belief of a relation, and the bindings
+    under which a negated relation lost its last belief."""
+    for j, p in enumerate(r.concept.percepts):
+        cands = [i for i, change in fresh.get(p.type, ()) if _concerns(change, r.reads[j][1])]
+        if cands and not isinstance(p.name, Var):
+            cands = [i for i in cands if pi.percepts[i].name == p.name]
+        if cands:
+            yield (*r.seeded("p", j), None, cands)
+    for j, lit in enumerate(r.lits):
+        if lit.pred in delta:
+            seed = _matching(lit.args, delta[lit.pred][0])
+            if seed:
+                yield (*r.seeded("l", j), None, seed)
+    for j, (pred, mask, _, _) in enumerate(r.neg_keys):
+        if pred in delta:
+            for b in _released(r.negs[j], mask, delta[pred][1], bi):
+                yield (*r.seeded("n", j), b, None)
+
+
 def _many(gone: dict, fresh: dict, pi: PerceptIndex) -> bool:
-    return len(gone) + sum(map(len, fresh.values())) > REBUILD * len(pi.percepts)
+    """More percepts changed, came or went than :data:`REBUILD` of them."""
+    n = sum(map(len, fresh.values())) + sum(1 for ch in gone.values() if ch is None)
+    return n > REBUILD * len(pi.percepts)
 
 
 def _matching(args, facts: set[tuple]) -> list[tuple]:
