@@ -127,7 +127,7 @@ class _Rule:
 
 
 _PLANS: dict[tuple, tuple[Concept, Plan]] = {}  # (id(concept), tol, bound, first) -> plan
-MAX_PLANS = 20_000
+MAX_PLANS = 4096
 
 
 def _compiled(c: Concept, tol: float, bound: frozenset[Var], first) -> Plan:

@@ -24,7 +24,7 @@ from experiments.bench_inference import big_layout, move_all, move_block
 from icarus.env import Percept
 from icarus.errors import EvalError
 from icarus.infer import Inference
-from icarus.knowledge import load_knowledge, load_text
+from icarus.knowledge import load_knowledge, load_text, parse_goal
 from icarus.match import BeliefIndex, PerceptIndex
 from tests.core_helpers import ROOT
 from tests.exp_helpers import compose_cfg
@@ -219,3 +219,26 @@ def test_recording_is_the_same_with_and_without(tmp_path, monkeypatch):
     pipeline.execute(spec.make_spec(compose_cfg(over)), tmp_path / "off")
     assert made
     assert _sha(tmp_path / "on" / "run.mcap") == _sha(tmp_path / "off" / "run.mcap")
+
+
+@pytest.mark.parametrize("knowledge, world, goal", [
+    (HANOI, lambda: HanoiWorld(3), None),
+    (STACKING, StackingWorld, ("(on a b)", "(on b c)")),
+    (SUBTRACTION, SubtractionWorld, None),
+    (DELIVERY, DeliveryWorld, None),
+], ids=["hanoi", "stacking", "subtraction", "delivery"])
+def test_domain_episodes_are_the_same(knowledge, world, goal):
+    """A whole episode per domain: every cycle's record equal, incremental or not."""
+    from icarus.agent import Agent, AgentConfig
+    from icarus.runner import run_episode
+
+    k = load_knowledge([knowledge])
+    runs = []
+    for incremental in (False, True):
+        agent = Agent(k, tuple(parse_goal(g) for g in goal) if goal else None,
+                      AgentConfig(incremental=incremental))
+        runs.append([(r.beliefs, r.actions, r.goal_stack)
+                     for r in run_episode(agent, world(), 300)])
+        assert agent.success
+    assert runs[0] == runs[1]
+    assert len({r[0] for r in runs[0]}) > 2  # the beliefs changed along the way
