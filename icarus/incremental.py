@@ -139,7 +139,8 @@ def _compiled(c: Concept, tol: float, bound: frozenset[Var], first) -> Plan:
     if hit is None or hit[0] is not c:
         if len(_PLANS) >= MAX_PLANS:
             _PLANS.clear()
-        hit = _PLANS[key] = (c, plan(c.percepts, c.relations, c.tests, bound, tol, first))
+        hit = _PLANS[key] = (c, plan(c.percepts, c.relations, c.tests, bound, tol, first,
+                                      widen=True))
     return hit[1]
 
 

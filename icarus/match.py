@@ -17,6 +17,7 @@ if __name__ == "__main__":  # a library module, not a script
 from bisect import bisect_left, bisect_right
 from collections.abc import Iterator, Mapping, Sequence
 
+from .bounds import spans
 from .budget import SOLUTION_COST, Budget, OverBudget
 from .errors import EvalError
 from .indexes import BeliefIndex, PerceptIndex
@@ -213,19 +214,29 @@ _HANDLERS = {"test": _test, "neg": _neg, "lit": _lit, "percept": _percept}
 def _range_candidates(pi: PerceptIndex, ptype: str, ranges, env):
     """Percepts whose attributes lie in the ranges the tests allow: bisect on the first
     attribute, then filter on the others. Ranges are widened by a hair: they only prune,
-    the tests decide."""
+    the tests decide. A range with an interval function (``icarus.bounds``) is bounded by
+    the span of the expression over the percepts' other attributes."""
     bounds: dict[str, list[float]] = {}
-    for attr, op, fn, tol in ranges:
-        v = fn(env)
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            continue
+    span = None
+    for attr, op, fn, tol, ivfn in ranges:
+        if ivfn is None:
+            v = fn(env)
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            lo = hi = v
+        else:
+            span = span or spans(pi, ptype)
+            iv = ivfn(env, span)
+            if iv is None:
+                continue
+            lo, hi = iv
         b = bounds.setdefault(attr, [-INF, INF])
         if op == "=":
-            b[0], b[1] = max(b[0], v - tol), min(b[1], v + tol)
+            b[0], b[1] = max(b[0], lo - tol), min(b[1], hi + tol)
         elif op in (">=", ">"):
-            b[0] = max(b[0], v - tol)
+            b[0] = max(b[0], lo - tol)
         else:
-            b[1] = min(b[1], v + tol)
+            b[1] = min(b[1], hi + tol)
     if not bounds:
         return pi.by_type.get(ptype, ())
     items = list(bounds.items())

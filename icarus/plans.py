@@ -16,6 +16,7 @@ if __name__ == "__main__":  # a library module, not a script
 
 from collections.abc import Iterator
 
+from .bounds import interval_fn, loose_ranges
 from .errors import EvalError
 from .interp import DEFAULT_TOLERANCE, compile_expr
 from .terms import Call, Expr, Literal, PerceptPattern, Var
@@ -47,22 +48,26 @@ def plan(
     bound: frozenset[Var],
     tol: float = DEFAULT_TOLERANCE,
     first: PerceptPattern | Literal | None = None,
+    widen: bool = False,
 ) -> Plan:
     """Order the conditions so each joins on what is bound; tests as early as possible.
     ``first``: one of the percept patterns or positive literals to put first (a seeded
-    plan: :func:`icarus.match.run` then takes that step's candidates from its ``seed``)."""
+    plan: :func:`icarus.match.run` then takes that step's candidates from its ``seed``).
+    ``widen``: also range look-ups bounded by other attributes of the pattern
+    (:mod:`icarus.bounds`; they change the order candidates come in)."""
     pos_vars: set[Var] = set(bound)
     for p in percepts:
         pos_vars.update(p.vars())
     for lit in literals:
         if not lit.negated:
             pos_vars.update(lit.vars())
-    order = _order(percepts, literals, tests, bound, pos_vars, first)
+    order = _order(percepts, literals, tests, bound, pos_vars, first, widen)
     slots = _slots(bound, pos_vars, order)
     return Plan(tuple(_compile(order, slots, tol)), slots, frozenset(bound))
 
 
-def _order(percepts, literals, tests, bound, pos_vars, first) -> list[tuple[str, object, tuple]]:
+def _order(percepts, literals, tests, bound, pos_vars, first,
+           widen=False) -> list[tuple[str, object, tuple]]:
     """The conditions in join order: (kind, condition, what is bound before it)."""
     bound_now = set(bound)
     todo_p = list(percepts)
@@ -87,7 +92,7 @@ def _order(percepts, literals, tests, bound, pos_vars, first) -> list[tuple[str,
         if first is not None:
             best, ranges, first = first, (), None
         else:
-            best, ranges = _choose(todo_p, todo_l, todo_t, bound_now)
+            best, ranges = _choose(todo_p, todo_l, todo_t, bound_now, widen)
         before = frozenset(bound_now)
         if isinstance(best, PerceptPattern):
             todo_p.remove(best)
@@ -104,7 +109,7 @@ def _order(percepts, literals, tests, bound, pos_vars, first) -> list[tuple[str,
     return order
 
 
-def _choose(todo_p, todo_l, todo_t, bound_now):
+def _choose(todo_p, todo_l, todo_t, bound_now, widen=False):
     """The cheapest next condition (bound literals, then name look-ups, then partly bound
     literals, range look-ups, unbound literals, scans by type), with its ranges."""
     best, best_cost, best_ranges = None, INF, ()
@@ -118,6 +123,8 @@ def _choose(todo_p, todo_l, todo_t, bound_now):
             cost, ranges = 1, ()
         else:
             ranges = _ranges(p, bound_now, todo_t)
+            if widen:
+                ranges += loose_ranges(p, bound_now, todo_t)
             cost = 2.5 if ranges else 4
         if cost < best_cost:
             best, best_cost, best_ranges = p, cost, ranges
@@ -169,7 +176,8 @@ def _percept_step(c: PerceptPattern, before, ranges, slots, tol) -> tuple:
         attrs.append((a,) + spec)
         if isinstance(t, Var):
             seen.add(t)
-    rng = tuple((at, op, compile_expr(e, tol, slots), tol) for at, op, e in ranges)
+    rng = tuple((r[0], r[1], compile_expr(r[2], tol, slots), tol, None) if len(r) == 3
+                else (r[0], r[1], None, tol, interval_fn(r[2], slots, r[3])) for r in ranges)
     return ("percept", c.type, name_spec, tuple(attrs), rng)
 
 

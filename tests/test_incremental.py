@@ -43,6 +43,30 @@ RECURSIVE = """
 """
 
 
+# tests relating attributes of both patterns (the range look-ups of icarus.bounds)
+LINEAR = """
+(create-concepts
+ ((near ?a ?b) :percepts ((p ?a x ?x w ?w) (p ?b x ?ox w ?ow))
+  :tests ((> ?ox (- ?x ?w ?w)) (< (- ?ox ?ow) (+ ?x ?w))))
+ ((far ?a ?b) :percepts ((p ?a x ?x w ?w) (p ?b x ?ox w ?ow))
+  :tests ((>= (- 1 ?x) (- ?ox 2 ?w)) (<= (* 2 ?x) (+ ?ox (/ ?w 2))) (= (- ?ox ?x) ?ow)))
+ ((lone ?a) :percepts ((p ?a)) :relations ((not (near ?a ?b)))))
+"""
+
+
+def _linear_percepts(seed: int) -> list[Percept]:
+    rng = random.Random(seed)
+    return [Percept("p", f"q{i}", (("x", round(rng.uniform(0, 1), 2)),
+                                   ("w", rng.choice([0.1, 0.2, 0.25, 0.5]))))
+            for i in range(12)]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_ranges_between_attributes(seed):
+    k = load_text(LINEAR, "linear.lisp")
+    assert _trace(k.concepts, _linear_percepts(seed), seed, 120) > 30
+
+
 def _recursive_percepts() -> list[Percept]:
     names = [f"k{i}" for i in range(8)]
     return [Percept("blk", n, (("below", names[i - 1] if i % 3 else None), ("size", i % 4)))
