@@ -126,22 +126,20 @@ class _Rule:
         return head
 
 
-_PLANS: dict[tuple, tuple[Concept, Plan]] = {}  # (id(concept), tol, bound, first) -> plan
-MAX_PLANS = 4096
+_PLANS: dict[tuple, Plan] = {}  # (concept, its place, tol, bound, first) -> seeded plan
+MAX_PLANS = 4096  # then the cache starts anew
 
 
 def _compiled(c: Concept, tol: float, bound: frozenset[Var], first) -> Plan:
-    """The plan of ``c``'s conditions, compiled once per process for each concept object
-    (agents built from one loaded knowledge share them; the entry holds its concept, so
-    its id names no other)."""
-    key = (id(c), tol, bound, id(first))
-    hit = _PLANS.get(key)
-    if hit is None or hit[0] is not c:
+    """The seeded plan of ``c``'s conditions, compiled once per process for each concept
+    (by value and place: a knowledge file loaded again finds the plans of the last load)."""
+    key = (c, c.pos, tol, bound, first)
+    pl = _PLANS.get(key)
+    if pl is None:
         if len(_PLANS) >= MAX_PLANS:
             _PLANS.clear()
-        hit = _PLANS[key] = (c, plan(c.percepts, c.relations, c.tests, bound, tol, first,
-                                      widen=True))
-    return hit[1]
+        pl = _PLANS[key] = plan(c.percepts, c.relations, c.tests, bound, tol, first, widen=True)
+    return pl
 
 
 def _watch(reads) -> frozenset:
