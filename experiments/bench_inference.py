@@ -39,7 +39,7 @@ from icarus.runner import run_episode  # noqa: E402
 
 K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
 SIZES = ((7, 100, 1000), (7, 30))  # (full, quick)
-SCALE = (1000, 60)  # blocks for binding selection and the episodes
+SCALE = ((7, 100, 1000), (7, 60))  # blocks for binding selection and the episodes
 CYCLES = (15, 3)  # timed cycles per case
 WARM = 3  # untimed cycles first
 CASES = ("nothing changed", "one block moved", "every block moved")
@@ -142,42 +142,54 @@ def inference(quick: bool, log=print) -> dict:
 
 
 def _slopes(rows, fields) -> dict:
-    """Per case and field: the least-squares slope of log(ms) over log(blocks)."""
-    out = {}
-    for case in CASES:
-        for f in fields:
-            pts = [(math.log(r["blocks"]), math.log(r[f])) for r in rows
-                   if r["case"] == case and r[f] > 0]
-            xs = [x for x, _ in pts]
-            out[f"{case} {f}"] = statistics.linear_regression(xs, [y for _, y in pts]).slope \
-                if len(set(xs)) > 1 else None
-    return out
+    """Per case and field: the slope of log(ms) over log(blocks)."""
+    return {f"{case} {f}": _slope([(r["blocks"], r[f]) for r in rows if r["case"] == case])
+            for case in CASES for f in fields}
+
+
+def _slope(points) -> float | None:
+    """The least-squares slope of log(ms) over log(blocks) (1 = linear)."""
+    pts = [(math.log(n), math.log(t)) for n, t in points if n > 0 and t > 0]
+    xs = [x for x, _ in pts]
+    if len(set(xs)) < 2:
+        return None
+    return statistics.linear_regression(xs, [y for _, y in pts]).slope
 
 
 def scale(quick: bool, log=print) -> dict:
-    """Binding selection for letter T and one letter-T episode per solver at many blocks."""
+    """Binding selection for letter T and one letter-T episode per solver (incremental
+    inference off and on) at each size up to 1,000 blocks, with slopes."""
     k = load_knowledge(K)
-    n = SCALE[quick]
-    lay = big_layout(n)
-    pi = PerceptIndex(KinematicWorld(lay).percepts())
-    bi = Inference(k.concepts).infer(pi)
-    free = free_order(pi, bi)
     c = next(c for c in k.concepts if c.head.pred == "letter-t")
-    sel = {"extended": _cpu_ms(lambda: select_extended(c, {}, pi, bi, free, TOL)),
-           "optimal": _cpu_ms(lambda: select_optimal(c, {}, pi, TOL, free))}
-    log(f"[scale] {n} blocks, binding selection: {sel}")
-    episodes = []
-    for variant, grounding in SOLVERS:
-        for incremental in (False, True):
-            a = Agent(k, parse_goal(T_GOAL),
-                      AgentConfig(SolverConfig(variant, grounding), incremental=incremental), BLOCKS)
-            ms = _cpu_ms(lambda a=a: [None for _ in run_episode(a, KinematicWorld(lay), 400)])
-            episodes.append({"solver": variant, "incremental": incremental, "ms": ms,
-                             "cycles": a.cycle, "moves": a.moves, "success": bool(a.success)})
-            log(f"[scale] {n} blocks, {variant} episode, incremental={incremental}: "
-                f"{ms:.0f} ms, {a.cycle} cycles, success {a.success}")
-    return {"blocks": len(lay.blocks), "binding_selection_ms": sel, "episodes": episodes,
-            "unit": "ms CPU time"}
+    rows = []
+    for n in SCALE[quick]:
+        lay = big_layout(n)
+        pi = PerceptIndex(KinematicWorld(lay).percepts())
+        bi = Inference(k.concepts).infer(pi)
+        free = free_order(pi, bi)
+        row = {"blocks": len(lay.blocks),
+               "select_extended_ms": _cpu_ms(
+                   lambda pi=pi, bi=bi, free=free: select_extended(c, {}, pi, bi, free, TOL)),
+               "select_optimal_ms": _cpu_ms(
+                   lambda pi=pi, free=free: select_optimal(c, {}, pi, TOL, free))}
+        for variant, grounding in SOLVERS:
+            for incremental in (False, True):
+                a = Agent(k, parse_goal(T_GOAL), AgentConfig(SolverConfig(variant, grounding),
+                                                             incremental=incremental), BLOCKS)
+                ms = _cpu_ms(lambda a=a, lay=lay: [None for _ in run_episode(
+                    a, KinematicWorld(lay), 400)])
+                key = f"episode_{variant}_{'incremental' if incremental else 'full'}"
+                row[f"{key}_ms"] = ms
+                row[f"{key}_cycles"] = a.cycle
+                row[f"{key}_success"] = bool(a.success)
+        rows.append(row)
+        log(f"[scale] {n} blocks: " + ", ".join(
+            f"{k} {v:.0f}" for k, v in row.items() if k.endswith("_ms")))
+    fields = [f for f in rows[0] if f.endswith("_ms")]
+    return {"rows": rows, "unit": "ms CPU time", "slope": {f: _slope(
+        [(r["blocks"], r[f]) for r in rows]) for f in fields},
+        "note": "episode_*: one letter-T kinematic episode from the partial T among n blocks, "
+                "incremental inference off (full) and on"}
 
 
 def bench(quick: bool = False, log=print) -> dict:
@@ -199,38 +211,40 @@ def table_rows(d: dict, fmt=lambda v: f"{v:.3g}") -> list[tuple[str, str, str]]:
                     + f"; slopes {inf['slope'][f'{case} full_ms'] or 0:.2f} -> "
                       f"{inf['slope'][f'{case} incremental_ms'] or 0:.2f}"))
     sc = d["scale"]
-    out.append((f"binding selection, letter T, {sc['blocks']} blocks", "CPU ms",
-                ", ".join(f"{k} {fmt(v)}" for k, v in sc["binding_selection_ms"].items())))
-    for e in sc["episodes"]:
-        out.append((f"letter-T kinematic episode, {sc['blocks']} blocks",
-                    f"{e['solver']}, incremental {'on' if e['incremental'] else 'off'}",
-                    f"{fmt(e['ms'])} ms CPU, {e['cycles']} cycles, "
-                    f"{'success' if e['success'] else 'failure'}"))
+    ns = "/".join(str(r["blocks"]) for r in sc["rows"])
+    for f, slope in sc["slope"].items():
+        out.append((f"scale: {f.removesuffix('_ms').replace('_', ' ')}",
+                    f"CPU ms at {ns} blocks", " / ".join(fmt(r[f]) for r in sc["rows"])
+                    + (f" (slope {slope:.2f})" if slope is not None else "")))
     return out
 
 
-def plot(data: dict, out: Path) -> str:
-    """Per case, full and incremental ms per cycle against blocks, log-log, with slopes."""
+def plot(data: dict, out: Path) -> list[str]:
+    """Log-log plots with slopes against blocks: per case, full and incremental ms per
+    cycle (inference_incremental.png); binding selection and episodes (scale.png)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows, slopes = data["rows"], data["slope"]
-    fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 3.6))
-    for ax, case in zip(axes, CASES, strict=True):
-        for f, style in (("full_ms", "o-"), ("incremental_ms", "s-")):
-            pts = [(r["blocks"], r[f]) for r in rows if r["case"] == case]
-            s = slopes.get(f"{case} {f}")
-            ax.plot(*zip(*pts, strict=True), style,
+    inf, sc = data["inference"], data["scale"]
+    fig, axes = plt.subplots(1, len(CASES) + 1, figsize=(4.2 * (len(CASES) + 1), 3.6))
+    panels = [(case, [(f, f"{case} {f}") for f in ("full_ms", "incremental_ms")],
+               [r for r in inf["rows"] if r["case"] == case], inf["slope"]) for case in CASES]
+    panels.append(("selection and episodes", [(f, f) for f in sc["slope"]], sc["rows"],
+                   sc["slope"]))
+    for ax, (title, fields, rows, slopes) in zip(axes, panels, strict=True):
+        for f, key in fields:
+            s = slopes.get(key)
+            ax.plot([r["blocks"] for r in rows], [r[f] for r in rows], "o-",
                     label=f"{f.removesuffix('_ms')} (slope {s:.2f})" if s is not None else f)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("blocks on the table")
-        ax.set_ylabel("ms per cycle, median")
-        ax.set_title(case)
+        ax.set_ylabel("ms CPU, median" if title in CASES else "ms CPU")
+        ax.set_title(title)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
     fig.tight_layout()
     path = out / "inference_incremental.png"
     fig.savefig(path, dpi=110)
@@ -246,7 +260,7 @@ def main(argv=None) -> int:
     data = bench(args.quick, lambda t: print(t, file=sys.stderr, flush=True))
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
-        data["plot"] = plot(data["inference"], args.out)
+        data["plot"] = plot(data, args.out)
         (args.out / "bench_inference.json").write_text(json.dumps(data, indent=1))
     print(json.dumps(data, indent=1))
     return 0

@@ -514,10 +514,10 @@ def plots(data: dict, out: Path) -> list[str]:
                               f"{_slope_text(bnd['slope'][f'{solver} {letter}'])})")
             _loglog(ax, f"binding selection, {solver}", "ms CPU")
         written.append(_save(fig, out / "bindings.png"))
-    if "incremental" in data["sections"] and "inference" in data["sections"]["incremental"]:
+    if "scale" in data["sections"].get("incremental", {}):
         from experiments.bench_inference import plot as incremental_plot
 
-        written.append(incremental_plot(data["sections"]["incremental"]["inference"], out))
+        written.append(incremental_plot(data["sections"]["incremental"], out))
     return written
 
 

@@ -6,7 +6,9 @@ solution a plan emits costs :data:`SOLUTION_COST` (solutions are held in memory 
 concept is done). Work is counted, never timed, so running out is deterministic. The shipped
 knowledge spends about 4e5 rows a cycle on 1000 touching blocks (3e4 on 100); a combinatorial
 concept (six free block patterns on 100 blocks: 1e12 rows) runs out in about a second,
-holding at most 1e6 solutions.
+holding at most 1e6 solutions. Incremental inference (:mod:`icarus.incremental`) charges
+the joins it does: a cycle where one percept changed spends a small part of a full one's
+rows, a cycle where none changed spends none.
 """
 
 from __future__ import annotations
