@@ -58,13 +58,13 @@ def _linear_percepts(seed: int) -> list[Percept]:
     rng = random.Random(seed)
     return [Percept("p", f"q{i}", (("x", round(rng.uniform(0, 1), 2)),
                                    ("w", rng.choice([0.1, 0.2, 0.25, 0.5]))))
-            for i in range(12)]
+            for i in range(45)]  # icarus.incremental.WIDEN_AT and more
 
 
 @pytest.mark.parametrize("seed", range(4))
 def test_ranges_between_attributes(seed):
     k = load_text(LINEAR, "linear.lisp")
-    assert _trace(k.concepts, _linear_percepts(seed), seed, 120) > 30
+    assert _trace(k.concepts, _linear_percepts(seed), seed, 50) > 15
 
 
 def _recursive_percepts() -> list[Percept]:
@@ -159,9 +159,10 @@ def test_blocks_random_traces(seed):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_blocks_moves_traces(seed):
-    """Blocks moved to touch others (relations appear and vanish), added and removed."""
+    """Blocks moved to touch others (relations appear and vanish), added and removed; on
+    20 blocks and on 50 (the looser range look-ups of icarus.bounds from 40 percepts on)."""
     k = load_knowledge(BLOCKS)
-    world = KinematicWorld(big_layout(20, seed))
+    world = KinematicWorld(big_layout(50 if seed else 20, seed))
 
     def mutate(rng, ps, cycle):
         r = rng.random()
