@@ -53,7 +53,7 @@ def big_layout(n: int, seed: int = 0) -> Layout:
     """``n`` blocks: the paper's partial T, the cells the T still needs kept free, and seeded
     random blocks on a 5 cm grid (jittered by 4 mm: some touch) on a table grown to hold
     them at most half full."""
-    cells_x = max(24, math.ceil(math.sqrt(4.4 * n)))
+    cells_x = max(24, math.ceil(math.sqrt(6 * n)))
     cells_y = max(12, math.ceil(cells_x / 2))
     half_x, half_y = cells_x * 0.025, cells_y * 0.025
     rng = random.Random(seed)
@@ -69,6 +69,8 @@ def big_layout(n: int, seed: int = 0) -> Layout:
             continue
         if all(abs(x - a) >= 0.05 or abs(y - b) >= 0.05 for a, b in xy):
             xy.append((x, y))
+    if len(xy) < n:
+        raise ValueError(f"big_layout: placed {len(xy)} of {n} blocks")
     table = {"xmin": -half_x, "xmax": half_x, "ymin": -half_y, "ymax": half_y}
     return from_mapping({"name": f"big{n}", "table": table, "blocks": [
         {"name": f"b{i + 1}", "x": x, "y": y} for i, (x, y) in enumerate(xy[:n])]})
@@ -125,14 +127,15 @@ def inference(quick: bool, log=print) -> dict:
              "one block moved": move_block, "every block moved": move_all}
     rows = []
     for n in SIZES[quick]:
-        start = KinematicWorld(big_layout(n)).percepts()
+        lay = big_layout(n)
+        start = KinematicWorld(lay).percepts()
         cycles = max(3, CYCLES[quick] // (3 if n >= 1000 else 1))
         for case in CASES:
             full, bf = _case(k.concepts, start, steps[case], cycles, False)
             inc, bi = _case(k.concepts, start, steps[case], cycles, True)
             if bf != bi:
                 raise RuntimeError(f"{n} blocks, {case}: {bi} beliefs incremental, {bf} full")
-            rows.append({"blocks": n, "case": case, "beliefs": bf, "full_ms": full,
+            rows.append({"blocks": len(lay.blocks), "case": case, "beliefs": bf, "full_ms": full,
                          "incremental_ms": inc, "speedup": full / inc if inc else None})
             log(f"[inference] {n} blocks, {case}: full {full:.3f} ms, incremental "
                 f"{inc:.3f} ms (x{full / max(inc, 1e-9):.0f})")
