@@ -22,8 +22,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:  # run as a script
-    sys.path.insert(0, str(ROOT))
 
 from domains.blocks import DOMAIN as BLOCKS  # noqa: E402
 from domains.blocks import free_order, select_extended  # noqa: E402
