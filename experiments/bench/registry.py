@@ -40,4 +40,5 @@ SECTIONS = {s.name: s for s in (
     Section("recording", "experiments.bench.episodes"),
     Section("moves", "experiments.bench.episodes"),
     Section("sweep", "experiments.bench.sweep"),
+    Section("incremental", "experiments.bench_inference"),
 )}

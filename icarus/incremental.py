@@ -1,0 +1,394 @@
+"""Incremental belief inference: each cycle recomputes only what depends on changed percepts.
+
+Every solution of a concept's conditions is kept (its positive variables' values, which fix
+the percepts and beliefs it used), with a count of solutions per belief, and indexed by what
+it depends on: the percepts it matched (by type and name), the beliefs its positive
+relations matched, and the keys its negated relations looked up. A cycle compares the
+percepts with the last cycle's (the same type and name with other attributes is a change)
+and goes through the strata in order (counting suffices without recursion):
+
+* solutions that matched a changed or vanished percept, a belief that no longer holds, or
+  whose negated relation now has a match are dropped;
+* new solutions are found by *seeded* plans (:func:`icarus.plans.plan` with ``first``):
+  the concept's conditions joined from one changed percept, from one new belief of a
+  relation, or from the bindings under which a negated relation lost its last match;
+* a belief holds while its count is positive; what changed feeds the strata above.
+
+A recursive stratum (a loop of positive relations) is recomputed whole when anything it
+depends on changed. A cycle with no changed percept returns the last beliefs as they are.
+Percepts that share a type and name (only the first answers a look-up by name) fall back
+to a full recomputation. All joins charge the cycle's :class:`~icarus.budget.Budget`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from operator import itemgetter
+
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
+from .budget import Budget, OverBudget
+from .match import BeliefIndex, PerceptIndex, run
+from .percept_delta import inherit_sorted, percept_changes
+from .plans import Plan, plan
+from .terms import Concept, Var
+
+# changes per percept beyond which a cycle is inferred in full (measured: following one
+# change costs about a tenth of a full recomputation on 100 blocks)
+REBUILD = 0.125
+WIDEN_AT = 40  # percepts (measured: on 10 the looser ranges cost 20 %, on 100 they save 15 %)
+RUN_COST = 4  # rows a seeded plan's run is reckoned to cost beyond those it charges
+Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
+
+
+class _Rule:
+    """One concept compiled for maintenance: its plans, its solutions and their indexes.
+    A solution is the tuple of its positive variables' values (sorted by name)."""
+
+    def __init__(self, c: Concept, tol: float):
+        self.concept, self.tol = c, tol
+        pos = sorted({v for p in c.percepts for v in p.vars()}
+                     | {v for r in c.relations if not r.negated for v in r.vars()},
+                     key=lambda v: v.name)
+        self.vars = tuple(pos)
+        at = {v: i for i, v in enumerate(pos)}
+        self.head = _spec(c.head.args, at)
+        self.pids = tuple((p.type, _spec((p.name,), at)[0]) for p in c.percepts)
+        # per percept pattern: its type and the attributes it reads (a change of others
+        # leaves its matches as they are)
+        self.reads = tuple((p.type, frozenset(a for a, _ in p.attrs)) for p in c.percepts)
+        self.lits = tuple(r for r in c.relations if not r.negated)
+        self.facts = tuple((r.pred, _spec(r.args, at)) for r in self.lits)
+        self.negs = tuple(r for r in c.relations if r.negated)
+        self.neg_keys = tuple(_neg_key(r, at) for r in self.negs)
+        self.watch = _watch(self.reads)
+        self.preds = frozenset(r.pred for r in c.relations)
+        self.main = self._plan(frozenset(), None)
+        self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
+        self.cost = 1  # join rows its full plan took last time
+        self.sols: dict[tuple, tuple] = {}  # solution -> head arguments
+        self.by_pid: dict[tuple, set[tuple]] = {}
+        self.by_fact: dict[tuple, set[tuple]] = {}
+        self.by_neg: dict[tuple, set[tuple]] = {}
+
+    def _plan(self, bound: frozenset[Var], first, widen=False) -> tuple[Plan, Callable]:
+        c = self.concept
+        pl = _compiled(c, self.tol, bound, first, widen)
+        slots = [pl.slots[v] for v in self.vars]
+        if len(slots) > 1:
+            return pl, itemgetter(*slots)
+        return pl, (lambda env, s=slots[0]: (env[s],)) if slots else (lambda env: ())
+
+    def seeded(self, kind: str, j: int, widen: bool) -> tuple[Plan, Callable]:
+        """The plan joined from percept pattern ``j`` ("p"), positive relation ``j`` ("l")
+        or with negated relation ``j``'s looked-up variables bound ("n"); ``widen``: with
+        the range look-ups of :mod:`icarus.bounds`. Built once."""
+        key = (kind, j, widen)
+        if key not in self._seeded:
+            if kind == "p":
+                self._seeded[key] = self._plan(frozenset(), self.concept.percepts[j], widen)
+            elif kind == "l":
+                self._seeded[key] = self._plan(frozenset(), self.lits[j], widen)
+            else:
+                self._seeded[key] = self._plan(frozenset(self.neg_keys[j][2]), None, widen)
+        return self._seeded[key]
+
+    def keys(self, sol: tuple):
+        """What ``sol`` depends on: (index, key) pairs."""
+        for j, (ptype, (isvar, x)) in enumerate(self.pids):
+            yield self.by_pid, (j, ptype, sol[x] if isvar else x)
+        for pred, spec in self.facts:
+            yield self.by_fact, (pred, _args(spec, sol))
+        for pred, mask, _, spec in self.neg_keys:
+            yield self.by_neg, (pred, mask, _args(spec, sol))
+
+    def add(self, sol: tuple) -> tuple | None:
+        """Keep ``sol``: its head, or None when it was kept already."""
+        if sol in self.sols:
+            return None
+        head = self.sols[sol] = _args(self.head, sol)
+        for index, key in self.keys(sol):
+            s = index.get(key)
+            if s is None:
+                index[key] = {sol}
+            else:
+                s.add(sol)
+        return head
+
+    def drop(self, sol: tuple) -> tuple:
+        head = self.sols.pop(sol)
+        for index, key in self.keys(sol):
+            s = index.get(key)
+            if s is not None:
+                s.discard(sol)
+                if not s:
+                    del index[key]
+        return head
+
+
+_PLANS: dict[tuple, Plan] = {}  # (concept, its place, tol, bound, first) -> seeded plan
+MAX_PLANS = 4096  # then the cache starts anew
+
+
+def _compiled(c: Concept, tol: float, bound: frozenset[Var], first, widen: bool) -> Plan:
+    """The seeded plan of ``c``'s conditions, compiled once per process for each concept
+    (by value and place: a knowledge file loaded again finds the plans of the last load)."""
+    key = (c, c.pos, tol, bound, first, widen)
+    pl = _PLANS.get(key)
+    if pl is None:
+        if len(_PLANS) >= MAX_PLANS:
+            _PLANS.clear()
+        pl = _PLANS[key] = plan(c.percepts, c.relations, c.tests, bound, tol, first, widen)
+    return pl
+
+
+def _watch(reads) -> frozenset:
+    """The percept changes that concern patterns reading ``reads``: (type, attribute), and
+    (type, None) for a percept of the type that came or went."""
+    return frozenset({(t, a) for t, attrs in reads for a in attrs} | {(t, None) for t, _ in reads})
+
+
+def _concerns(change: frozenset | None, attrs: frozenset) -> bool:
+    return change is None or not change.isdisjoint(attrs)
+
+
+def _spec(args, at: dict[Var, int]) -> tuple:
+    return tuple((True, at[a]) if isinstance(a, Var) else (False, a) for a in args)
+
+
+def _args(spec, sol: tuple) -> tuple:
+    return tuple(sol[x] if isvar else x for isvar, x in spec)
+
+
+def _neg_key(r, at: dict[Var, int]) -> tuple:
+    """(pred, mask, variables, spec): a negated relation looks up the beliefs of ``pred``
+    agreeing with it at ``mask`` (its constants and positive variables, as planned)."""
+    mask = tuple(i for i, a in enumerate(r.args) if not isinstance(a, Var) or a in at)
+    spec = _spec(tuple(r.args[i] for i in mask), at)
+    return r.pred, mask, frozenset(a for a in r.args if isinstance(a, Var) and a in at), spec
+
+
+class Stratum:
+    """Concepts inferred together: one predicate's (counted), or a recursive loop's."""
+
+    def __init__(self, index: int, concepts: Sequence[Concept], recursive: bool, tol: float):
+        self.index, self.recursive = index, recursive
+        self.preds = frozenset(c.head.pred for c in concepts)
+        self.rules = [] if recursive else [_Rule(c, tol) for c in concepts]
+        self.watch = _watch([(p.type, frozenset(a for a, _ in p.attrs))
+                             for c in concepts for p in c.percepts])
+        self.deps = frozenset(r.pred for c in concepts for r in c.relations) - self.preds
+        self.count: dict[tuple, int] = {}
+
+
+class Maintained:
+    """The beliefs of one set of concepts, kept up to date from cycle to cycle.
+    ``full_stratum(i, pi, bi, budget)``: adds stratum ``i``'s beliefs to ``bi`` from
+    scratch (the recursive strata); ``failed(concept, budget, bi)``: the error to raise
+    when a concept's match runs out of budget."""
+
+    def __init__(self, strata, tol: float, full_stratum, failed):
+        self.strata = [Stratum(i, cs, rec, tol) for i, (cs, rec) in enumerate(strata)]
+        self.full_stratum, self.failed = full_stratum, failed
+        self.pi: PerceptIndex | None = None  # the percepts the beliefs kept are of
+        self.bi: BeliefIndex | None = None
+        self.seen: PerceptIndex | None = None  # the last percepts given
+
+    def infer(self, pi: PerceptIndex, budget: Budget) -> BeliefIndex | None:
+        """This cycle's beliefs; None for "infer them in full": when percepts share a type
+        and name, or when many changed since the last cycle (following each change would
+        cost more; the beliefs are kept again once a cycle changes little)."""
+        if len(pi.by_name) != len(pi.percepts):
+            self.pi = self.bi = self.seen = None
+            return None
+        prev, old, seen = self.pi, self.bi, self.seen
+        self.pi = self.bi = None  # until it all worked
+        self.seen = pi
+        if old is None:
+            if seen is not None and _many(*percept_changes(seen, pi), pi):
+                return None
+            bi = self._build(pi, budget)
+        else:
+            gone, fresh = percept_changes(prev, pi)
+            inherit_sorted(prev, pi, fresh)
+            if not gone and not fresh:
+                bi = old
+            elif _many(gone, fresh, pi):
+                return None
+            else:
+                bi = self._update(pi, old, gone, fresh, budget)
+        self.pi, self.bi = pi, bi
+        return bi
+
+    def _build(self, pi: PerceptIndex, budget: Budget) -> BeliefIndex:
+        bi = BeliefIndex()
+        for st in self.strata:
+            if st.recursive:
+                self.full_stratum(st.index, pi, bi, budget)
+                continue
+            st.count.clear()
+            for r in st.rules:
+                r.sols.clear()
+                r.by_pid.clear()
+                r.by_fact.clear()
+                r.by_neg.clear()
+                pl, emit = r.main
+                start = budget.spent
+                found = self._run(r, pl, pi, bi, None, emit, budget, None)
+                r.cost = max(1, budget.spent - start)
+                for sol in found:
+                    head = r.add(sol)
+                    if head is not None:
+                        st.count[head] = st.count.get(head, 0) + 1
+            for pred in st.preds:
+                bi.apply(pred, set(st.count), set())
+        return bi
+
+    def _run(self, r: _Rule, pl, pi, bi, bindings, emit, budget, seed) -> list:
+        try:
+            return run(pl, pi, bi, bindings, emit, None, budget, seed)
+        except OverBudget:
+            raise self.failed(r.concept, budget, bi) from None
+
+    def _update(self, pi, old: BeliefIndex, gone: dict, fresh: dict, budget) -> BeliefIndex:
+        bi = old.fork()
+        delta: Delta = {}
+        changes = {(t, a) for (t, _), ch in gone.items() for a in (ch or (None,))}
+        changes |= {(t, a) for t, new in fresh.items() for _, ch in new for a in (ch or (None,))}
+        for st in self.strata:
+            if st.watch.isdisjoint(changes) and st.deps.isdisjoint(delta):
+                continue
+            if st.recursive:
+                _recompute(self.full_stratum, st, pi, bi, budget, delta)
+                continue
+            touched: set[tuple] = set()
+            for r in st.rules:
+                if not (r.watch.isdisjoint(changes) and r.preds.isdisjoint(delta)):
+                    self._drop(st, r, gone, delta, touched)
+                    self._seed(st, r, pi, bi, fresh, delta, budget, touched)
+            (pred,) = st.preds
+            held = bi.facts.get(pred, ())
+            added = {h for h in touched if h in st.count and h not in held}
+            removed = {h for h in touched if h not in st.count and h in held}
+            if added or removed:
+                delta[pred] = (added, removed)
+                bi.apply(pred, added, removed)
+        return bi
+
+    def _drop(self, st: Stratum, r: _Rule, gone, delta: Delta, touched: set) -> None:
+        """Forget the solutions of ``r`` that no longer hold."""
+        dead: set[tuple] = set()
+        for j, (ptype, attrs) in enumerate(r.reads):
+            for pid, change in gone.items():
+                if pid[0] == ptype and _concerns(change, attrs):
+                    dead |= r.by_pid.get((j, *pid), set())
+        for pred, (added, removed) in delta.items():
+            if pred not in r.preds:
+                continue
+            for f in removed:
+                dead |= r.by_fact.get((pred, f), set())
+            for npred, mask, _, _ in r.neg_keys:
+                if npred == pred:
+                    for f in added:
+                        dead |= r.by_neg.get((pred, mask, tuple(f[i] for i in mask)), set())
+        count = st.count
+        for sol in dead:
+            head = r.drop(sol)
+            n = count[head] - 1
+            if n:
+                count[head] = n
+            else:
+                del count[head]
+            touched.add(head)
+
+    def _seed(self, st, r: _Rule, pi, bi, fresh: dict, delta: Delta, budget, touched) -> None:
+        """Find and keep the new solutions of ``r``: by its seeded plans, or by its full
+        plan once they cost more than it did (many changes, or many places a change fits)."""
+        found: list = []
+        start = budget.spent
+        runs = 0
+        for pl, emit, b, seed in _seeds(r, pi, bi, fresh, delta):
+            if budget.spent - start + RUN_COST * runs > r.cost:
+                pl, emit = r.main
+                found = self._run(r, pl, pi, bi, None, emit, budget, None)
+                r.cost = max(1, budget.spent - start)
+                break
+            runs += 1
+            found += self._run(r, pl, pi, bi, b, emit, budget, seed)
+        count = st.count
+        for sol in found:
+            head = r.add(sol)
+            if head is not None:
+                count[head] = count.get(head, 0) + 1
+                touched.add(head)
+
+
+def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta):
+    """The seeded plans (plan, emit, bindings, seed) that find ``r``'s new solutions: from
+    each changed percept a pattern reads, each new belief of a relation, and the bindings
+    under which a negated relation lost its last belief. Looser range look-ups pay from
+    :data:`WIDEN_AT` percepts on (below, scanning costs less)."""
+    widen = len(pi.percepts) >= WIDEN_AT
+    for j, p in enumerate(r.concept.percepts):
+        cands = [i for i, change in fresh.get(p.type, ()) if _concerns(change, r.reads[j][1])]
+        if cands and not isinstance(p.name, Var):
+            cands = [i for i in cands if pi.percepts[i].name == p.name]
+        if cands:
+            yield (*r.seeded("p", j, widen), None, cands)
+    for j, lit in enumerate(r.lits):
+        if lit.pred in delta:
+            seed = _matching(lit.args, delta[lit.pred][0])
+            if seed:
+                yield (*r.seeded("l", j, widen), None, seed)
+    for j, (pred, mask, _, _) in enumerate(r.neg_keys):
+        if pred in delta:
+            for b in _released(r.negs[j], mask, delta[pred][1], bi):
+                yield (*r.seeded("n", j, widen), b, None)
+
+
+def _many(gone: dict, fresh: dict, pi: PerceptIndex) -> bool:
+    """More percepts changed, came or went than :data:`REBUILD` of them."""
+    n = sum(map(len, fresh.values())) + sum(1 for ch in gone.values() if ch is None)
+    return n > REBUILD * len(pi.percepts)
+
+
+def _matching(args, facts: set[tuple]) -> list[tuple]:
+    """The ``facts`` a literal with ``args`` can match (arity, constants), sorted."""
+    n = len(args)
+    consts = [(i, a) for i, a in enumerate(args) if not isinstance(a, Var)]
+    return sorted((f for f in facts if len(f) == n and all(f[i] == a for i, a in consts)),
+                  key=repr)
+
+
+def _released(lit, mask, removed: set[tuple], bi: BeliefIndex) -> list[dict]:
+    """Bindings of ``lit``'s looked-up variables under which the negated ``lit`` lost its
+    last matching belief (one of ``removed`` was it), sorted."""
+    out: dict[tuple, dict] = {}
+    for f in removed:
+        key = tuple(f[i] for i in mask)
+        if key in out or bi.lookup(lit.pred, mask, key):
+            continue
+        b: dict = {}
+        for i in mask:
+            a = lit.args[i]
+            if not isinstance(a, Var):
+                ok = f[i] == a
+            else:
+                ok = b.setdefault(a, f[i]) == f[i]
+            if not ok:
+                break
+        else:
+            out[key] = b
+    return [out[k] for k in sorted(out, key=repr)]
+
+
+def _recompute(full_stratum, st: Stratum, pi, bi: BeliefIndex, budget, delta: Delta) -> None:
+    """A recursive stratum from scratch, and what changed in it."""
+    old = {p: bi.facts.get(p, set()) for p in st.preds}
+    for p in st.preds:
+        bi.apply(p, set(), old[p])
+    full_stratum(st.index, pi, bi, budget)
+    for p in st.preds:
+        new = bi.facts.get(p, set())
+        if new != old[p]:
+            delta[p] = (new - old[p], old[p] - new)
