@@ -334,8 +334,14 @@ def moves(quick: bool, repeats: int) -> dict:
             "note": "fail = run ended unsuccessful; original/none = the underspecified goal"}
 
 
+def grasp(quick: bool, repeats: int) -> dict:
+    from experiments.bench_grasp import section  # MuJoCo: imported only when run
+
+    return section(quick, repeats)
+
+
 SECTIONS = {"inference": inference, "bindings": bindings, "episode": episode, "mujoco": mujoco,
-            "recording": recording, "moves": moves}
+            "recording": recording, "moves": moves, "grasp": grasp}
 
 
 # -- formatting ----------------------------------------------------------------------------

@@ -24,7 +24,8 @@ from domains.blocks.layout import REST_SLACK, TABLE_SLACK, Layout, off_table, ou
 from icarus.env import Status, Value
 from icarus.errors import ActionError
 
-from .control import Robot
+from .control import GRIPPER_OPEN, Robot
+from .fingers import FINGER_BELOW, angle_for, clear_yaw, hits
 from .primitives import (
     DONE,
     Approach,
@@ -32,6 +33,7 @@ from .primitives import (
     Grip,
     MoveHand,
     Primitive,
+    SetGripper,
     Settle,
     hand_yaw,
     placing,
@@ -53,12 +55,14 @@ CLEAR = 0.055  # [m] a block lifted this far has its bottom above its neighbours
 LIFT_SPEED = 0.05  # [m/s] of a grasped block while it is still beside its neighbours
 SLOW_ACCEL = 0.25  # [m/s^2] of moves beside neighbours (a jerk swings the block into them)
 RELEASE_GAP = 0.0015  # [m] the block is let go this far above its resting height
+FINGER_CLEAR = 0.003  # [m] above a neighbour's top for fingertips that let go above it
 # [m] a target overlapping a neighbour by less is moved against it (a target computed from
 # percepts within the default 5 mm tolerance, e.g. noisy ones); more is an occupied target
 OCCUPIED_SLACK = 0.005
 CLEAR_SLACK = 0.001  # [m] overlap below this is touching faces
 STILL = 0.005  # [rad/s] the arm is at rest when it lets go (a moving hand throws the block)
 TOUCH_GAP = 1e-4  # [m] between a neighbour and a target moved out of it
+PREGRASP_CLEAR = 0.006  # [m] between an open jaw and the cube it closes on or lets go
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
 
 Factory = Callable[[Robot, Layout, tuple[Value, ...]], "Primitive | str"]
@@ -86,24 +90,18 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
     return [(xe, y0, start[2]), (xe, mid_y, turn), (xe, goal[1], goal[2]), goal]
 
 
-def jaw_yaw(robot: Robot, x: float, y: float, base_yaw: float, ignore: str) -> float:
-    """Hand yaw [rad] for work at (x, y): of the two right-angle options, the one whose jaw
-    axis (gripper y) has fewer blocks beside (x, y), so the fingers stay clear of neighbours."""
-    first = hand_yaw(base_yaw)
-    best, best_n = first, None
-    for yaw in (first, first + math.pi / 2):
-        axis = (-math.sin(yaw), math.cos(yaw))
-        n = 0
-        for b in robot.blocks:
-            if b == ignore:
-                continue
-            bx, by, _ = robot.block(b)
-            along = abs((bx - x) * axis[0] + (by - y) * axis[1])
-            across = abs((bx - x) * axis[1] - (by - y) * axis[0])
-            n += along < 0.08 and across < 0.05
-        if best_n is None or n < best_n:
-            best, best_n = yaw, n
-    return best
+def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
+            width: float) -> float:
+    """Hand yaw [rad] for work on a block centred at (x, y, z): of the four right-angle
+    options, the one whose open fingertips (robot.fingers) touch the fewest blocks beside it."""
+    others = [(float(p[0]), float(p[1])) for b in robot.blocks if b != ignore
+              for p in [robot.block(b)] if abs(float(p[2]) - z) < width]
+    return clear_yaw(hand_yaw(base_yaw), x, y, pregrasp_gap(width), others, width)
+
+
+def pregrasp_gap(width: float) -> float:
+    """[m] between the open jaws around a cube of ``width`` [m]."""
+    return width + 2 * PREGRASP_CLEAR
 
 
 def square_to(yaw: float, block_yaw: float) -> float:
@@ -163,12 +161,14 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
     if why:
         return f"*grasp: {block} at {why}"
     stand = stand_pose(layout, x, y)
-    yaw = square_to(jaw_yaw(robot, x, y, stand[2], block), robot.block_yaw(block))
+    w = layout.block_width
+    yaw = square_to(jaw_yaw(robot, x, y, z, stand[2], block, w), robot.block_yaw(block))
     top = _carry_height(robot, layout, z, block)
     return Chain("*grasp", [
         _lift_first(robot, top),
         lambda: Approach(route(layout, robot.base(), stand)),
         lambda: MoveHand("reach", point(x, y, z + PRE), yaw),
+        lambda: SetGripper(angle_for(pregrasp_gap(w))),
         lambda: MoveHand("descend", point(x, y, z + GRASP_SLOW), yaw, speed=0.2),
         lambda: MoveHand("descend", point(x, y, z), yaw, speed=SLOW_SPEED, tol=5e-4),
         lambda: Grip(block, close=True),
@@ -209,21 +209,37 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         return f"*release: target {why}"
     tx, ty = x, y  # the target the placement is checked against
     stand = stand_pose(layout, x, y)
-    yaw = jaw_yaw(robot, x, y, stand[2], block)
+    yaw = jaw_yaw(robot, x, y, z, stand[2], block, w)
     top = _carry_height(robot, layout, z, block)
+    drop = _release_gap(robot, block, x, y, z, yaw, w)
+    # let go high: the jaws open wide above the neighbours, so none drags the falling block
+    opening = angle_for(pregrasp_gap(w)) if drop == RELEASE_GAP else GRIPPER_OPEN
     return Chain("*release", [
         _lift_first(robot, top),
         lambda: Approach(route(layout, robot.base(), stand)),
         lambda: MoveHand("carry", placing(block, x, y, top), yaw, tol=2e-3),
         lambda: MoveHand("place", placing(block, x, y, z + SLOW), yaw, speed=0.2, tol=1e-3),
         lambda: MoveHand("align", placing(block, x, y, z + SLOW), yaw, speed=0.02, tol=2e-4),
-        lambda: MoveHand("place", placing(block, x, y, z + RELEASE_GAP), yaw,
+        lambda: MoveHand("place", placing(block, x, y, z + drop), yaw,
                          speed=SLOW_SPEED, tol=3e-4, accel=SLOW_ACCEL, still=STILL),
-        lambda: Grip(block, close=False),
+        lambda: Grip(block, close=False, open_to=opening),
         lambda: Settle(block),
         lambda: _Check(block, tx, ty),
         lambda: MoveHand("retreat", point(*_above(robot, PRE)), yaw, tol=3e-3),
     ])
+
+
+def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: float,
+                 w: float) -> float:
+    """[m] above its resting height at which the block is let go: RELEASE_GAP, or, where the
+    fingertips would come down on a neighbour (a cell between blocks on two sides: no hand
+    yaw keeps the 25 mm deep fingertips out of them), high enough that they stay above the
+    neighbours' tops and the block drops into its cell."""
+    others = [(float(p[0]), float(p[1])) for b in robot.blocks if b != block
+              for p in [robot.block(b)] if abs(float(p[2]) - z) < w]
+    if not hits(yaw, x, y, pregrasp_gap(w), others, w):
+        return RELEASE_GAP
+    return w / 2 + FINGER_BELOW + FINGER_CLEAR
 
 
 def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,

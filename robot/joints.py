@@ -28,7 +28,8 @@ from .assets import ACTIVE_JOINTS, BASE_JOINTS, GRIPPER_JOINT, talos_urdf
 
 GRIPPER_FRAME = "gripper_right_base_link"
 GRASP_FRAME = "grasp_right"
-GRASP_OFFSET = np.array([0.0, 0.0, -0.135])  # [m] in the gripper base frame
+GRASP_OFFSET = np.array([0.0, 0.0, -0.150])  # [m] in the gripper base frame: the closed
+# fingertips (their arc drops them 19 mm below this point on a 5 cm cube) end above the table
 
 
 def wxyz_to_xyzw(quat: np.ndarray) -> np.ndarray:

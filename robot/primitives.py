@@ -156,21 +156,22 @@ class Grip(Primitive):
     any offset or turn it has to remove would shove the block into its neighbours."""
 
     def __init__(self, block: str, close: bool, duration: float = 0.4, tol: float = 0.004,
-                 twist: float = 0.03):
+                 twist: float = 0.03, open_to: float = GRIPPER_OPEN):
         super().__init__()
         self.block, self.close, self.duration, self.tol = block, close, duration, tol
+        self.open_to = open_to  # [rad] opening of a release (just wider than the block)
         self.twist = twist
         self.name = "grasp" if close else "release"
         self.timeout = duration + 1.0
 
     def step(self, robot: Robot, dt: float) -> Result:
-        target = GRIPPER_CLOSED if self.close else GRIPPER_OPEN
-        if not self.close and robot.held() is not None:
-            robot.weld(None)
+        target = GRIPPER_CLOSED if self.close else self.open_to
         rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
         robot.gripper_cmd += float(np.clip(target - robot.gripper_cmd, -rate, rate))
         if self.elapsed < self.duration:
             return ONGOING
+        if not self.close and robot.held() is not None:  # the jaws are off the block: the
+            robot.weld(None)  # weld goes, and the block drops straight (no finger drags it)
         if self.close:
             off = float(np.linalg.norm(robot.hand() - robot.block(self.block)))
             if off > self.tol:
@@ -182,6 +183,23 @@ class Grip(Primitive):
                     f"grasp: fingers not square to {self.block} ({math.degrees(twist):.1f} deg)")
             robot.weld(self.block)
         return DONE
+
+
+class SetGripper(Primitive):
+    """Open or close the gripper to ``target`` [rad] over ``duration`` [s] (a pre-grasp)."""
+
+    name = "pre-grasp"
+
+    def __init__(self, target: float, duration: float = 0.3):
+        super().__init__()
+        self.target, self.duration = target, duration
+        self.timeout = duration + 1.0
+
+    def step(self, robot: Robot, dt: float) -> Result:
+        rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
+        robot.gripper_cmd += float(np.clip(self.target - robot.gripper_cmd, -rate, rate))
+        return DONE if robot.gripper_cmd == self.target and self.elapsed >= self.duration \
+            else ONGOING
 
 
 class Settle(Primitive):
@@ -252,4 +270,4 @@ def hand_yaw(base_yaw: float) -> float:
     return round((base_yaw - math.pi / 2) / (math.pi / 2)) * (math.pi / 2)
 
 
-__all__ = ["Approach", "Chain", "Grip", "MoveHand", "Settle"]
+__all__ = ["Approach", "Chain", "Grip", "MoveHand", "SetGripper", "Settle"]

@@ -6,11 +6,14 @@ planar base joints, position actuators on the active joints, lights and cameras.
 
 Simplifications for speed and robustness (documented in the README):
 
-- robot links are visual only: their collision meshes are removed and the visual meshes do not
-  collide (``contype = conaffinity = 0``), so the robot never knocks blocks by accident; the
-  held block is attached by a weld equality (see :mod:`robot.control`): one per block and
-  quarter turn (:data:`QUARTERS`), so the hand can hold a cube by any pair of faces without the
-  weld turning the block to match the hand;
+- robot collisions are optional (``SceneConfig.collisions``, default off): on, the URDF's
+  collision meshes (MuJoCo uses their convex hulls) of torso, arms, legs, hand and fingers touch
+  the table and the blocks (contact bits :data:`TABLE`, :data:`BLOCK`, :data:`ROBOT`; no
+  self-collision); off, they are removed and the robot passes through everything;
+- the right gripper's finger links are articulated and coupled to ``gripper_right_joint`` by
+  joint equalities (:data:`FINGER_MIMIC`); the held block is attached by a weld equality
+  (see :mod:`robot.control`): one per block and quarter turn (:data:`QUARTERS`), so the hand
+  can hold a cube by any pair of faces without the weld turning the block to match the hand;
 - robot bodies have gravity compensation (``gravcomp = 1``), so the position actuators track
   IK targets without steady-state sag;
 - legs, head and left arm are fixed in the standing pose; the base moves on x/y slides and a
@@ -23,6 +26,7 @@ if __name__ == "__main__":  # a library module, not a script
     raise SystemExit(f"error: {__file__} is a library module, not a script; "
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -36,6 +40,12 @@ from .joints import GRASP_FRAME, grasp_site_placement, pin_model
 BLOCK_MASS = 0.05  # [kg]
 BLOCK_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling
 TABLE_THICKNESS = 0.04  # [m]
+# contact bits (MuJoCo collides a pair when contype & conaffinity of either way is nonzero):
+# table and floor touch blocks and the robot, blocks touch everything, the robot touches the
+# table and the blocks but not itself (no self-collision: its links' hulls overlap at joints)
+TABLE, BLOCK, ROBOT = 1, 2, 4
+FINGER_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling of the robot's hulls
+COLLISION_GROUP = 3  # geom group of the robot's collision hulls (hidden in renders)
 QUARTERS = 4  # weld frames per block, turned k * 90 degrees about the block's z (k < QUARTERS)
 
 
@@ -47,6 +57,11 @@ class SceneConfig:
     kp_base: float = 20000.0  # [N/m], [N m/rad] for yaw
     kp_arm: float = 800.0  # [N m/rad]
     kp_gripper: float = 20.0  # [N m/rad]
+    # the robot's collision hulls touch the table and the blocks (off: it passes through them;
+    # on, grasping a block from between face-touching neighbours pushes them: see docs/robot.md)
+    collisions: bool = False
+    hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
+    grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
     dampratio: float = 1.0  # position actuator damping ratio
     armature: float = 0.1  # [kg m^2] on the robot's active joints
     start_x: float = 0.0  # [m] base start, −y side of the table facing +y
@@ -65,6 +80,7 @@ def build_spec(layout: Layout, cfg: SceneConfig) -> mujoco.MjSpec:
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     _robot(spec, cfg)
+    _fingers(spec, cfg)
     _world(spec, layout)
     for b in sorted(layout.blocks, key=lambda b: b.name):
         _block(spec, b.name, b.x, b.y, layout.block_z(), layout.block_width)
@@ -93,11 +109,24 @@ def block_site(block: str, quarter: int = 0) -> str:
 
 
 def _robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
+    boxes = _hull_boxes() if cfg.hulls == "box" else {}
+    n = 0
     for geom in list(spec.geoms):
-        if geom.contype or geom.conaffinity:  # URDF collision meshes: drop them
-            spec.delete(geom)
+        if geom.contype or geom.conaffinity:  # a URDF collision mesh (MuJoCo: its convex hull)
+            if not cfg.collisions:  # a robot the blocks and the table pass through
+                spec.delete(geom)
+                continue
+            geom.name, n = f"hull{n}", n + 1
+            if geom.name in boxes and not geom.meshname.endswith(KEEP_MESH):
+                geom.type = mujoco.mjtGeom.mjGEOM_BOX
+                geom.pos, geom.size = boxes[geom.name]
+            geom.contype, geom.conaffinity = ROBOT, 0  # touches table and blocks, not itself
+            geom.group = COLLISION_GROUP
+            geom.rgba = [0.8, 0.2, 0.2, 0.0]
+            geom.friction = list(FINGER_FRICTION)
+            geom.condim = 4
             continue
-        geom.contype = 0
+        geom.contype = 0  # a visual mesh
         geom.conaffinity = 0
     for body in spec.bodies:
         if body.name != "world":
@@ -120,11 +149,71 @@ def _robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
         act.trntype = mujoco.mjtTrn.mjTRN_JOINT
         act.target = name
         kp = cfg.kp_base if name in BASE_JOINTS else cfg.kp_arm
-        if name == GRIPPER_JOINT:
-            kp = cfg.kp_gripper
-        act.set_to_position(kp=kp, dampratio=cfg.dampratio)
+        act.set_to_position(kp=cfg.kp_gripper if name == GRIPPER_JOINT else kp,
+                            dampratio=cfg.dampratio)
+        if name == GRIPPER_JOINT:  # the URDF's effort limit: the fingers squeeze, never crush
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.forcerange = [-cfg.grip_torque, cfg.grip_torque]
         act.ctrllimited = True
         act.ctrlrange = joint.range
+
+
+# The right gripper's passive links (fixed in the reduced URDF, whose ``mimic`` tags MuJoCo
+# ignores) and their mimic multipliers of ``gripper_right_joint``: a four-bar linkage per jaw
+# keeping the fingertips parallel; each gets a hinge about its x axis coupled to the driven
+# joint by a joint equality (MuJoCo fuses fixed links, but not bodies with joints).
+FINGER_MIMIC = (
+    ("gripper_right_inner_double", 1.0), ("gripper_right_fingertip_1", -1.0),
+    ("gripper_right_fingertip_2", -1.0), ("gripper_right_motor_single", -1.0),
+    ("gripper_right_inner_single", -1.0), ("gripper_right_fingertip_3", -1.0),
+)
+FINGER_ARMATURE = 1e-3  # [kg m^2] on the passive finger hinges (stability at 500 Hz)
+
+
+KEEP_MESH = ("fingertip_collision.STL",)  # hulls kept as meshes with ``hulls = "box"``
+
+
+@functools.cache
+def _hull_boxes() -> dict[str, tuple[list[float], list[float]]]:
+    """Each collision mesh's bounding box in its geom frame: name -> (pos, half sizes) [m]."""
+    spec = mujoco.MjSpec.from_string(talos_urdf())
+    n = 0
+    for geom in spec.geoms:
+        if geom.contype or geom.conaffinity:
+            geom.name, n = f"hull{n}", n + 1
+    model = spec.compile()
+    out = {}
+    for g in range(model.ngeom):
+        name = model.geom(g).name
+        if name.startswith("hull") and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            centre, half = model.geom_aabb[g, :3], np.maximum(model.geom_aabb[g, 3:], 1e-3)
+            pos = spec.geom(name).pos + _rotate(spec.geom(name).quat, centre)
+            out[name] = (list(pos), list(half))
+    return out
+
+
+def _rotate(quat, v) -> np.ndarray:
+    out = np.zeros(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(v, float), np.asarray(quat, float))
+    return out
+
+
+def _fingers(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
+    lo, hi = spec.joint(GRIPPER_JOINT).range
+    for link, mult in FINGER_MIMIC:
+        joint = spec.body(f"{link}_link").add_joint()
+        joint.name = f"{link}_joint"
+        joint.type = mujoco.mjtJoint.mjJNT_HINGE
+        joint.axis = [1.0, 0.0, 0.0]
+        joint.range = sorted((mult * lo, mult * hi))
+        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.armature = FINGER_ARMATURE
+        eq = spec.add_equality()
+        eq.name = f"{link}_mimic"
+        eq.type = mujoco.mjtEq.mjEQ_JOINT
+        eq.name1, eq.name2 = joint.name, GRIPPER_JOINT
+        eq.data[:5] = [0.0, mult, 0.0, 0.0, 0.0]  # q = mult * q_gripper
+        eq.solref = [2 * cfg.timestep, 1.0]
 
 
 def _world(spec: mujoco.MjSpec, layout: Layout) -> None:
@@ -135,6 +224,7 @@ def _world(spec: mujoco.MjSpec, layout: Layout) -> None:
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [4, 4, 0.1]
     floor.rgba = [0.55, 0.6, 0.65, 1]
+    floor.contype, floor.conaffinity = TABLE, BLOCK  # the robot's soles would touch it always
     table = wb.add_body()
     table.name = "table"
     cx, cy = (t.xmin + t.xmax) / 2, (t.ymin + t.ymax) / 2
@@ -146,6 +236,7 @@ def _world(spec: mujoco.MjSpec, layout: Layout) -> None:
     top.size = [hx, hy, TABLE_THICKNESS / 2]
     top.rgba = [0.6, 0.45, 0.3, 1]
     top.friction = [1.0, 0.005, 0.0001]
+    top.contype, top.conaffinity = TABLE, BLOCK | ROBOT
     for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
         leg = table.add_geom()
         leg.name = f"table_leg{i}"
@@ -154,8 +245,7 @@ def _world(spec: mujoco.MjSpec, layout: Layout) -> None:
         leg.size = [0.025, 0.025, leg_h]
         leg.pos = [sx * (hx - 0.05), sy * (hy - 0.05), -TABLE_THICKNESS / 2 - leg_h]
         leg.rgba = [0.45, 0.33, 0.22, 1]
-        leg.contype = 0
-        leg.conaffinity = 0
+        leg.contype, leg.conaffinity = TABLE, ROBOT  # the blocks stay on the top
     for i, pos in enumerate(([0, -1.5, 3.0], [1.5, 1.0, 2.5])):
         light = wb.add_light()
         light.name = f"light{i}"
@@ -191,6 +281,7 @@ def _block(spec: mujoco.MjSpec, name: str, x: float, y: float, z: float, width: 
     geom.friction = list(BLOCK_FRICTION)
     geom.rgba = [0.15, 0.45, 0.85, 1]
     geom.condim = 4
+    geom.contype, geom.conaffinity = BLOCK, TABLE | BLOCK | ROBOT
     for k in range(QUARTERS):
         site = body.add_site()
         site.name = block_site(name, k)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -12,8 +14,9 @@ from icarus.env import Action, Status
 from icarus.errors import ActionError
 from robot import actions
 from robot.assets import ACTIVE_JOINTS, share_dir
+from robot.fingers import angle_for, footprint, gap_of, hits
 from robot.joints import GRASP_FRAME, JointMap, pin_model, wxyz_to_xyzw, xyzw_to_wxyz
-from robot.scene import SceneConfig, compile_scene, home_qpos
+from robot.scene import FINGER_MIMIC, ROBOT, SceneConfig, compile_scene, home_qpos
 from robot.world import MujocoWorld
 
 LAYOUT = Layout("unit", (BlockSpec("b2", 0.1, 0.0), BlockSpec("b1", -0.2, 0.1)))
@@ -52,13 +55,46 @@ def test_actuators_keep_joint_limits(scene):
         np.testing.assert_allclose(model.actuator_ctrlrange[act.id], model.jnt_range[jnt.id])
 
 
-def test_robot_links_do_not_collide(scene):
-    """Robot meshes are visual only (contype = conaffinity = 0); blocks and table collide."""
+def test_contact_groups(scene):
+    """With collisions on, the robot's collision hulls touch the table and the blocks but not
+    each other; blocks touch the table, each other and the robot; the floor blocks only. Off
+    (the default), the robot has no collision geoms."""
+    default, _ = scene
+    assert not any(default.geom_contype[g] & ROBOT for g in range(default.ngeom))
+    model, _ = compile_scene(LAYOUT, SceneConfig(collisions=True))
+
+    def touch(a: int, b: int) -> bool:
+        return bool(model.geom_contype[a] & model.geom_conaffinity[b]
+                    or model.geom_contype[b] & model.geom_conaffinity[a])
+
+    hulls = [g for g in range(model.ngeom) if model.geom_contype[g] == ROBOT]
+    visual = [g for g in range(model.ngeom) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH
+              and not model.geom_contype[g]]
+    assert len(hulls) > 40 and len(visual) > 40
+    assert all(model.geom_conaffinity[g] == 0 for g in visual)
+    names = {model.body(model.geom_bodyid[g]).name for g in hulls}
+    assert {"arm_right_4_link", "gripper_right_fingertip_1_link", "gripper_right_fingertip_3_link",
+            "torso_2_link", "base_link"} <= names
+    block, other, top = (model.geom(n).id for n in ("b1_geom", "b2_geom", "table_top"))
+    floor = model.geom("floor").id
+    assert touch(hulls[0], block) and touch(hulls[0], top) and not touch(hulls[0], hulls[1])
+    assert touch(block, top) and touch(block, other) and touch(block, floor)
+    assert not touch(hulls[0], floor)
+
+
+def test_fingers_follow_the_gripper_joint(scene):
+    """MuJoCo ignores URDF mimic: joint equalities couple each passive finger hinge to
+    gripper_right_joint (multiplier +-1), so closing the gripper closes both jaws."""
     model, _ = scene
-    for g in range(model.ngeom):
-        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
-            assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
-    assert model.geom_contype[model.geom("b1_geom").id] == 1
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos(model, SceneConfig())
+    data.ctrl[model.actuator("gripper_right_joint").id] = -0.3
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    q = data.joint("gripper_right_joint").qpos[0]
+    assert q == pytest.approx(-0.3, abs=0.02)
+    for link, mult in FINGER_MIMIC:
+        assert data.joint(f"{link}_joint").qpos[0] == pytest.approx(mult * q, abs=2e-3)
 
 
 def test_quaternion_order_round_trip():
@@ -143,3 +179,42 @@ def test_every_shipped_action_is_registered():
         k = parse_knowledge(path.read_text(), str(path))
         names |= {a.fn for s in k.skills for a in s.actions}
     assert names and names <= set(actions.REGISTRY), names - set(actions.REGISTRY)
+
+
+@pytest.mark.parametrize("q", [0.0, -0.2, -0.3])
+def test_finger_geometry_matches_the_model(q):
+    """robot.fingers' jaw gap and fingertip footprint agree with the fingertips' collision
+    hulls in the compiled model (to 1.5 mm), so the yaw and release-height choices see the
+    fingers where MuJoCo has them."""
+    model, _ = compile_scene(LAYOUT, SceneConfig(collisions=True))
+    data = mujoco.MjData(model)
+    data.qpos[model.joint("gripper_right_joint").qposadr[0]] = q
+    for link, mult in FINGER_MIMIC:
+        data.qpos[model.joint(f"{link}_joint").qposadr[0]] = mult * q
+    mujoco.mj_forward(model, data)
+    site, rot = data.site(GRASP_FRAME).xpos, data.site(GRASP_FRAME).xmat.reshape(3, 3)
+    boxes = []
+    for k in (1, 2, 3):
+        body = model.body(f"gripper_right_fingertip_{k}_link").id
+        g = next(g for g in range(model.ngeom) if model.geom_bodyid[g] == body
+                 and model.geom_contype[g])
+        mesh = model.geom_dataid[g]
+        v = model.mesh_vert[model.mesh_vertadr[mesh]:][:model.mesh_vertnum[mesh]]
+        local = (v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g] - site) @ rot
+        boxes.append((local[:, 0].min(), local[:, 0].max(), local[:, 1].min(), local[:, 1].max()))
+    expected = footprint(gap_of(q))
+    for got, want in zip(sorted(boxes), sorted(expected), strict=True):
+        np.testing.assert_allclose(got, want, atol=1.5e-3)
+    assert angle_for(gap_of(q)) == pytest.approx(q, abs=1e-9)
+
+
+def test_finger_hits():
+    """A neighbour along the jaw axis is in the open fingers' way; one across the single jaw's
+    side, or far, is not; a quarter turn swaps the axes."""
+    gap, w = 0.062, 0.05
+    assert hits(0.0, 0.0, 0.0, gap, [(0.0, 0.05)], w) == 1
+    assert hits(0.0, 0.0, 0.0, gap, [(0.0, -0.05)], w) == 1
+    assert hits(0.0, 0.0, 0.0, gap, [(0.3, 0.3)], w) == 0
+    assert hits(math.pi / 2, 0.0, 0.0, gap, [(0.0, 0.05)], w) == 0
+    assert hits(0.0, 0.0, 0.0, gap, [(0.05, -0.05)], w) == 0  # diagonal, single-jaw side
+    assert hits(0.0, 0.0, 0.0, gap, [(0.05, 0.05)], w) == 1  # diagonal, double-jaw side

@@ -1,0 +1,74 @@
+"""Where the right gripper's fingers are, seen from above: choosing a hand yaw that keeps them
+clear of a block's neighbours.
+
+Talos's gripper (robot.scene.FINGER_MIMIC) has two fingertips on one jaw (the *double* side,
+gripper +y) and one on the other (gripper −y); each jaw is a four-bar linkage that keeps its
+fingertips parallel. Seen from above in the hand frame (x, y [m], jaw axis y, the grasp point
+at the origin), a jaw opened to ``gap`` (the distance between the fingertips' inner faces)
+covers the rectangles :func:`footprint` returns: the double jaw is wider than a 5 cm cube
+(its fingertips sit 16-48 mm either side of the jaw axis), the single jaw narrower. The figures
+are the fingertips' collision hulls measured in the compiled model (tests/test_robot_model.py
+checks them against it).
+"""
+
+from __future__ import annotations
+
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module, not a script; "
+                     "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
+
+import math
+
+FINGER_DEPTH = 0.025  # [m] of a fingertip along the jaw axis (inner face to outer face)
+DOUBLE_SPAN = (0.016, 0.048)  # [m] |x| range of the double jaw's two fingertips
+SINGLE_HALF = 0.016  # [m] half width (|x|) of the single jaw's fingertip
+FINGER_BELOW = 0.019  # [m] the closed fingertips' lowest point below the grasp point
+MARGIN = 0.002  # [m] clearance wanted between a fingertip and a neighbour
+
+Rect = tuple[float, float, float, float]  # xmin, xmax, ymin, ymax [m], hand frame
+
+
+def footprint(gap: float) -> list[Rect]:
+    """The fingertips' rectangles (hand frame, jaw axis y) with the jaws ``gap`` [m] apart."""
+    h = gap / 2
+    lo, hi = DOUBLE_SPAN
+    double = [(lo, hi, h, h + FINGER_DEPTH), (-hi, -lo, h, h + FINGER_DEPTH)]
+    return [*double, (-SINGLE_HALF, SINGLE_HALF, -h - FINGER_DEPTH, -h)]
+
+
+def hits(yaw: float, x: float, y: float, gap: float, others, width: float) -> int:
+    """How many of ``others`` ((x, y) centres [m] of cubes of ``width`` [m]) the fingertips
+    of a hand at (x, y) turned ``yaw`` [rad] (gripper y along (−sin yaw, cos yaw)) would
+    touch (within MARGIN; a cube is taken as the square that bounds it when turned)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    n = 0
+    for ox, oy in others:
+        dx, dy = ox - x, oy - y
+        hx, hy = dx * c + dy * s, -dx * s + dy * c  # the neighbour's centre in the hand frame
+        half = width / 2 * (abs(c) + abs(s)) + MARGIN  # bounds a square turned by yaw
+        n += any(hx + half > r[0] and hx - half < r[1] and hy + half > r[2] and hy - half < r[3]
+                 for r in footprint(gap))
+    return n
+
+
+def clear_yaw(first: float, x: float, y: float, gap: float, others, width: float) -> float:
+    """Of the four right-angle hand yaws from ``first`` [rad], the one whose fingertips touch
+    the fewest neighbours (``first`` first, then a quarter turn, then the other two)."""
+    options = [first + k * math.pi / 2 for k in (0, 1, -1, 2)]
+    return min(options, key=lambda yaw: hits(yaw, x, y, gap, others, width))
+
+
+# the jaw's four-bar: fingertip joint LINK [m] from the inner link's hinge, at PHASE [rad] from
+# the gripper's z axis when gripper_right_joint is 0; the inner face sits FACE [m] off it
+HINGE_Y, LINK, PHASE, FACE = 0.00525, 0.0801, 0.611, -0.0051
+
+
+def gap_of(q: float) -> float:
+    """Distance [m] between the jaws' inner faces at gripper_right_joint = ``q`` [rad]."""
+    return 2 * (HINGE_Y + FACE + LINK * math.sin(PHASE + q))
+
+
+def angle_for(gap: float) -> float:
+    """gripper_right_joint [rad] that opens the jaws ``gap`` [m] apart (inverse of gap_of)."""
+    s = (gap / 2 - HINGE_Y - FACE) / LINK
+    return math.asin(max(-1.0, min(1.0, s))) - PHASE
