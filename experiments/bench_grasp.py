@@ -1,5 +1,6 @@
 """Grasp benchmark: seeded pick-and-place trials in MuJoCo (``experiments/benchmark.py grasp``).
 
+``grasp`` is ``sim.grasp`` (weld or friction; friction turns robot collisions on).
 A trial: on a seeded random layout (domains.blocks.layout.random_layout), a random block is
 grasped and released at a random free spot in reach (no other block within 1.5 widths), the
 robot in the default MujocoConfig or with ``collisions`` on. Measured per trial: success of
@@ -87,14 +88,15 @@ def _counter(world: MujocoWorld, ncon: list[int], hits: list[int], collisions: b
     return tick
 
 
-def bench(trials: int = 200, seed: int = 0, collisions: bool = False,
+def bench(trials: int = 200, seed: int = 0, collisions: bool = False, grasp: str = "weld",
           trials_per_layout: int = 10) -> dict:
     """``trials`` seeded pick-and-place trials; a dict of the figures and every trial."""
     rng = random.Random(seed)
     rows: list[dict] = []
     ncon: list[int] = []
     hits: list[int] = []
-    cfg = MujocoConfig(scene=SceneConfig(collisions=collisions))
+    cfg = MujocoConfig(scene=SceneConfig(collisions=collisions), grasp=grasp)
+    collisions = cfg.scene.collisions or grasp == "friction"
     layout_seed = seed
     while len(rows) < trials:
         specs = random_layout(Table(), 0.05, count=7, seed=layout_seed)
@@ -111,7 +113,7 @@ def bench(trials: int = 200, seed: int = 0, collisions: bool = False,
                 break  # the world's state after a failure is not a fair start for the next
     errs = sorted(r["error_m"] for r in rows if r["success"])
     return {
-        "trials": len(rows), "collisions": collisions, "grasp": "weld",
+        "trials": len(rows), "collisions": collisions, "grasp": grasp,
         "success_rate": sum(r["success"] for r in rows) / len(rows),
         "slips": sum(r["slip"] for r in rows),
         "error_median_mm": 1e3 * statistics.median(errs) if errs else None,
@@ -126,6 +128,8 @@ def bench(trials: int = 200, seed: int = 0, collisions: bool = False,
 
 
 def section(quick: bool, repeats: int) -> dict:
-    """The benchmark runner's ``grasp`` section: default config and collisions on."""
-    n = 4 if quick else 200
-    return {"default": bench(n), "collisions": bench(n, collisions=True)}
+    """The benchmark runner's ``grasp`` section: the default config (weld, no robot
+    collisions), the weld with collisions, and the friction grasp."""
+    n = 3 if quick else 200
+    return {"weld": bench(n), "weld_collisions": bench(n, collisions=True),
+            "friction": bench(n, grasp="friction")}

@@ -47,6 +47,7 @@ class Robot:
         ik_act = list(self.ik_act)
         self.lead = -model.actuator_biasprm[ik_act, 2] / model.actuator_gainprm[ik_act, 0]
         self.ik_time = 0.0  # [s] wall time spent in IK (benchmark only, never fed back)
+        self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
         self.sync_commands()
 
     # -- sensing -------------------------------------------------------------------------
@@ -88,7 +89,7 @@ class Robot:
         for b, eqs in self.welds.items():
             if any(self.data.eq_active[eq] for eq in eqs):
                 return b
-        return None
+        return self.jaws.pinched(self.data) if self.jaws is not None else None  # friction
 
     def robot_speed(self) -> float:
         """Largest speed of the robot's active joints [m/s or rad/s]."""

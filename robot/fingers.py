@@ -72,3 +72,36 @@ def angle_for(gap: float) -> float:
     """gripper_right_joint [rad] that opens the jaws ``gap`` [m] apart (inverse of gap_of)."""
     s = (gap / 2 - HINGE_Y - FACE) / LINK
     return math.asin(max(-1.0, min(1.0, s))) - PHASE
+
+
+# the bodies of each jaw (robot.scene.FINGER_MIMIC): the double side and the single side
+JAW_DOUBLE = ("gripper_right_motor_double_link", "gripper_right_inner_double_link",
+              "gripper_right_fingertip_1_link", "gripper_right_fingertip_2_link")
+JAW_SINGLE = ("gripper_right_motor_single_link", "gripper_right_inner_single_link",
+              "gripper_right_fingertip_3_link")
+
+
+class Jaws:
+    """Which block the two jaws pinch, from MuJoCo's contacts (a friction grasp holds what
+    touches both jaws; robot collisions must be on)."""
+
+    def __init__(self, model, blocks):
+        self.model = model
+        self.double = {model.body(n).id for n in JAW_DOUBLE}
+        self.single = {model.body(n).id for n in JAW_SINGLE}
+        self.blocks = {model.body(b).id: b for b in blocks}
+
+    def pinched(self, data) -> str | None:
+        """The block touching both jaws now, or None."""
+        touch: dict[int, int] = {}
+        body = self.model.geom_bodyid
+        for i in range(data.ncon):
+            c = data.contact[i]
+            for a, b in ((body[c.geom1], body[c.geom2]), (body[c.geom2], body[c.geom1])):
+                if b in self.blocks:
+                    touch[b] = touch.get(b, 0) | (1 if a in self.double else 0) | (
+                        2 if a in self.single else 0)
+        for b in sorted(touch):
+            if touch[b] == 3:
+                return self.blocks[b]
+        return None

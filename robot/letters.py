@@ -131,7 +131,7 @@ def partial_l() -> Layout:
 
 def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MAX_CYCLES,
         k: Knowledge | None = None, on_world=None,
-        solver: SolverConfig | None = None) -> Episode:
+        solver: SolverConfig | None = None, config=None) -> Episode:
     """One episode building ``letter`` on ``layout`` (default: the extended solver).
 
     ``on_world(world, agent)`` is called once the world is built (tests use it to hook in)."""
@@ -143,7 +143,7 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
     if world == "mujoco":
         from .world import MujocoConfig, MujocoWorld
 
-        env = MujocoWorld(layout, MujocoConfig())
+        env = MujocoWorld(layout, config or MujocoConfig())
         env.physics_time = env.robot.ik_time = 0.0
     elif world == "kinematic":
         env = KinematicWorld(layout)

@@ -20,6 +20,7 @@ import numpy as np
 
 from icarus.env import Status
 
+from .assets import GRIPPER_JOINT
 from .control import GRIPPER_CLOSED, GRIPPER_OPEN, Robot
 from .ik import down_pose
 
@@ -27,6 +28,7 @@ Result = tuple[Status, str]
 ONGOING: Result = (Status.ONGOING, "")
 DONE: Result = (Status.SUCCEEDED, "")
 BIAS_MAX = 0.01  # [m] largest integral correction of the hand target
+STALL = 0.05  # [rad/s] the gripper joint has stopped (on a block, or closed)
 
 
 class Primitive:
@@ -168,6 +170,8 @@ class Grip(Primitive):
         target = GRIPPER_CLOSED if self.close else self.open_to
         rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
         robot.gripper_cmd += float(np.clip(target - robot.gripper_cmd, -rate, rate))
+        if robot.jaws is not None:
+            return self._friction(robot)
         if self.elapsed < self.duration:
             return ONGOING
         if not self.close and robot.held() is not None:  # the jaws are off the block: the
@@ -183,6 +187,22 @@ class Grip(Primitive):
                     f"grasp: fingers not square to {self.block} ({math.degrees(twist):.1f} deg)")
             robot.weld(self.block)
         return DONE
+
+    def _friction(self, robot: Robot) -> Result:
+        """Friction grasp: the command runs on to GRIPPER_CLOSED (the actuator's force limit,
+        robot.scene.SceneConfig.grip_torque, sets the squeeze); closed once the jaws have
+        stalled on the block, both touching it; open once neither does."""
+        speed = abs(float(robot.data.qvel[robot.jmap.mj_dof[robot.jmap.index(GRIPPER_JOINT)]]))
+        if self.elapsed < self.duration / 2 or speed > STALL:
+            return ONGOING
+        held = robot.held()
+        if not self.close:
+            return DONE if held is None else ONGOING
+        if held == self.block:
+            return DONE
+        if robot.gripper_cmd == GRIPPER_CLOSED:
+            return Status.FAILED, f"grasp: the fingers closed without pinching {self.block}"
+        return ONGOING
 
 
 class SetGripper(Primitive):

@@ -27,7 +27,8 @@ from icarus.env import Action, ActionStatus, Percept, Status
 from icarus.errors import IcarusError
 
 from . import actions
-from .control import Robot
+from .control import GRIPPER_OPEN, Robot
+from .fingers import Jaws
 from .ik import IKConfig
 from .primitives import Primitive
 from .scene import SceneConfig, compile_scene, home_qpos
@@ -35,6 +36,7 @@ from .scene import SceneConfig, compile_scene, home_qpos
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # warnings after which MuJoCo resets the simulation: the physics has diverged
 UNSTABLE = tuple(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}") for w in ("QPOS", "QVEL", "QACC"))
+GRASPS = ("weld", "friction")
 SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
 WARNINGS: deque[str] = deque(maxlen=8)  # MuJoCo's latest warning texts (see _quiet_mujoco)
 
@@ -68,6 +70,13 @@ class MujocoConfig:
     settle_time: float = 0.3  # [s] simulated at construction so blocks rest on the table
     scene: SceneConfig = field(default_factory=SceneConfig)  # its timestep is overridden
     ik: IKConfig = field(default_factory=IKConfig)
+    # how a block is held: "weld" (an equality switched on once the fingers have closed on
+    # it) or "friction" (the fingers squeeze it; turns scene.collisions on)
+    grasp: str = "weld"
+
+    def __post_init__(self) -> None:
+        if self.grasp not in GRASPS:
+            raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, got {self.grasp!r}")
 
     @property
     def control_dt(self) -> float:
@@ -81,11 +90,15 @@ class MujocoWorld:
     def __init__(self, layout: Layout, config: MujocoConfig = MujocoConfig()):
         self.layout = layout
         self.config = config
-        scene = SceneConfig(**{**config.scene.__dict__, "timestep": config.timestep})
+        friction = config.grasp == "friction"
+        scene = SceneConfig(**{**config.scene.__dict__, "timestep": config.timestep,
+                               "collisions": config.scene.collisions or friction})
         self.model, self.spec = compile_scene(layout, scene)
         self.data = mujoco.MjData(self.model)
         self.data.qpos[:] = home_qpos(self.model, scene)
         self.robot = Robot(self.model, self.data, [b.name for b in layout.blocks], config.ik)
+        if friction:
+            self.robot.jaws = Jaws(self.model, self.robot.blocks)
         self.robot.jmap.set_ik_q(self.data.qpos, self.robot.ik.ready)
         mujoco.mj_forward(self.model, self.data)
         self.robot.sync_commands()
@@ -226,6 +239,9 @@ class MujocoWorld:
         """Switch the grasp weld off: the held block falls where it is (a slip; domains.blocks.faults;
         ``x``, ``y`` are ignored, physics decides where it lands, so None is returned)."""
         self.robot.weld(None)
+        if self.robot.jaws is not None:  # friction grasp: the jaws spring open
+            self.robot.gripper_cmd = GRIPPER_OPEN
+            self.robot.apply()
         mujoco.mj_forward(self.model, self.data)
 
     def block_positions(self) -> dict[str, tuple[float, float, float]]:

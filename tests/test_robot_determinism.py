@@ -15,9 +15,10 @@ import hashlib
 from icarus.env import Action
 from domains.blocks.layout import BlockSpec, Layout
 from robot.benchmark import run_action
-from robot.world import MujocoWorld
+from robot.world import MujocoConfig, MujocoWorld
 
-world = MujocoWorld(Layout("det", (BlockSpec("b1", 0.2, -0.1), BlockSpec("b2", 0.0, 0.0))))
+world = MujocoWorld(Layout("det", (BlockSpec("b1", 0.2, -0.1), BlockSpec("b2", 0.0, 0.0))),
+                    MujocoConfig(grasp="{grasp}"))
 digests = []
 world.on_tick = lambda t, state, ctrl: digests.append(
     hashlib.sha256(state.tobytes() + ctrl.tobytes()).hexdigest()[:16])
@@ -27,16 +28,19 @@ print(" ".join(digests))
 """
 
 
-def _run() -> list[str]:
-    out = subprocess.run([sys.executable, "-c", SCRIPT], cwd=ROOT, capture_output=True,
+def _run(grasp: str = "weld") -> list[str]:
+    out = subprocess.run([sys.executable, "-c", SCRIPT.replace("{grasp}", grasp)], cwd=ROOT,
+                         capture_output=True,
                          text=True, check=True, timeout=300)
     return out.stdout.splitlines()
 
 
 @pytest.mark.slow
-def test_two_processes_give_identical_states():
-    """A short grasp episode run twice in fresh processes gives the same state every tick."""
-    first, second = _run(), _run()
+@pytest.mark.parametrize("grasp", ["weld", "friction"])
+def test_two_processes_give_identical_states(grasp):
+    """A short grasp episode run twice in fresh processes gives the same state every tick
+    (the friction grasp: robot collisions and finger contacts included)."""
+    first, second = _run(grasp), _run(grasp)
     assert first[0].startswith("succeeded") and int(first[0].split()[1]) > 100
     assert first == second
 
