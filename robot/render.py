@@ -116,9 +116,21 @@ def _context() -> type:
     return cls
 
 
+def closeup(point, distance: float = 0.45, azimuth: float = 160.0,
+            elevation: float = -8.0) -> mujoco.MjvCamera:
+    """A free camera looking at ``point`` [m] from ``distance`` [m], ``azimuth`` and
+    ``elevation`` [deg] (for :func:`render_png`'s ``camera``)."""
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = point
+    cam.distance, cam.azimuth, cam.elevation = distance, azimuth, elevation
+    return cam
+
+
 def render_png(model: mujoco.MjModel, data: mujoco.MjData, path: str, width: int = 640,
-               height: int = 480, camera: str = "overview") -> None:
-    """Render ``camera`` at ``width`` x ``height`` [px] and write a PNG to ``path``.
+               height: int = 480, camera: "str | mujoco.MjvCamera" = "overview") -> None:
+    """Render ``camera`` (a camera name, or a free camera: :func:`closeup`) at ``width`` x
+    ``height`` [px] and write a PNG to ``path``.
 
     :class:`RenderUnavailable` (one line: what to install) if no OpenGL backend loads.
     """

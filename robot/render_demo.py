@@ -1,10 +1,13 @@
 """Render a scene to PNG offscreen (EGL or OSMesa, whichever loads; ``MUJOCO_GL`` to choose).
 
     python -m robot.render_demo OUT.png [LAYOUT.yaml] [--episode] [--letter=t] [--camera=overview]
+    python -m robot.render_demo OUT.png [LAYOUT.yaml] --grasp=BLOCK [--friction]
 
 Without ``--episode``: the layout as built (default ``conf/layout/partial_L.yaml``). With
 ``--episode``: the ICARUS agent (extended solver) first builds the letter (default the T) in
-MuJoCo, then the final scene is rendered; exit 1 if the letter was not built. Exit 1 with one
+MuJoCo, then the final scene is rendered; exit 1 if the letter was not built. With
+``--grasp``: robot collisions on, the robot grasps BLOCK (weld, or ``--friction``) and the
+close-up of the hand holding it is rendered; exit 1 if the grasp failed. Exit 1 with one
 ``error:`` line saying what to install if no OpenGL backend can be loaded.
 """
 
@@ -30,6 +33,8 @@ def main(argv: list[str]) -> int:
                     help="run the agent first and render the final state")
     ap.add_argument("--letter", default="t", help="letter concept suffix (t, i, l, ...)")
     ap.add_argument("--camera", default="overview", help="overview or top")
+    ap.add_argument("--grasp", default="", help="grasp this block and render the hand")
+    ap.add_argument("--friction", action="store_true", help="with --grasp: sim.grasp=friction")
     a = ap.parse_args(argv)
     try:
         backend()  # before a long episode: can this machine render at all?
@@ -45,6 +50,8 @@ def _render(a: argparse.Namespace) -> int:
 
     layout = load_layout(a.layout)
     out, camera = a.out, a.camera
+    if a.grasp:
+        return _grasp(layout, a)
     worlds = []
     if a.episode:
         episode = run(a.letter, layout, "mujoco",
@@ -58,6 +65,29 @@ def _render(a: argparse.Namespace) -> int:
     world.render(out, width=960, height=720, camera=camera)
     print(out)
     return 0 if episode is None or episode.success else 1
+
+
+def _grasp(layout, a: argparse.Namespace) -> int:
+    from icarus.env import Action, Status
+
+    from .benchmark import run_action
+    from .render import closeup
+    from .scene import SceneConfig
+    from .world import MujocoConfig, MujocoWorld
+
+    cfg = MujocoConfig(scene=SceneConfig(collisions=True),
+                       grasp="friction" if a.friction else "weld")
+    world = MujocoWorld(layout, cfg)
+    if a.grasp not in world.robot.blocks:
+        print(f"error: --grasp: no block {a.grasp!r} in {layout.name}", file=sys.stderr)
+        return 1
+    status = run_action(world, Action("*grasp", (a.grasp, layout.grippers[0], "cube")))
+    z = world.robot.block(a.grasp)[2] - layout.block_z()
+    print(f"*grasp {a.grasp}: {status.status.value} {status.reason}".rstrip()
+          + f"; held {world.robot.held()}, {1000 * z:.0f} mm above the table")
+    world.render(a.out, width=960, height=720, camera=closeup(world.robot.hand()))
+    print(a.out)
+    return 0 if status.status is Status.SUCCEEDED else 1
 
 
 if __name__ == "__main__":

@@ -249,7 +249,7 @@ class MujocoWorld:
         return {b: tuple(float(v) for v in self.robot.block(b)) for b in self.robot.blocks}
 
     def render(self, path: str, width: int = 640, height: int = 480,
-               camera: str = "overview") -> None:
+               camera="overview") -> None:
         """Offscreen PNG of the scene (set ``MUJOCO_GL=osmesa`` before importing mujoco)."""
         from .render import render_png
 

@@ -1,0 +1,67 @@
+"""Robot collisions on (slow): accidents are physical and perceived honestly.
+
+A block grasped from between face-touching neighbours cannot be reached without the
+fingertips (25 mm deep, the double jaw 96 mm wide) pressing on a neighbour: with collisions
+on, the neighbour moves, and the next percepts report where it is, not where it was. An
+episode on such a tight layout ends with the letter built or with a stated reason, and every
+cycle's percepts are the physical positions."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from domains.blocks.layout import BlockSpec, Layout
+from icarus.env import Action
+from robot import letters
+from robot.benchmark import run_action
+from robot.scene import SceneConfig
+from robot.world import MujocoConfig, MujocoWorld
+
+pytestmark = pytest.mark.slow
+CFG = MujocoConfig(scene=SceneConfig(collisions=True))
+# b2 in a row of three touching blocks along x, b4 touching it along y: no hand yaw keeps the
+# open fingers out of b1, b3 and b4
+TIGHT = Layout("tight", (BlockSpec("b1", -0.05, 0.0), BlockSpec("b2", 0.0, 0.0),
+                         BlockSpec("b3", 0.05, 0.0), BlockSpec("b4", 0.0, 0.05),
+                         BlockSpec("b5", 0.3, -0.15), BlockSpec("b6", -0.3, -0.15),
+                         BlockSpec("b7", 0.35, 0.15)))
+
+
+def _percept_xy(world, name):
+    p = next(p for p in world.percepts() if p.type == "block" and p.name == name)
+    return p.get("x"), p.get("y")
+
+
+def test_a_knocked_neighbour_is_perceived_where_it_is():
+    world = MujocoWorld(TIGHT, CFG)
+    before = world.block_positions()
+    run_action(world, Action("*grasp", ("b2", "g-right", "cube")))
+    after = world.block_positions()
+    moved = {b: math.dist(after[b][:2], before[b][:2]) for b in ("b1", "b3", "b4")}
+    assert max(moved.values()) > 5e-4, moved  # the fingers pressed on a neighbour
+    for b in ("b1", "b3", "b4"):
+        assert _percept_xy(world, b) == pytest.approx(after[b][:2], abs=5.1e-5)
+
+
+def test_tight_layout_episode_ends_built_or_with_a_reason():
+    k = letters.knowledge()
+    lies = []
+
+    def watch(world, agent):
+        step = agent.step
+
+        def checked(env):
+            for b in world.robot.blocks:
+                x, y = _percept_xy(world, b)
+                if math.dist((x, y), world.robot.block(b)[:2]) > 7.1e-5:  # rounded to 0.1 mm per axis
+                    lies.append((world.sim_time, b))
+            return step(env)
+        agent.step = checked
+
+    e = letters.run("t", TIGHT, "mujoco", k=k, on_world=watch, config=CFG, max_cycles=300)
+    assert not lies
+    assert e.success or e.failure_reason, e
+    if e.success:
+        assert e.placement_error < letters.TOL
