@@ -128,7 +128,7 @@ def closeup(point, distance: float = 0.45, azimuth: float = 160.0,
 
 
 def render_png(model: mujoco.MjModel, data: mujoco.MjData, path: str, width: int = 640,
-               height: int = 480, camera: "str | mujoco.MjvCamera" = "overview") -> None:
+               height: int = 480, camera: str | mujoco.MjvCamera = "overview") -> None:
     """Render ``camera`` (a camera name, or a free camera: :func:`closeup`) at ``width`` x
     ``height`` [px] and write a PNG to ``path``.
 
