@@ -94,9 +94,14 @@ def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore:
             width: float) -> float:
     """Hand yaw [rad] for work on a block centred at (x, y, z): of the four right-angle
     options, the one whose open fingertips (robot.fingers) touch the fewest blocks beside it."""
-    others = [(float(p[0]), float(p[1])) for b in robot.blocks if b != ignore
-              for p in [robot.block(b)] if abs(float(p[2]) - z) < width]
+    others = _level(robot, ignore, z, width)
     return clear_yaw(hand_yaw(base_yaw), x, y, pregrasp_gap(width), others, width)
+
+
+def _level(robot: Robot, ignore: str, z: float, width: float) -> list[tuple[float, float]]:
+    """(x, y) [m] of the blocks other than ``ignore`` beside height ``z`` (within a width)."""
+    return [(float(p[0]), float(p[1])) for b in robot.blocks if b != ignore
+            for p in [robot.block(b)] if abs(float(p[2]) - z) < width]
 
 
 def pregrasp_gap(width: float) -> float:
@@ -235,9 +240,7 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     fingertips would come down on a neighbour (a cell between blocks on two sides: no hand
     yaw keeps the 25 mm deep fingertips out of them), high enough that they stay above the
     neighbours' tops and the block drops into its cell."""
-    others = [(float(p[0]), float(p[1])) for b in robot.blocks if b != block
-              for p in [robot.block(b)] if abs(float(p[2]) - z) < w]
-    if not hits(yaw, x, y, pregrasp_gap(w), others, w):
+    if not hits(yaw, x, y, pregrasp_gap(w), _level(robot, block, z, w), w):
         return RELEASE_GAP
     return w / 2 + FINGER_BELOW + FINGER_CLEAR
 

@@ -65,3 +65,14 @@ def test_tight_layout_episode_ends_built_or_with_a_reason():
     assert e.success or e.failure_reason, e
     if e.success:
         assert e.placement_error < letters.TOL
+
+
+def test_grasp_benchmark_trial_figures():
+    """experiments/bench_grasp: a friction trial succeeds with its figures measured."""
+    from experiments.bench_grasp import bench
+
+    r = bench(2, seed=3, grasp="friction")
+    assert r["trials"] == 2 and r["collisions"] and r["grasp"] == "friction"
+    assert r["success_rate"] == 1.0 and r["slips"] == 0, r["failures"]
+    assert 0 <= r["error_p95_mm"] < 3 and r["contacts_per_tick"] > 7 * 4
+    assert r["base_table_contact_ticks"] == 0
