@@ -130,6 +130,7 @@ def bench(trials: int = 200, seed: int = 0, collisions: bool = False, grasp: str
 def section(quick: bool, repeats: int) -> dict:
     """The benchmark runner's ``grasp`` section: the default config (weld, no robot
     collisions), the weld with collisions, and the friction grasp."""
-    n = 3 if quick else 200
-    return {"weld": bench(n), "weld_collisions": bench(n, collisions=True),
-            "friction": bench(n, grasp="friction")}
+    if quick:  # one trial of the default (tests/test_robot_contact.py runs friction trials)
+        return {"weld": bench(1)}
+    return {"weld": bench(200), "weld_collisions": bench(200, collisions=True),
+            "friction": bench(200, grasp="friction")}

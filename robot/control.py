@@ -48,6 +48,8 @@ class Robot:
         self.lead = -model.actuator_biasprm[ik_act, 2] / model.actuator_gainprm[ik_act, 0]
         self.ik_time = 0.0  # [s] wall time spent in IK (benchmark only, never fed back)
         self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
+        grip = self.jmap.index(GRIPPER_JOINT)
+        self.body_dofs = [d for i, d in enumerate(self.jmap.mj_dof) if i != grip]
         self.sync_commands()
 
     # -- sensing -------------------------------------------------------------------------
@@ -92,8 +94,9 @@ class Robot:
         return self.jaws.pinched(self.data) if self.jaws is not None else None  # friction
 
     def robot_speed(self) -> float:
-        """Largest speed of the robot's active joints [m/s or rad/s]."""
-        return float(np.max(np.abs(self.data.qvel[list(self.jmap.mj_dof)])))
+        """Largest speed of the robot's active joints but the gripper [m/s or rad/s] (jaws
+        squeezing a block by friction never quite rest: contact chatter)."""
+        return float(np.max(np.abs(self.data.qvel[self.body_dofs])))
 
     # -- commands ------------------------------------------------------------------------
     def sync_commands(self) -> None:
