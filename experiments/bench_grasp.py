@@ -12,6 +12,10 @@ the table and the robot's non-hand links. ``trials_per_layout`` trials share one
 
 from __future__ import annotations
 
+if __name__ == "__main__":  # a library module, not a script
+    raise SystemExit(f"error: {__file__} is a library module; run "
+                     "`python experiments/benchmark.py grasp`")
+
 import math
 import random
 import statistics
