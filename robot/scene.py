@@ -80,7 +80,8 @@ def build_spec(layout: Layout, cfg: SceneConfig) -> mujoco.MjSpec:
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     _robot(spec, cfg)
-    _fingers(spec, cfg)
+    if cfg.collisions:  # visual-only fingers need no joints (and the qpos layout stays the
+        _fingers(spec, cfg)  # URDF's, which experiments/mujoco_view.py derives from it)
     _world(spec, layout)
     for b in sorted(layout.blocks, key=lambda b: b.name):
         _block(spec, b.name, b.x, b.y, layout.block_z(), layout.block_width)

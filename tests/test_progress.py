@@ -218,11 +218,11 @@ def test_cli_json_of_a_skipped_run(tmp_path):
 
 @pytest.mark.slow
 def test_cli_mujoco_run_lines(tmp_path):
-    """~70 cycles, most of them waiting on an action: a handful of lines."""
+    """~80 cycles, most of them waiting on an action: a handful of lines."""
     r = run_cli("experiments/run.py", "layout=partial_L", "recording.rrd=false",
                 f"output_root={tmp_path}")
     assert r.returncode == 0, r.stderr
     err = _stderr_lines(r)
     assert all(LINE.match(x) for x in err) and len(err) == 7, err
     assert sum("  move " in x for x in err) == 3
-    assert "sim time 34.5 s" in r.stdout and "--spawn" in r.stdout
+    assert "sim time 39.0 s" in r.stdout and "--spawn" in r.stdout

@@ -85,7 +85,7 @@ def test_contact_groups(scene):
 def test_fingers_follow_the_gripper_joint(scene):
     """MuJoCo ignores URDF mimic: joint equalities couple each passive finger hinge to
     gripper_right_joint (multiplier +-1), so closing the gripper closes both jaws."""
-    model, _ = scene
+    model, _ = compile_scene(LAYOUT, SceneConfig(collisions=True))
     data = mujoco.MjData(model)
     data.qpos[:] = home_qpos(model, SceneConfig())
     data.ctrl[model.actuator("gripper_right_joint").id] = -0.3
