@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from icarus.env import Status
 
+from .assets import GRIPPER_JOINT
 from .control import GRIPPER_CLOSED, GRIPPER_OPEN, Robot
 from .ik import down_pose
 
@@ -24,6 +25,7 @@ Result = tuple[Status, str]
 ONGOING: Result = (Status.ONGOING, "")
 DONE: Result = (Status.SUCCEEDED, "")
 BIAS_MAX = 0.01  # [m] largest integral correction of the hand target
+STALL = 0.05  # [rad/s] the gripper joint has stopped (on a block, or closed)
 
 
 class Primitive:
@@ -153,21 +155,24 @@ class Grip(Primitive):
     any offset or turn it has to remove would shove the block into its neighbours."""
 
     def __init__(self, block: str, close: bool, duration: float = 0.4, tol: float = 0.004,
-                 twist: float = 0.03):
+                 twist: float = 0.03, open_to: float = GRIPPER_OPEN):
         super().__init__()
         self.block, self.close, self.duration, self.tol = block, close, duration, tol
+        self.open_to = open_to  # [rad] opening of a release (just wider than the block)
         self.twist = twist
         self.name = "grasp" if close else "release"
         self.timeout = duration + 1.0
 
     def step(self, robot: Robot, dt: float) -> Result:
-        target = GRIPPER_CLOSED if self.close else GRIPPER_OPEN
-        if not self.close and robot.held() is not None:
-            robot.weld(None)
+        target = GRIPPER_CLOSED if self.close else self.open_to
         rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
         robot.gripper_cmd += float(np.clip(target - robot.gripper_cmd, -rate, rate))
+        if robot.jaws is not None:
+            return self._friction(robot)
         if self.elapsed < self.duration:
             return ONGOING
+        if not self.close and robot.held() is not None:  # the jaws are off the block: the
+            robot.weld(None)  # weld goes, and the block drops straight (no finger drags it)
         if self.close:
             off = float(np.linalg.norm(robot.hand() - robot.block(self.block)))
             if off > self.tol:
@@ -179,6 +184,39 @@ class Grip(Primitive):
                     f"grasp: fingers not square to {self.block} ({math.degrees(twist):.1f} deg)")
             robot.weld(self.block)
         return DONE
+
+    def _friction(self, robot: Robot) -> Result:
+        """Friction grasp: the command runs on to GRIPPER_CLOSED (the actuator's force limit,
+        robot.scene.SceneConfig.grip_torque, sets the squeeze); closed once the jaws have
+        stalled on the block, both touching it; open once neither does."""
+        speed = abs(float(robot.data.qvel[robot.jmap.mj_dof[robot.jmap.index(GRIPPER_JOINT)]]))
+        if self.elapsed < self.duration / 2 or speed > STALL:
+            return ONGOING
+        held = robot.held()
+        if not self.close:
+            return DONE if held is None else ONGOING
+        if held == self.block:
+            return DONE
+        if robot.gripper_cmd == GRIPPER_CLOSED:
+            return Status.FAILED, f"grasp: the fingers closed without pinching {self.block}"
+        return ONGOING
+
+
+class SetGripper(Primitive):
+    """Open or close the gripper to ``target`` [rad] over ``duration`` [s] (a pre-grasp)."""
+
+    name = "pre-grasp"
+
+    def __init__(self, target: float, duration: float = 0.3):
+        super().__init__()
+        self.target, self.duration = target, duration
+        self.timeout = duration + 1.0
+
+    def step(self, robot: Robot, dt: float) -> Result:
+        rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
+        robot.gripper_cmd += float(np.clip(self.target - robot.gripper_cmd, -rate, rate))
+        return DONE if robot.gripper_cmd == self.target and self.elapsed >= self.duration \
+            else ONGOING
 
 
 class Settle(Primitive):
@@ -249,4 +287,4 @@ def hand_yaw(base_yaw: float) -> float:
     return round((base_yaw - math.pi / 2) / (math.pi / 2)) * (math.pi / 2)
 
 
-__all__ = ["Approach", "Chain", "Grip", "MoveHand", "Settle"]
+__all__ = ["Approach", "Chain", "Grip", "MoveHand", "SetGripper", "Settle"]

@@ -41,4 +41,5 @@ SECTIONS = {s.name: s for s in (
     Section("moves", "experiments.bench.episodes"),
     Section("sweep", "experiments.bench.sweep"),
     Section("incremental", "experiments.bench_inference"),
+    Section("grasp", "experiments.bench_grasp"),
 )}
