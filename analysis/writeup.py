@@ -182,8 +182,9 @@ class PublishError(Exception):
     """A results target that cannot be updated (one line, no traceback)."""
 
 
-def results_text(command: list[str], res: dict, learn_table) -> str:
-    """Command, commit, the layout x solver table, the gap to optimal, the learning table."""
+def results_text(command: list[str], res: dict, learn_table, brief: bool = False) -> str:
+    """Command, commit, the layout x solver table, the gap to optimal, the learning table;
+    ``brief`` (the README's block): the layout x solver table and a pointer to the rest."""
     commit = _git("rev-parse", "HEAD") or "unknown"
     dirty = bool(_git("status", "--porcelain", "--untracked-files=no"))
     command = " ".join(command)
@@ -193,6 +194,9 @@ def results_text(command: list[str], res: dict, learn_table) -> str:
         "",
         compare.table_text(res["moves"]),
     ]
+    if brief:
+        return "\n".join(lines + ["The gap to `optimal` and the learning experiment: "
+                                   "[docs/results.md](docs/results.md)."])
     if not res["gaps"].empty:
         lines += ["Moves above `optimal` on the same layout (successful runs of both; `failed`: "
                   "the solver failed where `optimal` succeeded):", "",
@@ -228,11 +232,12 @@ def publish(results: Path | None, readme: Path | None, command: list[str], res: 
     text = results_text(command, res, learn_table)
     written = []
     if readme is not None:
+        brief = results_text(command, res, learn_table, brief=True)
         try:
             old = readme.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise PublishError(f"{readme}: cannot read ({exc})") from None
-        new = replace_block(old, "\n" + text + "\n", str(readme))
+        new = replace_block(old, "\n" + brief + "\n", str(readme))
         if new != old:
             readme.write_text(new, encoding="utf-8")
         written.append(readme)

@@ -148,8 +148,13 @@ def grasp_rows(d: dict) -> list[tuple[str, str, str]]:
              f"median {mm(r['error_median_mm'])} / p95 {mm(r['error_p95_mm'])}, neighbours "
              f"moved up to {r['neighbour_max_mm']:.1f} mm, {r['contacts_per_tick']:.1f} "
              f"contacts per tick, {r['wall_s_per_trial']:.2f} s per trial")
-            for name, r in d.items()]
+            for name, r in _setups(d)]
 
 
 def grasp_figures(d: dict) -> dict[str, float]:
-    return {f"grasp {name} success rate": r["success_rate"] for name, r in d.items()}
+    return {f"grasp {name} success rate": r["success_rate"] for name, r in _setups(d)}
+
+
+def _setups(d: dict):
+    """The (name, figures) of each grasp setup; the runner's own keys (time, memory) left out."""
+    return [(k, v) for k, v in d.items() if isinstance(v, dict) and "success_rate" in v]

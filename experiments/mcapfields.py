@@ -20,7 +20,9 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 # 5: /log (foxglove.Log); MuJoCo runs: /scene and /tf at every control tick (were: per cycle,
 #    from the percepts), the robot on /robot/scene, /robot/tf_static, /robot/tf and
 #    /robot/joint_states.
-SCHEMA_VERSION = 5
+# 6: icarus.config's MujocoConfig has grasp (weld|friction) and scene.collisions, and the
+#    grasp has pre-grasp and release phases: a v5 recording would not re-execute to its bytes.
+SCHEMA_VERSION = 6
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = range(1, 8)
