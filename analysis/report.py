@@ -68,6 +68,8 @@ def analyse(out: Path) -> Analysis:
     seq = out / "learning" / learning.SEQUENCE
     t0 = time.perf_counter()
     df = compare.load(out / "runs")
+    if isinstance(run.get("run_ids"), list):  # only this sweep's runs: not those of an
+        df = df[df["run"].isin(run["run_ids"])]  # older config left in the same folder
     res = compare.analyse(df, out)
     ps = compare.ps_table(compare.load(out / "learning"))
     res["ps_cycles"] = ps

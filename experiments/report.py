@@ -87,6 +87,7 @@ def run_all(args: argparse.Namespace, out: Path, base: list[str], jobs: list[lis
     t0 = time.perf_counter()
     sweep.run_learning(out / "learning", tasks, args.rounds, base)
     elapsed["learning"] = time.perf_counter() - t0
+    args.run_ids = sorted({r["run_id"] for r in results if r.get("run_id")})
     return elapsed, sum(1 for r in results if "error" in r)
 
 
@@ -113,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     elapsed, errors = run_all(args, out, base, jobs)
     run = {"command": [COMMAND, *argv], "argv": argv, "base_overrides": base, "jobs": jobs,
            "learning_sequence": str(out / "learning" / SEQUENCE), "elapsed": elapsed,
-           "shipped_layouts": sweep.shipped_layouts(), "solvers": [s for s, _ in sweep.SOLVERS]}
+           "shipped_layouts": sweep.shipped_layouts(), "solvers": [s for s, _ in sweep.SOLVERS],
+           "run_ids": args.run_ids}
     (out / analysis_report.CONFIG).write_text(json.dumps(run, indent=1) + "\n")
     print("report: analysing", flush=True)
     try:

@@ -22,6 +22,7 @@ from analysis.learning import SEQUENCE
 from domains.blocks import KNOWLEDGE_FILES, letter_goal
 from experiments import pipeline
 from experiments.schema import CONF, compose
+from experiments.spec import make_spec
 from icarus.errors import IcarusError
 from icarus.parser import parse_knowledge
 
@@ -61,15 +62,19 @@ def sweep_jobs(n_random: int, lo: int, hi: int) -> list[list[str]]:
 def run_one(overrides: list[str]) -> dict[str, Any]:
     """One run (in a worker process): a short result, or the setup error."""
     t0 = time.perf_counter()
+    run_id = None
     try:
-        s = pipeline.run(compose(overrides))
+        cfg = compose(overrides)
+        run_id = make_spec(cfg).run_id  # the run's folder: the report reads these runs only
+        s = pipeline.run(cfg)
     except IcarusError as exc:
-        return {"error": str(exc), "wall": time.perf_counter() - t0}
+        return {"error": str(exc), "run_id": run_id, "wall": time.perf_counter() - t0}
     except Exception as exc:  # noqa: BLE001 - a crashed run is reported (its summary says
         # complete: false, so the analysis counts it broken); the other runs go on
-        return {"error": f"{type(exc).__name__}: {exc}", "wall": time.perf_counter() - t0}
+        return {"error": f"{type(exc).__name__}: {exc}", "run_id": run_id,
+                "wall": time.perf_counter() - t0}
     return {"success": s.get("success"), "moves": s.get("moves"), "skipped": s.get("skipped"),
-            "problem_solving_cycles": s.get("problem_solving_cycles"),
+            "problem_solving_cycles": s.get("problem_solving_cycles"), "run_id": run_id,
             "wall": time.perf_counter() - t0}
 
 

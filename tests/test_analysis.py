@@ -208,6 +208,12 @@ def test_report_command_reduced(tmp_path):
     assert list(lt["ps_carry"]) == [lt["ps_fresh"][0], 0]
     cfg = json.loads((out / "config.json").read_text())
     assert len(cfg["jobs"]) == 20 and cfg["base_overrides"][0] == "sim=kinematic"
+    # a run of an older config left in the folder (another hash) is not this report's run
+    src = next((out / "runs").glob("partial_L-extended-*"))
+    shutil.copytree(src, src.with_name(src.name[:-8] + "0badc0de"))
+    again = run_cli("analysis/report.py", str(out), timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "| partial_L | extended | 1 | 0 | 1 | 1 | 3 | 3 | 3 |" in (out / "report.md").read_text()
     bad = run_cli("experiments/report.py", "--out", str(out), "--min-blocks", "9",
                   "--max-blocks", "7")
     assert bad.returncode == 2 and bad.stderr.startswith("error: --min-blocks 9")
