@@ -34,7 +34,8 @@ from .events import (
     RetryLimit,
     VariablesAsConstants,
 )
-from .execute import Executor, Path, holds
+from .execute import Executor, Path
+from .goalmatch import holds
 from .goals import as_goals, goals_text, ground
 from .infer import Inference
 from .learning import Learner

@@ -23,8 +23,8 @@ from .events import (
     NoBindings,
     Subgoal,
 )
-from .execute import holds, unify_head
 from .frames import Agenda, Decomposition, Frame, GoalFrame
+from .goalmatch import holds, unify_head
 from .goals import universal_vars
 from .match import substitute
 from .strategies import Request

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .bindings import BindingSet
-from .execute import holds
+from .goalmatch import holds
 from .goals import goals_text
 from .match import BeliefIndex
 from .terms import Concept, Literal

@@ -20,8 +20,9 @@ from collections.abc import Iterable, Mapping, Sequence
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .events import Event, Learned
-from .execute import Executor, achieved, holds
+from .execute import Executor, achieved
 from .frames import Chain, Decomposition, GoalFrame, SkillStep
+from .goalmatch import holds
 from .match import BeliefIndex, PerceptIndex, substitute
 from .terms import Literal, PerceptPattern, Skill, Var
 from .unparse import skill_text

@@ -11,8 +11,8 @@ from typing import NamedTuple
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .events import Exclude, SkillChain
-from .execute import holds
 from .frames import GoalFrame, SkillStep
+from .goalmatch import holds
 from .goals import excluders
 from .match import substitute
 from .terms import Literal, Var

@@ -38,8 +38,9 @@ from .events import (
     Push,
     Thinking,
 )
-from .execute import Executor, Path, holds, witness
+from .execute import Executor, Path
 from .frames import Agenda, Frame, GoalFrame, RootFrame, SkillStep
+from .goalmatch import holds, witness
 from .match import BeliefIndex, PerceptIndex, substitute
 from .skill_chaining import SkillChaining
 from .terms import Concept, Literal, Var

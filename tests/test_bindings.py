@@ -12,7 +12,7 @@ from domains.blocks import select_extended
 from domains.blocks.layout import BlockSpec, Layout
 from domains.blocks.world import KinematicWorld
 from icarus.bindings import subgoals_of
-from icarus.execute import holds
+from icarus.goalmatch import holds
 from icarus.infer import Inference
 from icarus.match import PerceptIndex, substitute
 from tests.core_helpers import knowledge
