@@ -29,21 +29,25 @@ if __name__ == "__main__":  # a library module, not a script
                      "the commands: icarus, icarus-run, icarus-replay, icarus-compare")
 
 import copy
+import hashlib
 import os
 from collections import OrderedDict
 from pathlib import Path
 
 import hydra
 from hydra._internal.config_loader_impl import ConfigLoaderImpl, get_overrides_dirname
+from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import OverrideType
 from hydra.plugins.sweeper import Sweeper
-from omegaconf import open_dict
+from omegaconf import OmegaConf, open_dict
 
 TEMPLATES = 16  # shapes kept (least recently used dropped)
 HANDOVERS = 64  # checked job configs kept for the launcher of the same process
 _templates: OrderedDict = OrderedDict()
 _handover: OrderedDict = OrderedDict()
+_digests: dict = {}  # id(ConfigNode) -> (the node, kept so the id is not reused; its digest)
+DIGESTS = 4096
 _parser = OverridesParser.create()
 _original = ConfigLoaderImpl._load_configuration_impl
 stats = {"composed": 0, "derived": 0, "handed_over": 0}
@@ -72,10 +76,37 @@ def _files_signature(loader) -> tuple:
     return tuple(sorted(out))
 
 
+def _digest(node) -> str:
+    """A digest of a ConfigStore entry's content (computed once per entry object)."""
+    hit = _digests.get(id(node))
+    if hit is None or hit[0] is not node:
+        if len(_digests) > DIGESTS:
+            _digests.clear()
+        text = f"{node.package!r}\n{node.provider!r}\n{OmegaConf.to_yaml(node.node)}"
+        hit = (node, hashlib.sha256(text.encode()).hexdigest())
+        _digests[id(node)] = hit
+    return hit[1]
+
+
+def _store_signature() -> tuple:
+    """(path, digest) of every ConfigStore entry: an option registered again with other
+    data (a user layout file edited between two sweeps of one process) is a new shape."""
+    out, stack = [], [("", ConfigStore.instance().repo)]
+    while stack:
+        prefix, tree = stack.pop()
+        for name, entry in tree.items():
+            if isinstance(entry, dict):
+                stack.append((f"{prefix}{name}/", entry))
+            else:
+                out.append((prefix + name, _digest(entry)))
+    return tuple(sorted(out))
+
+
 def _shape(loader, config_name, parsed, plain, run_mode, from_shell, validate) -> tuple:
     fixed = tuple(("value", o.key_or_group) if p else o.input_line
                   for o, p in zip(parsed, plain, strict=True))
-    return (config_name, str(run_mode), from_shell, validate, fixed, _files_signature(loader))
+    return (config_name, str(run_mode), from_shell, validate, fixed, _files_signature(loader),
+            _store_signature())
 
 
 def _derive(template, parsed, plain):
@@ -133,6 +164,7 @@ def _check_batch(self, batch) -> None:
     before any ran), keeping each config for a launcher in this process."""
     loader = self.hydra_context.config_loader if getattr(self, "hydra_context", None) \
         else self.config_loader
+    _handover.clear()  # what an earlier batch checked and never launched is stale (cwd, env)
     _checking[0] = True
     try:
         for job in batch:

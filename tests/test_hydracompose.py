@@ -4,6 +4,7 @@ composition of it; another shape (a group, an edited config file) is composed af
 from __future__ import annotations
 
 import shutil
+from types import SimpleNamespace
 
 import pytest
 from hydra import initialize_config_dir
@@ -12,7 +13,7 @@ from hydra.errors import ConfigCompositionException
 from hydra.types import RunMode
 from omegaconf import OmegaConf
 
-from experiments import hydracompose, schema, sweepdirs
+from experiments import hydracompose, schema, sweepdirs, userfiles
 from tests.exp_helpers import CONF
 
 BASE = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=1", "sim=kinematic"]
@@ -79,3 +80,31 @@ def test_bad_value_fails_as_in_hydra(loader):
         with pytest.raises((ConfigCompositionException, Exception)) as exc:
             _compose(ld, [*BASE, "seed=abc"], full=full)
         assert "seed" in str(exc.value) or "abc" in str(exc.value)
+
+
+def test_option_registered_again_is_a_new_shape(loader):
+    """A user option registered again with other data (a layout file edited between two
+    sweeps of one process) is composed afresh, not derived from the old data's template."""
+    ld, _ = loader
+    blocks = [{"name": "b1", "x": 0.0, "y": 0.0}]
+    userfiles.register("layout", "rv_user", {"name": "rv_user", "blocks": blocks}, "/nowhere")
+    _compose(ld, [*BASE, "layout=rv_user", "seed=0"], full=False)
+    blocks = [{"name": "b9", "x": 0.1, "y": 0.0}]
+    userfiles.register("layout", "rv_user", {"name": "rv_user", "blocks": blocks}, "/nowhere")
+    fast = _compose(ld, [*BASE, "layout=rv_user", "seed=1"], full=False)
+    _same(fast, _compose(ld, [*BASE, "layout=rv_user", "seed=1"], full=True))
+    assert fast.layout.blocks[0].name == "b9"
+
+
+def test_checked_configs_of_an_aborted_sweep_are_not_handed_over(loader, tmp_path,
+                                                                 monkeypatch):
+    """A config checked for a sweep whose jobs never ran is not given to a later sweep's
+    launcher (its hydra.runtime.cwd, its environment are of that time)."""
+    ld, _ = loader
+    master = hydracompose._original(ld, "config", [*BASE, "seed=0,1"], RunMode.MULTIRUN)
+    sweeper = SimpleNamespace(hydra_context=None, config_loader=ld, config=master)
+    hydracompose._check_batch(sweeper, [["seed=0"], ["seed=1"]])  # then aborted
+    monkeypatch.chdir(tmp_path)
+    hydracompose._check_batch(sweeper, [["seed=5"]])  # the next sweep
+    cfg = ld.load_sweep_config(master, ["seed=0"])
+    assert cfg.hydra.runtime.cwd == str(tmp_path)
