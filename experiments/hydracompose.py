@@ -62,6 +62,18 @@ def _plain(loader, o) -> bool:
     return isinstance(o.value(), str | int | float | bool | type(None))
 
 
+def _stat(path: str) -> tuple:
+    """(size, mtime) of a file; of the link itself if it dangles (an editor's lock file,
+    which Hydra never reads); (-1, -1) if it went away meanwhile."""
+    for stat in (os.stat, os.lstat):
+        try:
+            st = stat(path)
+            return st.st_size, st.st_mtime_ns
+        except OSError:
+            pass
+    return -1, -1
+
+
 def _files_signature(loader) -> tuple:
     """(path, size, mtime) of every file under the file config sources."""
     out = []
@@ -70,9 +82,7 @@ def _files_signature(loader) -> tuple:
             continue
         root = Path(source.path.removeprefix("file://"))
         for dirpath, _, files in os.walk(root):
-            for name in files:
-                st = os.stat(os.path.join(dirpath, name))
-                out.append((dirpath, name, st.st_size, st.st_mtime_ns))
+            out += [(dirpath, name, *_stat(os.path.join(dirpath, name))) for name in files]
     return tuple(sorted(out))
 
 

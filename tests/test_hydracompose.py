@@ -108,3 +108,13 @@ def test_checked_configs_of_an_aborted_sweep_are_not_handed_over(loader, tmp_pat
     hydracompose._check_batch(sweeper, [["seed=5"]])  # the next sweep
     cfg = ld.load_sweep_config(master, ["seed=0"])
     assert cfg.hydra.runtime.cwd == str(tmp_path)
+
+
+def test_broken_link_in_the_config_folder(loader):
+    """A dangling link in conf/ (an editor's lock file, ``.#config.yaml``) is no error: Hydra
+    never reads it, so the derived path does not either."""
+    ld, conf = loader
+    (conf / ".#config.yaml").symlink_to(conf / "no-such-file")
+    _compose(ld, [*BASE, "seed=0"], full=False)
+    _same(_compose(ld, [*BASE, "seed=1"], full=False),
+          _compose(ld, [*BASE, "seed=1"], full=True))
