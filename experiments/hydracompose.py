@@ -31,6 +31,7 @@ if __name__ == "__main__":  # a library module, not a script
 import copy
 import hashlib
 import os
+import threading
 from collections import OrderedDict
 from pathlib import Path
 
@@ -48,6 +49,7 @@ _templates: OrderedDict = OrderedDict()
 _handover: OrderedDict = OrderedDict()
 _digests: dict = {}  # id(ConfigNode) -> (the node, kept so the id is not reused; its digest)
 DIGESTS = 4096
+_lock = threading.Lock()
 _parser = OverridesParser.create()
 _original = ConfigLoaderImpl._load_configuration_impl
 stats = {"composed": 0, "derived": 0, "handed_over": 0}
@@ -147,25 +149,30 @@ def _load(self, config_name, overrides, run_mode, from_shell=True,
     shape = _shape(self, config_name, parsed, plain, run_mode, from_shell,
                    validate_sweep_overrides)
     exact = (shape, tuple(overrides))
-    if not _checking[0] and exact in _handover:
-        stats["handed_over"] += 1
-        return _handover.pop(exact)
-    template = _templates.get(shape)
+    with _lock:  # a threading launcher (joblib backend=threading) composes jobs concurrently
+        cfg = None if _checking[0] else _handover.pop(exact, None)
+        template = _templates.get(shape)
+        if cfg is not None:
+            stats["handed_over"] += 1
+            return cfg
+        if template is not None:
+            _templates.move_to_end(shape)
     if template is None:
         cfg = _original(self, config_name, list(overrides), run_mode, from_shell,
                         validate_sweep_overrides)
-        stats["composed"] += 1
-        _templates[shape] = copy.deepcopy(cfg)
-        while len(_templates) > TEMPLATES:
-            _templates.popitem(last=False)
+        with _lock:
+            stats["composed"] += 1
+            _templates[shape] = copy.deepcopy(cfg)
+            while len(_templates) > TEMPLATES:
+                _templates.popitem(last=False)
     else:
-        _templates.move_to_end(shape)
         cfg = _derive(template, parsed, plain)
         stats["derived"] += 1
     if _checking[0]:
-        _handover[exact] = cfg
-        while len(_handover) > HANDOVERS:
-            _handover.popitem(last=False)
+        with _lock:
+            _handover[exact] = cfg
+            while len(_handover) > HANDOVERS:
+                _handover.popitem(last=False)
     return cfg
 
 
