@@ -45,6 +45,11 @@ from omegaconf import OmegaConf, open_dict
 
 TEMPLATES = 16  # shapes kept (least recently used dropped)
 HANDOVERS = 64  # checked job configs kept for the launcher of the same process
+# Kept configs' total size (characters of their YAML text) in each cache: a sweep over a large
+# user layout holds no more than Hydra's own path by much (a checked config over the budget
+# is not kept: the launcher derives it again; the newest template is kept whatever its size).
+TEMPLATE_TEXT = 2 * 2**20
+HANDOVER_TEXT = 2**20  # about 50 MB of OmegaConf nodes
 _templates: OrderedDict = OrderedDict()
 _handover: OrderedDict = OrderedDict()
 _digests: dict = {}  # id(ConfigNode) -> (the node, kept so the id is not reused; its digest)
@@ -151,29 +156,36 @@ def _load(self, config_name, overrides, run_mode, from_shell=True,
     exact = (shape, tuple(overrides))
     with _lock:  # a threading launcher (joblib backend=threading) composes jobs concurrently
         cfg = None if _checking[0] else _handover.pop(exact, None)
-        template = _templates.get(shape)
+        template, weight = _templates.get(shape, (None, 0))
         if cfg is not None:
             stats["handed_over"] += 1
-            return cfg
+            return cfg[0]
         if template is not None:
             _templates.move_to_end(shape)
     if template is None:
         cfg = _original(self, config_name, list(overrides), run_mode, from_shell,
                         validate_sweep_overrides)
+        weight = len(OmegaConf.to_yaml(cfg))
         with _lock:
             stats["composed"] += 1
-            _templates[shape] = copy.deepcopy(cfg)
-            while len(_templates) > TEMPLATES:
-                _templates.popitem(last=False)
+            _templates[shape] = (copy.deepcopy(cfg), weight)
+            _trim(_templates, TEMPLATES, TEMPLATE_TEXT, keep=1)
     else:
         cfg = _derive(template, parsed, plain)
         stats["derived"] += 1
     if _checking[0]:
         with _lock:
-            _handover[exact] = cfg
-            while len(_handover) > HANDOVERS:
-                _handover.popitem(last=False)
+            _handover[exact] = (cfg, weight)
+            _trim(_handover, HANDOVERS, HANDOVER_TEXT, keep=0)
     return cfg
+
+
+def _trim(cache: OrderedDict, count: int, text: int, keep: int) -> None:
+    """Drop the oldest entries until at most ``count`` are left, of at most ``text``
+    characters in all (the newest ``keep`` stay whatever their size)."""
+    while len(cache) > keep and (len(cache) > count
+                                 or sum(w for _, w in cache.values()) > text):
+        cache.popitem(last=False)
 
 
 def _check_batch(self, batch) -> None:

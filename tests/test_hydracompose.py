@@ -118,3 +118,24 @@ def test_broken_link_in_the_config_folder(loader):
     _compose(ld, [*BASE, "seed=0"], full=False)
     _same(_compose(ld, [*BASE, "seed=1"], full=False),
           _compose(ld, [*BASE, "seed=1"], full=True))
+
+
+def test_kept_configs_are_bounded_by_their_size(loader, monkeypatch):
+    """A sweep over a large user layout keeps no more checked configs for its launcher than
+    the size budget allows (Hydra's own path holds one at a time); the jobs still get their
+    own configs, derived again."""
+    ld, _ = loader
+    blocks = [{"name": f"b{i}", "x": 0.06 * (i % 10), "y": 0.06 * (i // 10)} for i in range(300)]
+    userfiles.register("layout", "rv_big", {"name": "rv_big", "blocks": blocks}, "/nowhere")
+    base = [*BASE, "layout=rv_big"]
+    master = hydracompose._original(ld, "config", [*base, "seed=0,1,2,3"], RunMode.MULTIRUN)
+    one = len(OmegaConf.to_yaml(hydracompose._original(ld, "config", [*base, "seed=0"],
+                                                       RunMode.RUN)))
+    monkeypatch.setattr(hydracompose, "HANDOVER_TEXT", 2 * one + one // 2)
+    sweeper = SimpleNamespace(hydra_context=None, config_loader=ld, config=master)
+    jobs = [["sim=kinematic", "layout=rv_big", f"seed={i}"] for i in range(4)]
+    hydracompose._check_batch(sweeper, jobs)
+    assert len(hydracompose._handover) == 2
+    for i, job in enumerate(jobs):
+        cfg = ld.load_sweep_config(master, job)
+        assert cfg.seed == i and len(cfg.layout.blocks) == 300
