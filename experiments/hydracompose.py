@@ -32,6 +32,7 @@ import copy
 import hashlib
 import os
 import threading
+import weakref
 from collections import OrderedDict
 from pathlib import Path
 
@@ -52,7 +53,9 @@ TEMPLATE_TEXT = 2 * 2**20
 HANDOVER_TEXT = 2**20  # about 50 MB of OmegaConf nodes
 _templates: OrderedDict = OrderedDict()
 _handover: OrderedDict = OrderedDict()
-_digests: dict = {}  # id(ConfigNode) -> (the node, kept so the id is not reused; its digest)
+# id(ConfigNode) -> (a weak reference to it: a reused id is seen; its content's digest).
+# Weak: a launcher worker gets a new ConfigStore for every job; the old ones must go.
+_digests: dict = {}
 DIGESTS = 4096
 _lock = threading.Lock()
 _parser = OverridesParser.create()
@@ -96,11 +99,11 @@ def _files_signature(loader) -> tuple:
 def _digest(node) -> str:
     """A digest of a ConfigStore entry's content (computed once per entry object)."""
     hit = _digests.get(id(node))
-    if hit is None or hit[0] is not node:
+    if hit is None or hit[0]() is not node:
         if len(_digests) > DIGESTS:
             _digests.clear()
         text = f"{node.package!r}\n{node.provider!r}\n{OmegaConf.to_yaml(node.node)}"
-        hit = (node, hashlib.sha256(text.encode()).hexdigest())
+        hit = (weakref.ref(node), hashlib.sha256(text.encode()).hexdigest())
         _digests[id(node)] = hit
     return hit[1]
 

@@ -3,11 +3,14 @@ composition of it; another shape (a group, an edited config file) is composed af
 
 from __future__ import annotations
 
+import gc
 import shutil
+import weakref
 from types import SimpleNamespace
 
 import pytest
 from hydra import initialize_config_dir
+from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from hydra.errors import ConfigCompositionException
 from hydra.types import RunMode
@@ -139,3 +142,16 @@ def test_kept_configs_are_bounded_by_their_size(loader, monkeypatch):
     for i, job in enumerate(jobs):
         cfg = ld.load_sweep_config(master, job)
         assert cfg.seed == i and len(cfg.layout.blocks) == 300
+
+
+def test_replaced_store_entries_are_not_kept(loader):
+    """The digests of ConfigStore entries hold no entry alive (a launcher worker gets a new
+    ConfigStore, with every user layout, for each job)."""
+    ld, _ = loader
+    userfiles.register("layout", "rv_gone", {"name": "rv_gone", "blocks": []}, "/nowhere")
+    _compose(ld, [*BASE, "layout=rv_gone", "seed=0"], full=False)
+    gone = weakref.ref(ConfigStore.instance().repo["layout"]["rv_gone.yaml"])
+    userfiles.register("layout", "rv_gone", {"name": "rv_gone", "blocks": []}, "/nowhere")
+    _compose(ld, [*BASE, "layout=rv_gone", "seed=1"], full=False)
+    gc.collect()
+    assert gone() is None
