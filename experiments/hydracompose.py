@@ -212,7 +212,7 @@ def install() -> bool:
     """Wrap Hydra's composition (hydra-core 1.3 only, and not when the environment has
     :data:`OFF_VARIABLE`, the old path the benchmark compares with; True if installed).
     Idempotent."""
-    if not hydra.__version__.startswith("1.3.") or os.environ.get(OFF_VARIABLE):
+    if not hydra.__version__.startswith("1.3.") or OFF_VARIABLE in os.environ:
         return False
     if ConfigLoaderImpl._load_configuration_impl is not _load:
         ConfigLoaderImpl._load_configuration_impl = _load

@@ -155,3 +155,10 @@ def test_replaced_store_entries_are_not_kept(loader):
     _compose(ld, [*BASE, "layout=rv_gone", "seed=1"], full=False)
     gc.collect()
     assert gone() is None
+
+
+@pytest.mark.parametrize("value", ["1", "0", ""])
+def test_full_compose_variable_set_to_anything(monkeypatch, value):
+    """ICARUS_FULL_COMPOSE set, to any value (an empty one too), is Hydra's own path."""
+    monkeypatch.setenv(hydracompose.OFF_VARIABLE, value)
+    assert hydracompose.install() is False
