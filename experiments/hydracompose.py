@@ -10,14 +10,20 @@ have the same defaults list, so their config is that job's, with the values set 
 
 - a *template* per shape, the key being the config name, the run mode, every override
   except the plain values, the keys of the plain values in order, and the size and mtime of
-  every file of the file config sources (an edited config file is a new shape);
+  every file of the file config sources (an edited config file is a new shape) and a digest
+  of every ConfigStore entry (a user option registered again with other data is one too);
 - a job of a known shape is a deep copy of the template with Hydra's own
   ``_apply_overrides_to_config`` for its values, and the fields Hydra derives from the
   overrides set as Hydra sets them (``hydra.overrides.task``, ``hydra.job.override_dirname``,
   ``hydra.runtime.cwd``, ``hydra.job.env_set``): ``tests/test_hydracompose.py`` checks the
   result equals a full composition;
 - the config a sweeper composed to check a job is handed once to the launcher that composes
-  the same job in the same process (``n_jobs=1``), instead of a second copy.
+  the same job in the same process (``n_jobs=1``), instead of a second copy; what a batch
+  left unclaimed is dropped when the next batch is checked.
+
+Both caches are bounded in entries and in the size of their configs' YAML text (a large
+user layout does not make every job's config stay in memory), and locked (a threading
+launcher composes jobs concurrently).
 
 Anything else (another Hydra version, a failing composition) goes through Hydra unchanged.
 """
