@@ -51,6 +51,7 @@ class Robot:
         self.ik_time = 0.0  # [s] wall time spent in IK (benchmark only, never fed back)
         self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
         grip = self.jmap.index(GRIPPER_JOINT)
+        self._grip_dof = self.jmap.mj_dof[grip]
         self.body_dofs = [d for i, d in enumerate(self.jmap.mj_dof) if i != grip]
         self.sync_commands()
 
@@ -99,6 +100,10 @@ class Robot:
         """Largest speed of the robot's active joints but the gripper [m/s or rad/s] (jaws
         squeezing a block by friction never quite rest: contact chatter)."""
         return float(np.max(np.abs(self.data.qvel[self.body_dofs])))
+
+    def gripper_speed(self) -> float:
+        """Speed of the gripper joint [rad/s]."""
+        return abs(float(self.data.qvel[self._grip_dof]))
 
     # -- commands ------------------------------------------------------------------------
     def sync_commands(self) -> None:

@@ -17,7 +17,6 @@ import pinocchio as pin
 
 from icarus.env import Status
 
-from .assets import GRIPPER_JOINT
 from .control import GRIPPER_CLOSED, GRIPPER_OPEN, Robot
 from .ik import down_pose
 
@@ -189,8 +188,7 @@ class Grip(Primitive):
         """Friction grasp: the command runs on to GRIPPER_CLOSED (the actuator's force limit,
         robot.scene.SceneConfig.grip_torque, sets the squeeze); closed once the jaws have
         stalled on the block, both touching it; open once neither does."""
-        speed = abs(float(robot.data.qvel[robot.jmap.mj_dof[robot.jmap.index(GRIPPER_JOINT)]]))
-        if self.elapsed < self.duration / 2 or speed > STALL:
+        if self.elapsed < self.duration / 2 or robot.gripper_speed() > STALL:
             return ONGOING
         held = robot.held()
         if not self.close:
