@@ -145,17 +145,8 @@ def inference(quick: bool, log=print) -> dict:
 
 def _slopes(rows, fields) -> dict:
     """Per case and field: the slope of log(ms) over log(blocks)."""
-    return {f"{case} {f}": _slope([(r["blocks"], r[f]) for r in rows if r["case"] == case])
+    return {f"{case} {f}": cm.slope([(r["blocks"], r[f]) for r in rows if r["case"] == case])
             for case in CASES for f in fields}
-
-
-def _slope(points) -> float | None:
-    """The least-squares slope of log(ms) over log(blocks) (1 = linear)."""
-    pts = [(math.log(n), math.log(t)) for n, t in points if n > 0 and t > 0]
-    xs = [x for x, _ in pts]
-    if len(set(xs)) < 2:
-        return None
-    return statistics.linear_regression(xs, [y for _, y in pts]).slope
 
 
 def scale(quick: bool, log=print) -> dict:
@@ -188,7 +179,7 @@ def scale(quick: bool, log=print) -> dict:
         log(f"[scale] {n} blocks: " + ", ".join(
             f"{k} {v:.0f}" for k, v in row.items() if k.endswith("_ms")))
     fields = [f for f in rows[0] if f.endswith("_ms")]
-    return {"rows": rows, "unit": "ms CPU time", "slope": {f: _slope(
+    return {"rows": rows, "unit": "ms CPU time", "slope": {f: cm.slope(
         [(r["blocks"], r[f]) for r in rows]) for f in fields},
         "note": "episode_*: one letter-T kinematic episode from the partial T among n blocks, "
                 "incremental inference off (full) and on"}
