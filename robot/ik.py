@@ -93,11 +93,9 @@ class ArmIK:
 
     def _pink_setup(self) -> None:
         """pink's tasks and limits (the old path; imported here, deferred: heavy)."""
-        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
+        # deferred: pink (qpsolvers, scipy: half a second), only on the pink path
         from pink.limits import ConfigurationLimit, VelocityLimit
-
-        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
-        from pink.tasks import FrameTask, PostureTask
+        from pink.tasks import FrameTask, PostureTask  # deferred: as above
 
         cfg = self.cfg
         self.frame_task = FrameTask(
@@ -162,8 +160,7 @@ class ArmIK:
     def _pink_step(self, q: np.ndarray, base, target: pin.SE3, dt: float) -> np.ndarray:
         """One step through pink (tasks, limits, qpsolvers): the reference the lean step
         reproduces."""
-        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
-        import pink  # deferred with _pink_setup
+        import pink  # deferred: pink, as in _pink_setup
 
         config = pink.Configuration(self.model, self.data, q)
         self.frame_task.set_target(self.local_target(base, target))
