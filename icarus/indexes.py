@@ -89,17 +89,9 @@ class BeliefIndex:
         if self._base is not None:
             _, plus, minus = self._base
             for f in removed:
-                x = (pred, f)
-                if x in plus:
-                    plus.discard(x)
-                else:
-                    minus.add(x)
+                _net((pred, f), plus, minus)
             for f in added:
-                x = (pred, f)
-                if x in minus:
-                    minus.discard(x)
-                else:
-                    plus.add(x)
+                _net((pred, f), minus, plus)
         if not facts:  # as a fresh index: no entry for a predicate without beliefs
             self.facts.pop(pred, None)
             self._idx.pop(pred, None)
@@ -144,6 +136,15 @@ class BeliefIndex:
 
 def _sort_key(x):
     return repr(x)
+
+
+def _net(x, undone: set, done: set) -> None:
+    """Record the change ``x`` in ``done``, or cancel it against ``undone`` (a belief
+    removed then added again, or added then removed, is no change to the base order)."""
+    if x in undone:
+        undone.discard(x)
+    else:
+        done.add(x)
 
 
 def _updated(idx: dict[tuple, list[tuple]], mask: tuple[int, ...], added, removed) -> dict:
