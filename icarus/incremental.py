@@ -180,6 +180,16 @@ class Stratum:
         self.deps = frozenset(r.pred for c in concepts for r in c.relations) - self.preds
         self.count: dict[tuple, int] = {}
 
+    def keep(self, r: _Rule, sols, touched: set[tuple]) -> None:
+        """Keep ``r``'s solutions ``sols``, counting the head of each new one (and noting
+        it in ``touched``)."""
+        count = self.count
+        for sol in sols:
+            head = r.add(sol)
+            if head is not None:
+                count[head] = count.get(head, 0) + 1
+                touched.add(head)
+
 
 class Maintained:
     """The beliefs of one set of concepts, kept up to date from cycle to cycle.
@@ -236,10 +246,7 @@ class Maintained:
                 start = budget.spent
                 found = self._run(r, pl, pi, bi, None, emit, budget, None)
                 r.cost = max(1, budget.spent - start)
-                for sol in found:
-                    head = r.add(sol)
-                    if head is not None:
-                        st.count[head] = st.count.get(head, 0) + 1
+                st.keep(r, found, set())
             for pred in st.preds:
                 bi.apply(pred, set(st.count), set())
         return bi
@@ -315,12 +322,7 @@ class Maintained:
                 break
             runs += 1
             found += self._run(r, pl, pi, bi, b, emit, budget, seed)
-        count = st.count
-        for sol in found:
-            head = r.add(sol)
-            if head is not None:
-                count[head] = count.get(head, 0) + 1
-                touched.add(head)
+        st.keep(r, found, touched)
 
 
 def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta):
