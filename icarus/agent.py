@@ -150,13 +150,13 @@ class Agent:
         waiting = self._action_outcome(status, percepts, events, pi, bi)
         if not self._started:
             self._start(pi, bi, events)
-        self._report_goals(bi)
+        met = self._report_goals(bi)
         actions: tuple[Action, ...] = ()
         solving = False
         n_before = len(events)
         if self.done or waiting:
             pass
-        elif all(holds(g, bi) for g in self.goals):
+        elif met:
             self.solver.decide(pi, bi, self._path, events)  # pops frames, learns
             if not self._next_problem(events):
                 self._finish(True, "", EndCause.GOAL_ACHIEVED)
@@ -188,10 +188,12 @@ class Agent:
             self._action_failed(percepts, status.reason, events, pi, bi)
         return status.status is Status.ONGOING
 
-    def _report_goals(self, bi: BeliefIndex) -> None:
+    def _report_goals(self, bi: BeliefIndex) -> bool:
+        """:attr:`goal_status` in these beliefs; whether the current problem's goals hold."""
         later = tuple(g for p in self.problems[self.problem + 1:] for g in p)
-        self.goal_status = tuple(dict.fromkeys(
-            (literal_text(g), holds(g, bi)) for g in self._finished_goals + self.goals + later))
+        ok = {g: holds(g, bi) for g in self._finished_goals + self.goals + later}
+        self.goal_status = tuple(dict.fromkeys((literal_text(g), h) for g, h in ok.items()))
+        return all(ok[g] for g in self.goals)
 
     def _act(self, outcome: Outcome, percepts, env: Environment,
              events: list[Event]) -> tuple[Action, ...]:
