@@ -37,9 +37,7 @@ class Inference:
         self.tol = tol
         self.budget = Budget(budget).limit  # checked here, at construction
         self.strata = _stratify(self.concepts)
-        self._plans = {
-            id(c): plan(c.percepts, c.relations, c.tests, frozenset(), tol) for c in self.concepts
-        }
+        self._plans = {id(c): _compiled(c, tol) for c in self.concepts}  # (plan, emit)
         self.incremental = incremental
         self._kept = Maintained(self.strata, tol, self._stratum, self._failed) \
             if incremental else None
@@ -66,13 +64,7 @@ class Inference:
         while True:
             new = False
             for c in stratum:
-                pl = self._plans[id(c)]
-                spec = tuple((True, pl.slots[a]) if isinstance(a, Var) else (False, a)
-                             for a in c.head.args)
-
-                def emit(env, spec=spec):
-                    return tuple(env[s] if v else s for v, s in spec)
-
+                pl, emit = self._plans[id(c)]
                 pred = c.head.pred
                 try:
                     found = run(pl, pi, bi, None, emit, None, budget)
@@ -87,6 +79,17 @@ class Inference:
     def _failed(c: Concept, budget: Budget, bi: BeliefIndex) -> Exception:
         n = sum(len(f) for f in bi.facts.values())
         return budget_error(f"concept {literal_text(c.head)}", c.pos, budget, n)
+
+
+def _compiled(c: Concept, tol: float):
+    """``c``'s plan, and the function giving its head's arguments from a solution."""
+    pl = plan(c.percepts, c.relations, c.tests, frozenset(), tol)
+    spec = tuple((True, pl.slots[a]) if isinstance(a, Var) else (False, a) for a in c.head.args)
+
+    def emit(env):
+        return tuple(env[s] if v else s for v, s in spec)
+
+    return pl, emit
 
 
 def _stratify(concepts: Sequence[Concept]) -> list[tuple[list[Concept], bool]]:
