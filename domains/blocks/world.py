@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from icarus.env import Action, ActionStatus, Percept, Status
+from icarus.env import Action, Percept
 from icarus.errors import ActionError
 
+from ..stepworld import StepWorld
 from .layout import REST_SLACK, TABLE_SLACK, Layout, off_table, out_of_reach, validate
 
 CARRY_HEIGHT = 0.20  # [m] above the table top, where a held block is
@@ -25,7 +26,7 @@ CYCLE_TIME = 0.1  # [s] of simulated time per cognitive cycle
 OCCUPIED_SLACK = 0.005
 
 
-class KinematicWorld:
+class KinematicWorld(StepWorld):
     def __init__(self, layout: Layout, cycle_time: float = CYCLE_TIME):
         validate(layout, layout.name)
         self.layout = layout
@@ -35,9 +36,6 @@ class KinematicWorld:
             b.name: (float(b.x), float(b.y), self.z0) for b in layout.blocks
         }
         self.grippers: dict[str, str | None] = {g: None for g in layout.grippers}
-        self._status = ActionStatus(None, Status.IDLE)
-        self._t = 0.0
-        self._steps = 0
         self.cycle_time = cycle_time
         self.on_tick: Callable | None = None
         self.actions: dict[str, Callable[[tuple], str]] = {
@@ -76,19 +74,7 @@ class KinematicWorld:
         fn = self.actions.get(action.name)
         if fn is None:
             raise ActionError(action.name, tuple(self.actions))
-        reason = fn(action.args)
-        self._status = ActionStatus(action, Status.FAILED if reason else Status.SUCCEEDED, reason)
-
-    def status(self) -> ActionStatus:
-        return self._status
-
-    def advance(self) -> None:
-        self._steps += 1
-        self._t = self._steps * self.cycle_time
-
-    @property
-    def sim_time(self) -> float:
-        return self._t
+        self._finished(action, fn(action.args))
 
     def block_positions(self) -> dict[str, tuple[float, float, float]]:
         return dict(sorted(self.blocks.items()))
