@@ -14,7 +14,7 @@ import math
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
-from .terms import Call, PerceptPattern, Var
+from .terms import Call, PerceptPattern, Var, expr_vars
 
 _FLIP = {"=": "=", "equal": "=", "eq": "=", "<=": ">=", ">=": "<=", "<": ">", ">": "<"}
 _ARITH = {"+", "-", "*", "/"}
@@ -35,7 +35,7 @@ def loose_ranges(p: PerceptPattern, bound: set[Var], tests) -> tuple:
         fn = "=" if t.fn in ("equal", "eq") else t.fn
         for side, other, op in ((a, b, fn), (b, a, _FLIP[fn])):  # side op other
             for v, e, o in _isolate(side, other, op, attr_of):
-                others = {x: attr_of[x] for x in _vars(e) if x in attr_of}
+                others = {x: attr_of[x] for x in expr_vars(e) if x in attr_of}
                 if v not in others and _linear(e):
                     found.append((attr_of[v], o, e, others))
     return tuple(found)
@@ -64,14 +64,6 @@ def _linear(e) -> bool:
     if isinstance(e, Call):
         return e.fn in _ARITH and bool(e.args) and all(_linear(a) for a in e.args)
     return isinstance(e, Var) or (isinstance(e, (int, float)) and not isinstance(e, bool))
-
-
-def _vars(e):
-    if isinstance(e, Var):
-        yield e
-    elif isinstance(e, Call):
-        for a in e.args:
-            yield from _vars(a)
 
 
 def interval_fn(e, slots: dict[Var, int], others: dict[Var, str]):

@@ -40,7 +40,7 @@ from .goalmatch import holds, unify_head
 from .goals import excluders
 from .interp import compile_expr
 from .match import BeliefIndex, PerceptIndex, located, plan, solve, substitute
-from .terms import V31, Call, Knowledge, Literal, Skill, Var, canonical_bindings
+from .terms import V31, Knowledge, Literal, Skill, Var, canonical_bindings, expr_vars
 from .unparse import literal_text
 
 MAX_BINDINGS = 64  # binding sets tried per skill per goal before giving up on that skill
@@ -167,7 +167,7 @@ class Executor:
             lits = {"requires": s.requires, "percepts": ()}.get(which, s.start + s.requires)
             known = set(bound) | {v for x in s.percepts for v in x.vars()} | {
                 v for x in lits if not x.negated for v in x.vars()}
-            tests = tuple(t for t in s.tests if all(v in known for v, _ in _expr_vars(t)))
+            tests = tuple(t for t in s.tests if all(v in known for v in expr_vars(t)))
             p = plan(s.percepts, lits, tests, bound, self.tol)
             self._plans[key] = p
         return p
@@ -349,14 +349,6 @@ def _matches_goal(head: Literal, goal: Literal) -> bool:
     return head.pred == goal.pred and all(
         isinstance(g, Var) or h == g for h, g in zip(head.args, goal.args, strict=True)
     )
-
-
-def _expr_vars(e):
-    if isinstance(e, Var):
-        yield e, None
-    elif isinstance(e, Call):
-        for a in e.args:
-            yield from _expr_vars(a)
 
 
 def _instance(i: int, s: Skill, b: dict[Var, object]) -> SkillInstance:

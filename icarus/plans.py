@@ -10,14 +10,12 @@ attribute to a bound value become range lookups. Variables live in the slots of 
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
-from .bounds import interval_fn, loose_ranges
+from .bounds import _FLIP, interval_fn, loose_ranges
 from .errors import EvalError
 from .interp import DEFAULT_TOLERANCE, compile_expr
-from .terms import Call, Expr, Literal, PerceptPattern, Var
+from .terms import Call, Expr, Literal, PerceptPattern, Var, expr_vars
 
 INF = float("inf")
 _CONST, _BOUND, _BIND, _SAME = 0, 1, 2, 3  # how a term meets a value at its step
@@ -71,7 +69,7 @@ def _order(percepts, literals, tests, bound, pos_vars, first,
     todo_p = list(percepts)
     todo_l = [x for x in literals if not x.negated]
     todo_n = [x for x in literals if x.negated]
-    todo_t = [(t, frozenset(_vars(t))) for t in tests]
+    todo_t = [(t, frozenset(expr_vars(t))) for t in tests]
     order: list[tuple[str, object, tuple]] = []
 
     def flush() -> None:
@@ -138,7 +136,7 @@ def _slots(bound, pos_vars, order) -> dict[Var, int]:
     for v in sorted(pos_vars | set(bound), key=lambda v: v.name):
         slots.setdefault(v, len(slots))
     for kind, c, _ in order:
-        vs = c.vars() if kind == "neg" else _vars(c) if kind == "test" else ()
+        vs = c.vars() if kind == "neg" else expr_vars(c) if kind == "test" else ()
         for v in vs:
             slots.setdefault(v, len(slots))
     return slots
@@ -226,9 +224,6 @@ def _lit_key(args, bound, slots):
     return tuple(mask), tuple(key)
 
 
-_FLIP = {"=": "=", "equal": "=", "eq": "=", "<=": ">=", ">=": "<=", "<": ">", ">": "<"}
-
-
 def _ranges(p: PerceptPattern, bound: set[Var], tests) -> tuple:
     """Range lookups for ``p``: tests ``(op ?v e)`` where ``?v`` is an attribute of ``p``
     and ``e`` is bound already. Equality first; otherwise lower/upper bounds."""
@@ -239,15 +234,7 @@ def _ranges(p: PerceptPattern, bound: set[Var], tests) -> tuple:
             continue
         a, b = t.args
         for v, other, op in ((a, b, t.fn), (b, a, _FLIP[t.fn])):
-            if isinstance(v, Var) and v in attr_of and set(_vars(other)) <= bound:
+            if isinstance(v, Var) and v in attr_of and set(expr_vars(other)) <= bound:
                 found.append((attr_of[v], "=" if op in ("equal", "eq") else op, other))
     found.sort(key=lambda r: r[1] != "=")  # an equality makes the best primary attribute
     return tuple(found)
-
-
-def _vars(e: Expr) -> Iterator[Var]:
-    if isinstance(e, Var):
-        yield e
-    elif isinstance(e, Call):
-        for a in e.args:
-            yield from _vars(a)

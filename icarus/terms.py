@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
@@ -55,6 +56,15 @@ class Call:
 
 
 Expr = Call | Var | Const
+
+
+def expr_vars(e: Expr) -> Iterator[Var]:
+    """The variables of an expression, in order (repeats included)."""
+    if isinstance(e, Var):
+        yield e
+    elif isinstance(e, Call):
+        for a in e.args:
+            yield from expr_vars(a)
 
 
 @dataclass(frozen=True, slots=True)
