@@ -38,6 +38,11 @@ class Robot:
         self.site = model.site(GRASP_FRAME).id
         self.welds = {b: tuple(model.equality(weld_name(b, k)).id for k in range(QUARTERS))
                       for b in self.blocks}
+        # every weld's equality id, block by block, and the block of each (held(): one read)
+        self._weld_eqs = np.array([eq for b in self.blocks for eq in self.welds[b]], dtype=int)
+        self._weld_block = [b for b in self.blocks for _ in self.welds[b]]
+        self._block_dof = {b: int(model.jnt_dofadr[model.joint(f"{b}_joint").id])
+                           for b in self.blocks}
         self.act = {model.actuator(i).name: i for i in range(model.nu)}
         self.ik_act = tuple(self.act[n] for n in self.ik.names)
         # actuator indices as arrays, built once: apply() writes them every control tick
@@ -52,7 +57,8 @@ class Robot:
         self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
         grip = self.jmap.index(GRIPPER_JOINT)
         self._grip_dof = self.jmap.mj_dof[grip]
-        self.body_dofs = [d for i, d in enumerate(self.jmap.mj_dof) if i != grip]
+        self.body_dofs = np.array([d for i, d in enumerate(self.jmap.mj_dof) if i != grip])
+        self._still = np.zeros(len(self.ik_act))  # the arm rate of a tick without an IK step
         self.sync_commands()
 
     # -- sensing -------------------------------------------------------------------------
@@ -87,13 +93,13 @@ class Robot:
 
     def block_speed(self, name: str) -> float:
         """Linear speed [m/s] of a block's free joint."""
-        adr = self.model.jnt_dofadr[self.model.joint(f"{name}_joint").id]
+        adr = self._block_dof[name]
         return float(np.linalg.norm(self.data.qvel[adr : adr + 3]))
 
     def held(self) -> str | None:
-        for b, eqs in self.welds.items():
-            if any(self.data.eq_active[eq] for eq in eqs):
-                return b
+        on = np.flatnonzero(self.data.eq_active[self._weld_eqs])
+        if on.size:
+            return self._weld_block[on[0]]
         return self.jaws.pinched(self.data) if self.jaws is not None else None  # friction
 
     def robot_speed(self) -> float:
@@ -154,5 +160,5 @@ class Robot:
         ctrl = self.data.ctrl
         ctrl[self._base_idx] = self.base_cmd
         ctrl[self._arm_idx] = self.q_cmd + self.lead * self.qd_cmd
-        self.qd_cmd = np.zeros(len(self.q_cmd))
+        self.qd_cmd = self._still  # never written in place: every writer assigns a new array
         ctrl[self._grip_idx] = self.gripper_cmd

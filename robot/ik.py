@@ -110,17 +110,22 @@ class ArmIK:
 
     def _lean_constants(self) -> None:
         """What the lean step needs that does not change between steps: the frame task's
-        weights, the posture task's Hessian (cost^2 I plus the Tikhonov damping), the limits."""
+        weights (and with the gain folded in), the posture task's Hessian (cost^2 I plus the
+        Tikhonov damping: a scalar on the diagonal), the limits."""
         n, cfg = self.model.nv, self.cfg
         self.frame_w = np.array([cfg.position_cost] * 3 + [cfg.orientation_cost] * 3)
-        self.h_const = (cfg.posture_cost ** 2 + cfg.damping) * np.eye(n)
+        self.frame_wcol = self.frame_w[:, None]
+        self.frame_wgain = -cfg.frame_gain * self.frame_w
+        self.h_diag = cfg.posture_cost ** 2 + cfg.damping
+        self.posture_w = cfg.posture_cost ** 2
         self.q_max = self.model.upperPositionLimit.copy()
         self.q_min = self.model.lowerPositionLimit.copy()
         self.v_max = self.model.velocityLimit.copy()
-        self.eye = np.eye(n)
         self.no_rows = np.zeros((0, n))
         self.sense = np.zeros(n, dtype=np.intc)
         self.limit_gain = CONFIG_LIMIT_GAIN
+        self._v_step = (None, None)  # (dt, dt * v_max) of the last step: dt rarely changes
+        self._base = (None, None)  # (base, its inverse pose) of the last step
 
     def solve(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
               iterations: int = 400, dt: float = 0.02) -> np.ndarray:
@@ -133,10 +138,21 @@ class ArmIK:
         """A world-frame target expressed in the base frame."""
         return base_se3(*base).actInv(target)
 
+    def _base_inverse(self, base: tuple[float, float, float]) -> pin.SE3:
+        """The inverse world pose of ``base``, kept while the base command stands still (it
+        changes only while the base walks)."""
+        if self._base[0] != base:
+            self._base = (base, base_se3(*base).inverse())
+        return self._base[1]
+
+    def _frame(self, q: np.ndarray) -> pin.SE3:
+        """Base-frame pose of the grasp frame for ``q`` (forward kinematics, that frame only)."""
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, self.frame_id)
+
     def grasp_pose(self, q: np.ndarray, base: tuple[float, float, float]) -> pin.SE3:
         """World pose of the grasp frame for IK configuration ``q``."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return base_se3(*base) * self.data.oMf[self.frame_id]
+        return base_se3(*base) * self._frame(q)
 
     def step(
         self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3, dt: float
@@ -145,8 +161,7 @@ class ArmIK:
 
         Returns the new configuration and the remaining position error [m]."""
         q_new = self.advance(q, base, target, dt)
-        pin.framesForwardKinematics(self.model, self.data, q_new)
-        reached = base_se3(*base) * self.data.oMf[self.frame_id]
+        reached = self.grasp_pose(q_new, base)
         return q_new, float(np.linalg.norm(reached.translation - target.translation))
 
     def advance(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
@@ -182,25 +197,30 @@ class ArmIK:
 
         Frame task (weights W, gain a, LM damping l): e = log(oMf^-1 T), J = -Jlog6(T^-1 oMf)
         J_local, H += (WJ)'(WJ) + l |W a e|^2 I, c += (W a e)'(WJ); posture (cost p, gain 1):
-        H += p^2 I, c += p^2 (q - q_posture)."""
-        model, data, cfg = self.model, self.data, self.cfg
+        H += p^2 I, c += p^2 (q - q_posture). Built with as few temporaries as it takes: the
+        sign of J is folded into c (H does not see it), the diagonal terms are one scalar added
+        in place, and the step is integrated as q + dq (revolute joints: pinocchio's
+        ``integrate`` is that sum)."""
+        model, data, fid = self.model, self.data, self.frame_id
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        frame = data.oMf[self.frame_id]
-        goal = self.local_target(base, target)
-        error = pin.log(frame.actInv(goal)).vector
-        jac = -pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
-            model, data, self.frame_id, pin.ReferenceFrame.LOCAL)
-        wj = self.frame_w[:, None] * jac
-        we = self.frame_w * (-cfg.frame_gain * error)
-        h = wj.T @ wj + (cfg.lm_damping * float(we @ we)) * self.eye + self.h_const
-        c = -we @ wj + cfg.posture_cost ** 2 * (q - self.posture_target)
-        upper = np.minimum(self.limit_gain * (self.q_max - q), dt * self.v_max)
-        lower = np.maximum(self.limit_gain * (self.q_min - q), -dt * self.v_max)
+        frame = pin.updateFramePlacement(model, data, fid)
+        goal = self._base_inverse(base) * target
+        we = self.frame_wgain * pin.log6(frame.actInv(goal)).vector
+        wj = self.frame_wcol * (pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
+            model, data, fid, pin.ReferenceFrame.LOCAL))
+        h = wj.T @ wj
+        h.reshape(-1)[:: len(q) + 1] += self.h_diag + self.cfg.lm_damping * float(we @ we)
+        c = we @ wj
+        c += self.posture_w * (q - self.posture_target)
+        if self._v_step[0] != dt:
+            self._v_step = (dt, dt * self.v_max)
+        v_step = self._v_step[1]
+        upper = np.minimum(self.limit_gain * (self.q_max - q), v_step)
+        lower = np.maximum(self.limit_gain * (self.q_min - q), -v_step)
         dq, _, flag, _ = daqp.solve(h, c, self.no_rows, upper, lower, self.sense)
         if flag <= 0:
             raise IKError(f"lean IK: daqp found no solution (exit flag {flag})")
-        return pin.integrate(model, q, (dq / dt) * dt)
+        return q + dq
 
 
 def down_pose(x: float, y: float, z: float, yaw: float) -> pin.SE3:

@@ -31,6 +31,8 @@ from .scene import SceneConfig, compile_scene, home_qpos
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # warnings after which MuJoCo resets the simulation: the physics has diverged
 UNSTABLE = [int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}")) for w in ("QPOS", "QVEL", "QACC")]
+UNSTABLE_SPAN = slice(min(UNSTABLE), max(UNSTABLE) + 1)  # MuJoCo numbers them in a row
+assert list(range(64)[UNSTABLE_SPAN]) == sorted(UNSTABLE), "mjWARN_BAD* no longer adjacent"
 STEP_TIMER = int(mujoco.mjtTimer.mjTIMER_STEP)
 GRASPS = ("weld", "friction")
 SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
@@ -112,6 +114,12 @@ class MujocoWorld:
         self._action_start = 0.0
         self._physics_zero = 0.0  # [s] MuJoCo's mj_step timer when physics_time was zeroed
         self.ticks = 0
+        # read every tick: MuJoCo's warning counters (a view into mjData, not a copy), the
+        # control period, and each block's qpos address as one index array (percepts)
+        self._warnings = self.data.warning.number
+        self._dt = config.control_dt
+        self._block_xyz = np.array([[self.robot.jmap.block_qpos[b] + i for i in range(3)]
+                                    for b in self.robot.blocks], dtype=int).reshape(-1, 3)
         for _ in range(round(config.settle_time / config.control_dt)):
             self._tick()
         self._check_settled()
@@ -143,8 +151,9 @@ class MujocoWorld:
     def percepts(self) -> tuple[Percept, ...]:
         w = self.layout.block_width
         out = []
-        for name in self.robot.blocks:
-            x, y, z = (round(float(v), 4) + 0.0 for v in self.robot.block(name))  # no -0.0
+        xyz = self.data.qpos[self._block_xyz].tolist()  # every block's centre in one read
+        for name, pos in zip(self.robot.blocks, xyz, strict=True):
+            x, y, z = (round(v, 4) + 0.0 for v in pos)  # no -0.0
             out.append(Percept("block", name, (
                 ("x", x), ("y", y), ("z", z), ("width", w), ("shape", "cube"))))
         held = self.robot.held()
@@ -182,7 +191,7 @@ class MujocoWorld:
         if self._controller is not None:
             action = self._status.action
             try:
-                result, reason = self._controller.tick(self.robot, self.config.control_dt)
+                result, reason = self._controller.tick(self.robot, self._dt)
             except Exception as exc:  # an infeasible IK step fails the action, not the run
                 if not _ik_failure(exc):
                     raise
@@ -205,7 +214,7 @@ class MujocoWorld:
 
     def _check_stable(self) -> None:
         """Raise SimulationError if MuJoCo found the state diverged (it then resets it)."""
-        if not self.data.warning.number[UNSTABLE].any():
+        if not any(self._warnings[UNSTABLE_SPAN].tolist()):
             return
         text = WARNINGS[-1] if WARNINGS else "bad position, velocity or acceleration"
         raise SimulationError(
