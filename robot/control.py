@@ -25,6 +25,15 @@ GRIPPER_OPEN = 0.0  # [rad]
 GRIPPER_CLOSED = -0.6  # [rad] closed on a 0.05 m cube (visual; the weld holds the block)
 
 
+def span(indices) -> slice | np.ndarray:
+    """Indices as a slice if they run in a row (reading or writing a slice is a view, cheaper
+    than a fancy index), else as an index array; either selects the same elements."""
+    idx = np.asarray(indices, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
 class Robot:
     """Sensing and commanding the humanoid inside one MuJoCo model/data pair."""
 
@@ -45,9 +54,10 @@ class Robot:
                            for b in self.blocks}
         self.act = {model.actuator(i).name: i for i in range(model.nu)}
         self.ik_act = tuple(self.act[n] for n in self.ik.names)
-        # actuator indices as arrays, built once: apply() writes them every control tick
-        self._arm_idx = np.array(self.ik_act)
-        self._base_idx = np.array([self.act[n] for n in BASE_JOINTS])
+        # actuator indices built once (slices where they run in a row, as in the shipped
+        # model): apply() writes them every control tick
+        self._arm_idx = span(self.ik_act)
+        self._base_idx = span([self.act[n] for n in BASE_JOINTS])
         self._grip_idx = self.act[GRIPPER_JOINT]
         # [s] damping over stiffness of each arm actuator: a position servo lags a moving
         # target by lead * speed, and joints with different leads bend a straight hand path
@@ -57,7 +67,7 @@ class Robot:
         self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
         grip = self.jmap.index(GRIPPER_JOINT)
         self._grip_dof = self.jmap.mj_dof[grip]
-        self.body_dofs = np.array([d for i, d in enumerate(self.jmap.mj_dof) if i != grip])
+        self.body_dofs = span([d for i, d in enumerate(self.jmap.mj_dof) if i != grip])
         self._still = np.zeros(len(self.ik_act))  # the arm rate of a tick without an IK step
         self.sync_commands()
 

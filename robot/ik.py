@@ -8,6 +8,7 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import daqp
@@ -79,6 +80,10 @@ class ArmIK:
         if cfg.every < 1:
             raise ValueError(f"IKConfig.every must be at least 1, not {cfg.every}")
         self.lean = cfg.lean and cfg.solver == "daqp"
+        # one solve stands for ``every`` ticks: it corrects what ``every`` steps of the gain
+        # would have, 1 - (1 - gain)^every of the error (the same convergence per second)
+        a = cfg.frame_gain
+        self.frame_gain = a if cfg.every == 1 else 1.0 - (1.0 - a) ** cfg.every
         self._lean_constants()
         if not self.lean:
             self._pink_setup()
@@ -103,7 +108,7 @@ class ArmIK:
             position_cost=cfg.position_cost,
             orientation_cost=cfg.orientation_cost,
             lm_damping=cfg.lm_damping,
-            gain=cfg.frame_gain,
+            gain=self.frame_gain,
         )
         self.posture_task = PostureTask(cost=cfg.posture_cost)
         self.limits = (ConfigurationLimit(self.model, CONFIG_LIMIT_GAIN), VelocityLimit(self.model))
@@ -115,7 +120,7 @@ class ArmIK:
         n, cfg = self.model.nv, self.cfg
         self.frame_w = np.array([cfg.position_cost] * 3 + [cfg.orientation_cost] * 3)
         self.frame_wcol = self.frame_w[:, None]
-        self.frame_wgain = -cfg.frame_gain * self.frame_w
+        self.frame_wgain = -self.frame_gain * self.frame_w
         self.h_diag = cfg.posture_cost ** 2 + cfg.damping
         self.posture_w = cfg.posture_cost ** 2
         self.q_max = self.model.upperPositionLimit.copy()
@@ -226,4 +231,13 @@ class ArmIK:
 def down_pose(x: float, y: float, z: float, yaw: float) -> pin.SE3:
     """Grasp-frame pose at (x, y, z) [m] with the hand pointing down, rotated ``yaw`` [rad]
     about world z (yaw 0: gripper base frame axes = world axes)."""
-    return pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, z]))
+    return pin.SE3(yaw_rotation(yaw), np.array([x, y, z]))
+
+
+@functools.lru_cache(maxsize=16)
+def yaw_rotation(yaw: float) -> np.ndarray:
+    """The rotation of ``yaw`` [rad] about z (read-only, shared: a hand target keeps its yaw
+    for most ticks, and pin.SE3 copies it)."""
+    r = pin.utils.rpyToMatrix(0.0, 0.0, yaw)
+    r.flags.writeable = False
+    return r

@@ -18,7 +18,7 @@ import pinocchio as pin
 from icarus.env import Status
 
 from .control import GRIPPER_CLOSED, GRIPPER_OPEN, Robot
-from .ik import down_pose
+from .ik import yaw_rotation
 
 Result = tuple[Status, str]
 ONGOING: Result = (Status.ONGOING, "")
@@ -116,10 +116,11 @@ class MoveHand(Primitive):
             self.point_yaw = self.yaw - _wrap(self.yaw - math.atan2(r[1, 0], r[0, 0]))
         # integral action on the measured tracking error (actuator sag, weld compliance): the
         # hand measured now answers the point commanded last tick
-        robot.hand_bias = np.clip(
-            robot.hand_bias + self.ki * dt * (self.point - robot.hand()), -BIAS_MAX, BIAS_MAX)
+        hand = robot.hand()
+        robot.hand_bias = np.minimum(np.maximum(  # np.clip, without its Python wrappers
+            robot.hand_bias + self.ki * dt * (self.point - hand), -BIAS_MAX), BIAS_MAX)
         delta = goal - self.point
-        dist = float(np.linalg.norm(delta))
+        dist = _norm(delta)
         self.point_speed = min(self.speed, self.point_speed + self.accel * dt,
                                math.sqrt(2 * self.accel * dist))
         if dist <= self.point_speed * dt:
@@ -127,15 +128,16 @@ class MoveHand(Primitive):
         else:
             self.point = self.point + delta * (self.point_speed * dt / dist)
         turn = self.yaw - self.point_yaw
-        self.point_yaw += float(np.clip(turn, -self.yaw_rate * dt, self.yaw_rate * dt))
-        robot.hand_cmd = down_pose(*self.point, self.point_yaw)
-        robot.ik_step(pin.SE3(robot.hand_cmd.rotation, self.point + robot.hand_bias), dt)
-        if (dist > 1e-9 and np.linalg.norm(goal - self.point) > 1e-9) or abs(turn) > 1e-9:
+        self.point_yaw += max(-self.yaw_rate * dt, min(turn, self.yaw_rate * dt))
+        rotation = yaw_rotation(self.point_yaw)  # hand down (down_pose), shared by both poses
+        robot.hand_cmd = pin.SE3(rotation, self.point)
+        robot.ik_step(pin.SE3(rotation, self.point + robot.hand_bias), dt)
+        if (dist > 1e-9 and _norm(goal - self.point) > 1e-9) or abs(turn) > 1e-9:
             self.arrived = None
             return ONGOING
         if self.arrived is None:
             self.arrived = self.elapsed
-        err = float(np.linalg.norm(robot.hand() - goal))
+        err = _norm(hand - goal)  # no physics since the read: the same hand
         if err < self.tol and robot.robot_speed() < self.still:
             return DONE
         if self.elapsed - self.arrived > self.settle:
@@ -256,6 +258,11 @@ class Chain(Primitive):
                 return ONGOING
             self.current = None
             return ONGOING
+
+
+def _norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a vector, the same bits (its sqrt of the dot), without its checks."""
+    return math.sqrt(v.dot(v))
 
 
 def _wrap(angle: float) -> float:
