@@ -126,11 +126,15 @@ class ArmIK:
         self.q_max = self.model.upperPositionLimit.copy()
         self.q_min = self.model.lowerPositionLimit.copy()
         self.v_max = self.model.velocityLimit.copy()
+        self.q_limits = np.stack([self.q_max, self.q_min])  # rows: upper, lower
+        self.limit_gains = np.array([[CONFIG_LIMIT_GAIN], [-CONFIG_LIMIT_GAIN]])
+        self._h = np.empty((n, n))  # the Hessian, rebuilt in place every step
+        self._h_diag = self._h.reshape(-1)[:: n + 1]  # a view of its diagonal
         self.no_rows = np.zeros((0, n))
         self.sense = np.zeros(n, dtype=np.intc)
-        self.limit_gain = CONFIG_LIMIT_GAIN
         self._v_step = (None, None)  # (dt, dt * v_max) of the last step: dt rarely changes
         self._base = (None, None)  # (base, its inverse pose) of the last step
+        self._fk = (None, None)  # (q bytes, grasp frame pose) of the last grasp_pose
 
     def solve(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
               iterations: int = 400, dt: float = 0.02) -> np.ndarray:
@@ -151,9 +155,14 @@ class ArmIK:
         return self._base[1]
 
     def _frame(self, q: np.ndarray) -> pin.SE3:
-        """Base-frame pose of the grasp frame for ``q`` (forward kinematics, that frame only)."""
-        pin.forwardKinematics(self.model, self.data, q)
-        return pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        """Base-frame pose of the grasp frame for ``q`` (forward kinematics, that frame only;
+        kept for the last ``q``: while the base walks the arm command stands still)."""
+        key = q.tobytes()
+        if self._fk[0] != key:
+            pin.forwardKinematics(self.model, self.data, q)
+            self._fk = (key, pin.SE3(pin.updateFramePlacement(self.model, self.data,
+                                                              self.frame_id)))
+        return self._fk[1]
 
     def grasp_pose(self, q: np.ndarray, base: tuple[float, float, float]) -> pin.SE3:
         """World pose of the grasp frame for IK configuration ``q``."""
@@ -213,16 +222,16 @@ class ArmIK:
         we = self.frame_wgain * pin.log6(frame.actInv(goal)).vector
         wj = self.frame_wcol * (pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
             model, data, fid, pin.ReferenceFrame.LOCAL))
-        h = wj.T @ wj
-        h.reshape(-1)[:: len(q) + 1] += self.h_diag + self.cfg.lm_damping * float(we @ we)
+        h = np.matmul(wj.T, wj, out=self._h)
+        self._h_diag += self.h_diag + self.cfg.lm_damping * we.dot(we)
         c = we @ wj
         c += self.posture_w * (q - self.posture_target)
         if self._v_step[0] != dt:
             self._v_step = (dt, dt * self.v_max)
-        v_step = self._v_step[1]
-        upper = np.minimum(self.limit_gain * (self.q_max - q), v_step)
-        lower = np.maximum(self.limit_gain * (self.q_min - q), -v_step)
-        dq, _, flag, _ = daqp.solve(h, c, self.no_rows, upper, lower, self.sense)
+        # both limits in one pass: min(g (q_max - q), v dt) and -min(-g (q_min - q), v dt),
+        # i.e. max(g (q_min - q), -v dt), bit for bit
+        bound = np.minimum(self.limit_gains * (self.q_limits - q), self._v_step[1])
+        dq, _, flag, _ = daqp.solve(h, c, self.no_rows, bound[0], -bound[1], self.sense)
         if flag <= 0:
             raise IKError(f"lean IK: daqp found no solution (exit flag {flag})")
         return q + dq
