@@ -4,6 +4,7 @@ overhead, and the move counts of the solver variants."""
 
 from __future__ import annotations
 
+import contextlib
 import statistics
 import time
 
@@ -49,21 +50,70 @@ def episode(quick: bool, repeats: int) -> dict:
 
 
 SPLIT = ("physics_s", "ik_s", "cognition_s", "other_s")
+CPU_SPLIT = tuple(f"cpu_{f}" for f in SPLIT)
+
+
+@contextlib.contextmanager
+def _cpu_split(acc: dict[str, float]):
+    """CPU time [s] (``time.process_time``) spent in ``mujoco.mj_step``, in the IK
+    (``ArmIK.advance``), in ``MujocoWorld.advance`` and in ``Agent.step``, summed into ``acc``
+    while the block runs, by wrapping them in this (the benchmark's) process: the control loop
+    itself keeps wall-clock timers only. On a loaded machine wall time also counts the waits
+    for a core, which fall on whatever runs; CPU time does not. A wrapper costs about a
+    microsecond a call, charged to what it wraps."""
+    import mujoco  # deferred: only for this section, as robot/ below
+
+    from robot.ik import ArmIK  # deferred: robot/ (mujoco, pinocchio: heavy)
+    from robot.world import MujocoWorld  # deferred: as above
+
+    saved = []
+
+    def wrap(owner, name: str, key: str) -> None:
+        real = getattr(owner, name)
+        saved.append((owner, name, real))
+
+        def timed(*args, **kwargs):
+            t = time.process_time()
+            try:
+                return real(*args, **kwargs)
+            finally:
+                acc[key] += time.process_time() - t
+
+        setattr(owner, name, timed)
+
+    for owner, name, key in ((mujoco, "mj_step", "physics"), (ArmIK, "advance", "ik"),
+                             (MujocoWorld, "advance", "advance"), (Agent, "step", "cognition")):
+        acc[key] = 0.0
+        wrap(owner, name, key)
+    try:
+        yield acc
+    finally:
+        for owner, name, real in saved:
+            setattr(owner, name, real)
 
 
 def _mujoco_episode(config, label: str) -> dict:
-    """One MuJoCo partial_L episode with ``config`` (a robot.world.MujocoConfig): its times,
-    moves, cycles and placement error."""
+    """One MuJoCo partial_L episode with ``config`` (a robot.world.MujocoConfig): its times
+    (wall, and CPU time by part: :func:`_cpu_split`), moves, cycles and placement error."""
     # deferred: pulls in robot/ (mujoco, heavy), only for this section
     from experiments.letters import episode_row, partial_l, run
 
+    acc: dict[str, float] = {}
+
+    def built(world, agent) -> None:  # the world's construction (settling, IK) left out
+        acc.update(dict.fromkeys(acc, 0.0))
+
     c0 = time.process_time()
-    e = run("t", partial_l(), "mujoco", mujoco_config=config)
+    with _cpu_split(acc):
+        e = run("t", partial_l(), "mujoco", mujoco_config=config, on_world=built)
     cpu = time.process_time() - c0
     if not e.success:
         raise RuntimeError(f"MuJoCo partial_L episode ({label}) failed: {e.failure_reason}")
+    split = (acc["physics"], acc["ik"], acc["cognition"],
+             acc["advance"] - acc["physics"] - acc["ik"])
     return dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles,
-                placement_error_mm=1e3 * e.placement_error)
+                placement_error_mm=1e3 * e.placement_error,
+                **dict(zip(CPU_SPLIT, split, strict=True)))
 
 
 def mujoco(quick: bool, repeats: int) -> dict:
@@ -88,7 +138,7 @@ def mujoco(quick: bool, repeats: int) -> dict:
         cm.progress("mujoco", f"episode {i + 1}/{repeats}: wall {r['wall_s']:.2f} s, sim "
                     f"{r['sim_s']:.1f} s, RTF {r['rtf']:.1f} (pink IK: wall "
                     f"{runs['pink_ik'][-1]['wall_s']:.2f} s)")
-    fields = (*EPISODE_FIELDS, "cpu_s", "placement_error_mm")
+    fields = (*EPISODE_FIELDS, "cpu_s", "placement_error_mm", *CPU_SPLIT)
     med = {v: {f: statistics.median(r[f] for r in rs) for f in fields} for v, rs in runs.items()}
     median, old = med["new"], med["pink_ik"]
     share = {f: median[f] / median["wall_s"] for f in SPLIT}
@@ -98,19 +148,29 @@ def mujoco(quick: bool, repeats: int) -> dict:
                                 ("placement_error_mm", "placement error [mm]"))]
     same_run.append({"figure": "mujoco non-physics / physics", "old_label": label,
                      "old": _over_physics(old), "new": _over_physics(median)})
+    same_run.append({"figure": "mujoco non-physics / physics, CPU time", "old_label": label,
+                     "old": _cpu_over_physics(old), "new": _cpu_over_physics(median)})
     return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs["new"],
             "pink_ik_runs": runs["pink_ik"], "median": median, "pink_ik_median": old,
             "share_of_wall": share,
             "of_physics": {f: median[f] / median["physics_s"] for f in SPLIT[1:]},
+            "cpu_of_physics": {f: median[f] / median["cpu_physics_s"] for f in CPU_SPLIT[1:]},
             "same_run": same_run,
             "note": "times [s] are wall time (rtf = sim_s / wall_s; physics = MuJoCo's mj_step "
                     "timer); cpu_s = CPU time of the whole call, world construction included; "
+                    "cpu_*_s = the split in CPU time (wrapped mj_step, ArmIK.advance, "
+                    "MujocoWorld.advance, Agent.step; other = advance - physics - IK); "
                     "pink_ik = the same episode with the old IK path, run alternately"}
 
 
 def _over_physics(m: dict) -> float:
     """(IK + cognition + other) / physics of a median row."""
     return (m["wall_s"] - m["physics_s"]) / m["physics_s"]
+
+
+def _cpu_over_physics(m: dict) -> float:
+    """The same in CPU time (:func:`_cpu_split`)."""
+    return sum(m[f] for f in CPU_SPLIT[1:]) / m["cpu_physics_s"]
 
 
 def recording(quick: bool, repeats: int) -> dict:
@@ -192,6 +252,12 @@ def mujoco_rows(d: dict) -> list[tuple[str, str, str]]:
                     f"{100 * sum(p.values()):.0f} % (IK {100 * p['ik_s']:.0f} %, cognition "
                     f"{100 * p['cognition_s']:.0f} %, other {100 * p['other_s']:.0f} %); "
                     f"placement error {d['median']['placement_error_mm']:.2f} mm"))
+    if "cpu_of_physics" in d:
+        p, c = d["cpu_of_physics"], d["median"]["cpu_physics_s"]
+        out.append(("MuJoCo episode, partial_L", "non-physics / physics, CPU time",
+                    f"{100 * sum(p.values()):.0f} % of {c:.2f} s physics (IK "
+                    f"{100 * p['cpu_ik_s']:.0f} %, cognition {100 * p['cpu_cognition_s']:.0f} "
+                    f"%, other {100 * p['cpu_other_s']:.0f} %)"))
     return out
 
 
@@ -239,6 +305,10 @@ def mujoco_figures(d: dict) -> dict[str, float]:
     out.update({f"mujoco {f.removesuffix('_s')} [s]": m[f]
                 for f in ("physics_s", "ik_s", "cognition_s", "other_s")})
     out["mujoco non-physics / physics"] = _over_physics(m)
+    if "cpu_physics_s" in m:
+        out.update({f"mujoco CPU {f.removeprefix('cpu_').removesuffix('_s')} [s]": m[f]
+                    for f in CPU_SPLIT})
+        out["mujoco CPU non-physics / physics"] = _cpu_over_physics(m)
     if "placement_error_mm" in m:
         out["mujoco placement error [mm]"] = m["placement_error_mm"]
     return out
