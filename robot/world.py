@@ -117,6 +117,7 @@ class MujocoWorld:
         # read every tick: MuJoCo's warning counters (a view into mjData, not a copy), the
         # control period, and each block's qpos address as one index array (percepts)
         self._warnings = self.data.warning.number
+        self._state_size = mujoco.mj_stateSize(self.model, STATE)  # state(): every tick, recorded
         self._dt = config.control_dt
         self._block_xyz = np.array([[self.robot.jmap.block_qpos[b] + i for i in range(3)]
                                     for b in self.robot.blocks], dtype=int).reshape(-1, 3)
@@ -124,7 +125,6 @@ class MujocoWorld:
             self._tick()
         self._check_settled()
         self.data.time = 0.0
-        self._state_size = mujoco.mj_stateSize(self.model, STATE)
 
     @property
     def physics_time(self) -> float:
@@ -236,7 +236,7 @@ class MujocoWorld:
 
     def state(self) -> np.ndarray:
         """``mj_getState(mjSTATE_INTEGRATION)``: time, qpos, qvel, act, ctrl, eq_active, ..."""
-        out = np.empty(mujoco.mj_stateSize(self.model, STATE))
+        out = np.empty(self._state_size)
         mujoco.mj_getState(self.model, self.data, out, STATE)
         return out
 
