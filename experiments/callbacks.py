@@ -30,7 +30,7 @@ from omegaconf import DictConfig
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .rundir import RunDirError, under
-from .sweepdirs import sweep_jobs
+from .sweepdirs import SweepError, check_distinct, check_overrides, sweep_jobs
 
 JOBS = "jobs.json"
 SWEEP = "sweep.json"
@@ -193,8 +193,8 @@ def _job_name(config: DictConfig, sweep_dir: Path) -> str:
 class SweepSummary(Callback):
     def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
         try:
+            check_overrides([str(o) for o in config.hydra.overrides.task])
             sweep_dir = under(str(config.output_root), str(config.hydra.sweep.dir), "sweep")
-            sweep_dir.mkdir(parents=True, exist_ok=True)
         except Exception as exc:  # noqa: BLE001 - before any job: one line, no traceback
             print(f"error: {_own_error(exc)}", file=sys.stderr)
             sys.exit(1)
@@ -203,6 +203,12 @@ class SweepSummary(Callback):
         except Exception as exc:  # noqa: BLE001 - another sweeper: fall back to scanning
             print(f"sweep: cannot list jobs up front ({exc}); the table lists what ran")
             jobs = None
+        try:
+            check_distinct(jobs or [])
+            sweep_dir.mkdir(parents=True, exist_ok=True)
+        except (SweepError, OSError) as exc:  # before any job and any folder: one line
+            print(f"error: sweep: {exc}", file=sys.stderr)
+            sys.exit(1)
         old = _read_list(sweep_dir / JOBS) or []
         if jobs is None:
             (sweep_dir / JOBS).unlink(missing_ok=True)

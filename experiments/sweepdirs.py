@@ -33,6 +33,13 @@ from .rundir import check_name
 # Keys that say where a run goes, not what it does (as in spec._PLACEMENT_KEYS).
 PLACEMENT = ("output_root", "run_id", "sweep_name", "force", "quiet", "json")
 MAX_NAME = 200  # [bytes]: under the usual 255-byte limit of a file name
+# Placement keys that name the one folder of the whole sweep: a sweep over them would put every
+# job under the first value (sweep_name, output_root) or give one run id to many runs.
+ONE_PER_SWEEP = ("sweep_name", "output_root", "run_id")
+
+
+class SweepError(ValueError):
+    """A sweep that cannot be laid out in folders as asked (said before any job runs)."""
 
 
 def _hash8(lines: list[str]) -> str:
@@ -86,6 +93,27 @@ def register() -> None:
                                         use_cache=True)
     if not OmegaConf.has_resolver("icarus_job_subdir"):
         OmegaConf.register_new_resolver("icarus_job_subdir", _job_subdir_resolver)
+
+
+def check_overrides(overrides: list[str]) -> None:
+    """Refuse a sweep over a key in :data:`ONE_PER_SWEEP`."""
+    for o in _parsed(overrides):
+        if o.key_or_group in ONE_PER_SWEEP and o.is_sweep_override():
+            raise SweepError(f"{o.input_line}: a sweep cannot vary {o.key_or_group} (one value "
+                             f"names the folder of the whole sweep); run one sweep per value")
+
+
+def check_distinct(jobs: list[str]) -> None:
+    """Refuse two jobs that would share one folder (a value listed twice, or jobs that differ
+    only in keys the folder name leaves out, such as ``viewer``)."""
+    seen: set[str] = set()
+    for job in jobs:
+        if job in seen:
+            n = jobs.count(job)
+            raise SweepError(f"{n} jobs of this sweep would share the folder {job!r}: a repeated "
+                             "value, or values of a key that does not change the run (the same "
+                             "config gives the same run); list each value once")
+        seen.add(job)
 
 
 def sweep_jobs(config: Any) -> list[str]:

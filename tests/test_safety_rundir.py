@@ -270,6 +270,25 @@ def test_sweep_over_knowledge_files_has_a_folder_per_job(tmp_path):
     assert table["config_hash"].nunique() == 2 and table["complete"].all()
 
 
+def test_sweep_layout_checks():
+    sweepdirs.check_distinct(["seed=0", "seed=1"])
+    with pytest.raises(sweepdirs.SweepError, match="2 jobs .* share the folder 'seed=1'"):
+        sweepdirs.check_distinct(["seed=1", "seed=0", "seed=1"])
+    sweepdirs.check_overrides(["seed=0,1", "sweep_name=x", "output_root=/tmp/o"])
+    for bad in ("sweep_name=a,b", "output_root=range(2)", "run_id=a,b"):
+        with pytest.raises(sweepdirs.SweepError, match="cannot vary"):
+            sweepdirs.check_overrides(["seed=0,1", bad])
+
+
+@pytest.mark.parametrize("args", [("seed=1,1",), ("seed=0", "sweep_name=a,b")])
+def test_sweep_that_cannot_have_a_folder_per_job_is_refused_before_any_job(tmp_path, args):
+    """A repeated value would run two jobs into one folder (at once, with two workers); a
+    sweep over sweep_name would put both names' jobs under the first: one line, nothing made."""
+    line = _error_lines(_multirun(tmp_path, "layout=partial_L", *args))[0]
+    assert ("share the folder" in line) if args[0] == "seed=1,1" else ("cannot vary" in line)
+    assert not (tmp_path / "sweeps").exists() or not any((tmp_path / "sweeps").iterdir())
+
+
 @pytest.mark.slow
 def test_two_unnamed_sweeps_keep_their_tables(tmp_path):
     """Without sweep_name, each sweep gets a folder named after its arguments: the second
