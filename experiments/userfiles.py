@@ -30,6 +30,10 @@ from .schemacheck import value_errors
 MAX_BYTES = int(os.environ.get("ICARUS_MAX_CONFIG_BYTES", 4 * 2**20))  # [bytes] per file
 MAX_NODES = 200_000  # YAML nodes after alias expansion
 MAX_DEPTH = 64  # nesting of YAML collections
+# Blocks in a layout file: Hydra's composition copies a config many times over (a 3,000-block
+# file took 25 s to compose, 20,000 blocks two minutes, before any check of the layout), so the
+# count is refused up front. A bigger world: a layout `generator` (one line of config).
+MAX_LAYOUT_BLOCKS = int(os.environ.get("ICARUS_MAX_LAYOUT_BLOCKS", 1000))
 ORIGINS_ENV = "ICARUS_CONFIG_ORIGINS"  # {"group/option": file} of the options registered here
 SEARCH_ENV = "ICARUS_SEARCH_DIRS"  # the user search-path folders (for knowledge files)
 _PACKAGE = re.compile(rb"^\s*#\s*@package", re.MULTILINE)
@@ -94,13 +98,30 @@ def read_user_file(path: str | Path, what: str, limit: int | None = None) -> byt
     return b"".join(chunks)
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    """SafeLoader that counts every node as often as aliases repeat it and refuses more than
+# libyaml's parser (in PyYAML's wheels) makes the events four times faster than PyYAML's
+# pure-Python scanner and parser (20,000 blocks: 0.8 s instead of 3.2 s); the nodes are still
+# composed here, in Python, so the bounds below hold with either.
+_PARSER = yaml._yaml.CParser if yaml.__with_libyaml__ else None
+_EVENTS = (_PARSER,) if _PARSER is not None else (yaml.reader.Reader, yaml.scanner.Scanner,
+                                                   yaml.parser.Parser)
+
+
+class _BoundedLoader(yaml.composer.Composer, *_EVENTS, yaml.constructor.SafeConstructor,
+                     yaml.resolver.Resolver):
+    """A safe loader that counts every node as often as aliases repeat it and refuses more than
     MAX_NODES (an alias bomb is refused after composing its small text), nesting deeper than
     MAX_DEPTH, recursive aliases and duplicate keys."""
 
     def __init__(self, stream: str) -> None:
-        super().__init__(stream)
+        if _PARSER is not None:
+            _PARSER.__init__(self, stream)
+        else:
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
         self._weight: dict[int, int] = {}
         self._depth = 0
 
@@ -148,26 +169,33 @@ def load_yaml(data: bytes, label: str) -> Any:
     except UnicodeDecodeError as exc:
         raise UserFileError(f"{label}: not UTF-8 text: {exc.reason} at byte {exc.start}") \
             from None
+    loader = None
     try:
-        loader = _BoundedLoader(text)  # the reader checks the characters here already
+        loader = _BoundedLoader(text)  # PyYAML's reader checks the characters here already
+        return loader.get_single_data()  # libyaml's as it goes
     except yaml.reader.ReaderError as exc:
-        line = text.count("\n", 0, exc.position) + 1
-        col = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        pos = exc.position  # libyaml's: a byte offset of the UTF-8 text
+        if _PARSER is not None:
+            pos = len(data[:pos].decode("utf-8", errors="ignore"))
+        line = text.count("\n", 0, pos) + 1
+        col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+        char = exc.character if isinstance(exc.character, int) else ord(exc.character)
         raise UserFileError(f"{label}:{line}:{col}: invalid YAML: unacceptable character "
-                            f"#x{exc.character:04x} (special characters are not allowed)") from None
-    try:
-        return loader.get_single_data()
+                            f"#x{char:04x} (special characters are not allowed)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{label}:{mark.line + 1}:{mark.column + 1}" if mark else label
         what = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         context = getattr(exc, "context", None)
+        if what == "exceeded maximum nesting depth":  # libyaml's own bound (1000), above ours
+            what, context = f"nested deeper than {MAX_DEPTH}", None
         raise UserFileError(f"{where}: invalid YAML: {what}"
                             + (f" ({context})" if context else "")) from None
     except RecursionError:
         raise UserFileError(f"{label}: invalid YAML: nested too deeply") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 # -- checking ----------------------------------------------------------------------------------
@@ -204,6 +232,10 @@ def layout_errors(data: dict[str, Any]) -> list[str]:
         return [f"name: expected letters, digits, '_', '-', '.' (at most 64, no '..'), "
                 f"got {name!r:.80}"]
     blocks = data.get("blocks")
+    if isinstance(blocks, list) and len(blocks) > MAX_LAYOUT_BLOCKS:
+        return [f"blocks: {len(blocks)} blocks; a layout file holds at most "
+                f"{MAX_LAYOUT_BLOCKS} (env ICARUS_MAX_LAYOUT_BLOCKS; a bigger world: a "
+                f"generator, see conf/layout/random.yaml)"]
     for i, b in enumerate(blocks if isinstance(blocks, list) else ()):
         if not isinstance(b, dict):
             return [f"blocks[{i}]: expected a mapping {{name: ..., x: ..., y: ...}}, got {b!r:.80}"]

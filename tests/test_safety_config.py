@@ -270,6 +270,7 @@ def _bomb(levels=12):
     (b"name: [unclosed\n", "invalid YAML"),
     (b"name: a\nblocks: []\x00\x00\n", "unacceptable character #x0000"),
     (b"name: a\x07b\n", "unacceptable character #x0007"),
+    ("n\u00e9: \u00e9\u00e9\u00e9\x07\n".encode(), "x.yaml:1:8: invalid YAML: unacceptable"),
 ])
 def test_yaml_is_bounded_and_safe(text, needle):
     t0 = time.perf_counter()
@@ -303,6 +304,8 @@ GOOD = "name: ok\nblocks:\n  - {name: b1, x: 0.0, y: 0.0}\n"
     (GOOD + "block_width: 5\n", "layout.block_width: expected a number > 0"),
     (GOOD + "generator: {kind: scattered, spacing: 1.0e-9}\n", "layout.generator.spacing"),
     ("- 1\n", "expected a mapping of layout settings"),
+    ("name: big\nblocks:\n" + "  - {name: b, x: 0, y: 0}\n" * (userfiles.MAX_LAYOUT_BLOCKS + 1),
+     f"{userfiles.MAX_LAYOUT_BLOCKS + 1} blocks; a layout file holds at most"),
 ])
 def test_layout_file_is_data_against_the_schema(tmp_path, text, needle):
     f = tmp_path / "lay.yaml"
