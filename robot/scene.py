@@ -243,7 +243,9 @@ def _world(spec: mujoco.MjSpec, layout: Layout) -> None:
         leg.pos = [sx * (hx - 0.05), sy * (hy - 0.05), -TABLE_THICKNESS / 2 - leg_h]
         leg.rgba = [0.45, 0.33, 0.22, 1]
         leg.contype, leg.conaffinity = TABLE, ROBOT  # the blocks stay on the top
-    for i, pos in enumerate(([0, -1.5, 3.0], [1.5, 1.0, 2.5])):
+    # the shadow-casting light is on the far side (+y) from the robot: its shadow falls behind
+    # it, on the floor, not across the table and the letter
+    for i, pos in enumerate(([0.3, 1.5, 3.0], [-1.5, -1.0, 2.5])):
         light = wb.add_light()
         light.name = f"light{i}"
         light.pos = pos
