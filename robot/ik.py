@@ -60,9 +60,11 @@ class IKConfig:
     # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
     # another solver than daqp always goes through pink)
     lean: bool = True
-    # control ticks per IK solve; between solves the arm goes on at the last solve's rate.
-    # 1 (50 Hz): on partial_L, 2 (25 Hz) ends 0.19 mm from the spots instead of 0.70 mm but
-    # the hand settles slower (34.5 s -> 45 s simulated) and the IK time does not fall
+    # control ticks per IK solve; between solves the arm goes on at the last solve's rate,
+    # and a solve corrects what that many solves would (gain 1 - (1 - frame_gain)^every).
+    # 1 (50 Hz): on partial_L 39.0 s simulated, 0.39 mm off the spots; 2 (25 Hz) 41.5 s,
+    # 0.38 mm; 5 (10 Hz) 52 s, 0.21 mm: the hand settles later, which costs more physics
+    # than the solves it saves (docs/benchmarks.md)
     every: int = 1
 
 

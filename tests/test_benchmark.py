@@ -83,6 +83,10 @@ def test_quick_suite_writes_json_table_and_plots(tmp_path):
     assert all(_positive(med[f]) for f in ("physics_s", "ik_s", "cognition_s", "build_s", "cpu_s"))
     assert med["physics_s"] + med["ik_s"] + med["cognition_s"] < med["wall_s"]
     assert sum(mj["share_of_wall"].values()) == pytest.approx(1.0)
+    # the split in CPU time: every part measured, together within the call's CPU time
+    cpu = [med[f"cpu_{f}_s"] for f in ("physics", "ik", "cognition", "other")]
+    assert all(_positive(c) for c in cpu) and sum(cpu) < med["cpu_s"]
+    assert sum(mj["cpu_of_physics"].values()) == pytest.approx(sum(cpu[1:]) / cpu[0])
 
     (rec,) = secs["recording"]["rows"]
     assert rec["sim"] == "kinematic"
