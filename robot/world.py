@@ -22,7 +22,7 @@ from icarus.env import Action, ActionStatus, Percept, Status
 from icarus.errors import IcarusError
 
 from . import actions
-from .control import GRIPPER_OPEN, Robot
+from .control import GRIPPER_OPEN, Robot, span
 from .fingers import Jaws
 from .ik import IKConfig, IKError
 from .primitives import Primitive
@@ -31,8 +31,7 @@ from .scene import SceneConfig, compile_scene, home_qpos
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # warnings after which MuJoCo resets the simulation: the physics has diverged
 UNSTABLE = [int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}")) for w in ("QPOS", "QVEL", "QACC")]
-UNSTABLE_SPAN = slice(min(UNSTABLE), max(UNSTABLE) + 1)  # MuJoCo numbers them in a row
-assert list(range(64)[UNSTABLE_SPAN]) == sorted(UNSTABLE), "mjWARN_BAD* no longer adjacent"
+UNSTABLE_SPAN = span(UNSTABLE)  # a slice: MuJoCo numbers them in a row
 STEP_TIMER = int(mujoco.mjtTimer.mjTIMER_STEP)
 GRASPS = ("weld", "friction")
 SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
