@@ -25,6 +25,15 @@ GRIPPER_OPEN = 0.0  # [rad]
 GRIPPER_CLOSED = -0.6  # [rad] closed on a 0.05 m cube (visual; the weld holds the block)
 
 
+def span(indices) -> slice | np.ndarray:
+    """Indices as a slice if they run in a row (reading or writing a slice is a view, cheaper
+    than a fancy index), else as an index array; either selects the same elements."""
+    idx = np.asarray(indices, dtype=int)
+    if idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
+
+
 class Robot:
     """Sensing and commanding the humanoid inside one MuJoCo model/data pair."""
 
@@ -38,11 +47,17 @@ class Robot:
         self.site = model.site(GRASP_FRAME).id
         self.welds = {b: tuple(model.equality(weld_name(b, k)).id for k in range(QUARTERS))
                       for b in self.blocks}
+        # every weld's equality id, block by block, and the block of each (held(): one read)
+        self._weld_eqs = np.array([eq for b in self.blocks for eq in self.welds[b]], dtype=int)
+        self._weld_block = [b for b in self.blocks for _ in self.welds[b]]
+        self._block_dof = {b: int(model.jnt_dofadr[model.joint(f"{b}_joint").id])
+                           for b in self.blocks}
         self.act = {model.actuator(i).name: i for i in range(model.nu)}
         self.ik_act = tuple(self.act[n] for n in self.ik.names)
-        # actuator indices as arrays, built once: apply() writes them every control tick
-        self._arm_idx = np.array(self.ik_act)
-        self._base_idx = np.array([self.act[n] for n in BASE_JOINTS])
+        # actuator indices built once (slices where they run in a row, as in the shipped
+        # model): apply() writes them every control tick
+        self._arm_idx = span(self.ik_act)
+        self._base_idx = span([self.act[n] for n in BASE_JOINTS])
         self._grip_idx = self.act[GRIPPER_JOINT]
         # [s] damping over stiffness of each arm actuator: a position servo lags a moving
         # target by lead * speed, and joints with different leads bend a straight hand path
@@ -52,7 +67,8 @@ class Robot:
         self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
         grip = self.jmap.index(GRIPPER_JOINT)
         self._grip_dof = self.jmap.mj_dof[grip]
-        self.body_dofs = [d for i, d in enumerate(self.jmap.mj_dof) if i != grip]
+        self.body_dofs = span([d for i, d in enumerate(self.jmap.mj_dof) if i != grip])
+        self._still = np.zeros(len(self.ik_act))  # the arm rate of a tick without an IK step
         self.sync_commands()
 
     # -- sensing -------------------------------------------------------------------------
@@ -87,13 +103,13 @@ class Robot:
 
     def block_speed(self, name: str) -> float:
         """Linear speed [m/s] of a block's free joint."""
-        adr = self.model.jnt_dofadr[self.model.joint(f"{name}_joint").id]
+        adr = self._block_dof[name]
         return float(np.linalg.norm(self.data.qvel[adr : adr + 3]))
 
     def held(self) -> str | None:
-        for b, eqs in self.welds.items():
-            if any(self.data.eq_active[eq] for eq in eqs):
-                return b
+        on = np.flatnonzero(self.data.eq_active[self._weld_eqs])
+        if on.size:
+            return self._weld_block[on[0]]
         return self.jaws.pinched(self.data) if self.jaws is not None else None  # friction
 
     def robot_speed(self) -> float:
@@ -154,5 +170,5 @@ class Robot:
         ctrl = self.data.ctrl
         ctrl[self._base_idx] = self.base_cmd
         ctrl[self._arm_idx] = self.q_cmd + self.lead * self.qd_cmd
-        self.qd_cmd = np.zeros(len(self.q_cmd))
+        self.qd_cmd = self._still  # never written in place: every writer assigns a new array
         ctrl[self._grip_idx] = self.gripper_cmd

@@ -8,6 +8,7 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import daqp
@@ -59,9 +60,11 @@ class IKConfig:
     # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
     # another solver than daqp always goes through pink)
     lean: bool = True
-    # control ticks per IK solve; between solves the arm goes on at the last solve's rate.
-    # 1 (50 Hz): on partial_L, 2 (25 Hz) ends 0.19 mm from the spots instead of 0.70 mm but
-    # the hand settles slower (34.5 s -> 45 s simulated) and the IK time does not fall
+    # control ticks per IK solve; between solves the arm goes on at the last solve's rate,
+    # and a solve corrects what that many solves would (gain 1 - (1 - frame_gain)^every).
+    # 1 (50 Hz): on partial_L 39.0 s simulated, 0.39 mm off the spots; 2 (25 Hz) 41.5 s,
+    # 0.38 mm; 5 (10 Hz) 52 s, 0.21 mm: the hand settles later, which costs more physics
+    # than the solves it saves (docs/benchmarks.md)
     every: int = 1
 
 
@@ -79,6 +82,10 @@ class ArmIK:
         if cfg.every < 1:
             raise ValueError(f"IKConfig.every must be at least 1, not {cfg.every}")
         self.lean = cfg.lean and cfg.solver == "daqp"
+        # one solve stands for ``every`` ticks: it corrects what ``every`` steps of the gain
+        # would have, 1 - (1 - gain)^every of the error (the same convergence per second)
+        a = cfg.frame_gain
+        self.frame_gain = a if cfg.every == 1 else 1.0 - (1.0 - a) ** cfg.every
         self._lean_constants()
         if not self.lean:
             self._pink_setup()
@@ -103,24 +110,33 @@ class ArmIK:
             position_cost=cfg.position_cost,
             orientation_cost=cfg.orientation_cost,
             lm_damping=cfg.lm_damping,
-            gain=cfg.frame_gain,
+            gain=self.frame_gain,
         )
         self.posture_task = PostureTask(cost=cfg.posture_cost)
         self.limits = (ConfigurationLimit(self.model, CONFIG_LIMIT_GAIN), VelocityLimit(self.model))
 
     def _lean_constants(self) -> None:
         """What the lean step needs that does not change between steps: the frame task's
-        weights, the posture task's Hessian (cost^2 I plus the Tikhonov damping), the limits."""
+        weights (and with the gain folded in), the posture task's Hessian (cost^2 I plus the
+        Tikhonov damping: a scalar on the diagonal), the limits."""
         n, cfg = self.model.nv, self.cfg
         self.frame_w = np.array([cfg.position_cost] * 3 + [cfg.orientation_cost] * 3)
-        self.h_const = (cfg.posture_cost ** 2 + cfg.damping) * np.eye(n)
+        self.frame_wcol = self.frame_w[:, None]
+        self.frame_wgain = -self.frame_gain * self.frame_w
+        self.h_diag = cfg.posture_cost ** 2 + cfg.damping
+        self.posture_w = cfg.posture_cost ** 2
         self.q_max = self.model.upperPositionLimit.copy()
         self.q_min = self.model.lowerPositionLimit.copy()
         self.v_max = self.model.velocityLimit.copy()
-        self.eye = np.eye(n)
+        self.q_limits = np.stack([self.q_max, self.q_min])  # rows: upper, lower
+        self.limit_gains = np.array([[CONFIG_LIMIT_GAIN], [-CONFIG_LIMIT_GAIN]])
+        self._h = np.empty((n, n))  # the Hessian, rebuilt in place every step
+        self._h_diag = self._h.reshape(-1)[:: n + 1]  # a view of its diagonal
         self.no_rows = np.zeros((0, n))
         self.sense = np.zeros(n, dtype=np.intc)
-        self.limit_gain = CONFIG_LIMIT_GAIN
+        self._v_step = (None, None)  # (dt, dt * v_max) of the last step: dt rarely changes
+        self._base = (None, None)  # (base, its inverse pose) of the last step
+        self._fk = (None, None)  # (q bytes, grasp frame pose) of the last grasp_pose
 
     def solve(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
               iterations: int = 400, dt: float = 0.02) -> np.ndarray:
@@ -133,10 +149,26 @@ class ArmIK:
         """A world-frame target expressed in the base frame."""
         return base_se3(*base).actInv(target)
 
+    def _base_inverse(self, base: tuple[float, float, float]) -> pin.SE3:
+        """The inverse world pose of ``base``, kept while the base command stands still (it
+        changes only while the base walks)."""
+        if self._base[0] != base:
+            self._base = (base, base_se3(*base).inverse())
+        return self._base[1]
+
+    def _frame(self, q: np.ndarray) -> pin.SE3:
+        """Base-frame pose of the grasp frame for ``q`` (forward kinematics, that frame only;
+        kept for the last ``q``: while the base walks the arm command stands still)."""
+        key = q.tobytes()
+        if self._fk[0] != key:
+            pin.forwardKinematics(self.model, self.data, q)
+            self._fk = (key, pin.SE3(pin.updateFramePlacement(self.model, self.data,
+                                                              self.frame_id)))
+        return self._fk[1]
+
     def grasp_pose(self, q: np.ndarray, base: tuple[float, float, float]) -> pin.SE3:
         """World pose of the grasp frame for IK configuration ``q``."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return base_se3(*base) * self.data.oMf[self.frame_id]
+        return base_se3(*base) * self._frame(q)
 
     def step(
         self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3, dt: float
@@ -145,8 +177,7 @@ class ArmIK:
 
         Returns the new configuration and the remaining position error [m]."""
         q_new = self.advance(q, base, target, dt)
-        pin.framesForwardKinematics(self.model, self.data, q_new)
-        reached = base_se3(*base) * self.data.oMf[self.frame_id]
+        reached = self.grasp_pose(q_new, base)
         return q_new, float(np.linalg.norm(reached.translation - target.translation))
 
     def advance(self, q: np.ndarray, base: tuple[float, float, float], target: pin.SE3,
@@ -182,28 +213,42 @@ class ArmIK:
 
         Frame task (weights W, gain a, LM damping l): e = log(oMf^-1 T), J = -Jlog6(T^-1 oMf)
         J_local, H += (WJ)'(WJ) + l |W a e|^2 I, c += (W a e)'(WJ); posture (cost p, gain 1):
-        H += p^2 I, c += p^2 (q - q_posture)."""
-        model, data, cfg = self.model, self.data, self.cfg
+        H += p^2 I, c += p^2 (q - q_posture). Built with as few temporaries as it takes: the
+        sign of J is folded into c (H does not see it), the diagonal terms are one scalar added
+        in place, and the step is integrated as q + dq (revolute joints: pinocchio's
+        ``integrate`` is that sum)."""
+        model, data, fid = self.model, self.data, self.frame_id
         pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        frame = data.oMf[self.frame_id]
-        goal = self.local_target(base, target)
-        error = pin.log(frame.actInv(goal)).vector
-        jac = -pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
-            model, data, self.frame_id, pin.ReferenceFrame.LOCAL)
-        wj = self.frame_w[:, None] * jac
-        we = self.frame_w * (-cfg.frame_gain * error)
-        h = wj.T @ wj + (cfg.lm_damping * float(we @ we)) * self.eye + self.h_const
-        c = -we @ wj + cfg.posture_cost ** 2 * (q - self.posture_target)
-        upper = np.minimum(self.limit_gain * (self.q_max - q), dt * self.v_max)
-        lower = np.maximum(self.limit_gain * (self.q_min - q), -dt * self.v_max)
-        dq, _, flag, _ = daqp.solve(h, c, self.no_rows, upper, lower, self.sense)
+        frame = pin.updateFramePlacement(model, data, fid)
+        goal = self._base_inverse(base) * target
+        we = self.frame_wgain * pin.log6(frame.actInv(goal)).vector
+        wj = self.frame_wcol * (pin.Jlog6(goal.actInv(frame)) @ pin.getFrameJacobian(
+            model, data, fid, pin.ReferenceFrame.LOCAL))
+        h = np.matmul(wj.T, wj, out=self._h)
+        self._h_diag += self.h_diag + self.cfg.lm_damping * we.dot(we)
+        c = we @ wj
+        c += self.posture_w * (q - self.posture_target)
+        if self._v_step[0] != dt:
+            self._v_step = (dt, dt * self.v_max)
+        # both limits in one pass: min(g (q_max - q), v dt) and -min(-g (q_min - q), v dt),
+        # i.e. max(g (q_min - q), -v dt), bit for bit
+        bound = np.minimum(self.limit_gains * (self.q_limits - q), self._v_step[1])
+        dq, _, flag, _ = daqp.solve(h, c, self.no_rows, bound[0], -bound[1], self.sense)
         if flag <= 0:
             raise IKError(f"lean IK: daqp found no solution (exit flag {flag})")
-        return pin.integrate(model, q, (dq / dt) * dt)
+        return q + dq
 
 
 def down_pose(x: float, y: float, z: float, yaw: float) -> pin.SE3:
     """Grasp-frame pose at (x, y, z) [m] with the hand pointing down, rotated ``yaw`` [rad]
     about world z (yaw 0: gripper base frame axes = world axes)."""
-    return pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, z]))
+    return pin.SE3(yaw_rotation(yaw), np.array([x, y, z]))
+
+
+@functools.lru_cache(maxsize=16)
+def yaw_rotation(yaw: float) -> np.ndarray:
+    """The rotation of ``yaw`` [rad] about z (read-only, shared: a hand target keeps its yaw
+    for most ticks, and pin.SE3 copies it)."""
+    r = pin.utils.rpyToMatrix(0.0, 0.0, yaw)
+    r.flags.writeable = False
+    return r
