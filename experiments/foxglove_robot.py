@@ -47,7 +47,7 @@ from google.protobuf.message import Message
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import foxglove
-from .tickcodec import ProtoTemplate, sentinels, timestamp_bytes
+from .tickcodec import ProtoBundle, ProtoTemplate, bundle, sentinels, timestamp_bytes
 from .urdfmodel import RobotViewError, UrdfModel, Visual
 
 CHANNELS = {
@@ -56,6 +56,7 @@ CHANNELS = {
     "/robot/tf": "foxglove.FrameTransforms",
     "/robot/joint_states": "foxglove.JointStates",
 }
+TICK_TOPICS = ("/robot/tf", "/robot/joint_states", "/scene", "/tf")  # per tick, in order
 MEDIA_TYPES = {".stl": "model/stl", ".dae": "model/vnd.collada+xml", ".obj": "model/obj",
                ".glb": "model/gltf-binary"}
 MAX_MESH_BYTES = 64 << 20  # [byte] all meshes together
@@ -107,7 +108,12 @@ class RobotScene:
         blocks = 1 + n + 7 * np.arange(len(self.blocks))[:, None] + np.array([0, 1, 2, 4, 5, 6, 3])
         self._q, self._v = base, base + self.nq
         self._b = blocks.reshape(len(self.blocks), 7)  # x y z qx qy qz qw (MuJoCo: qw first)
-        self._templates: tuple[ProtoTemplate, ...] | None = None
+        self._templates: tuple[ProtoTemplate, ...] | None = None  # the tests' reference
+        self._bundle: ProtoBundle | None = None
+        self._values = np.zeros(9 * n + 7 * len(self.blocks))  # what the bundle reads
+        self._views = (self._values[:7 * n].reshape(n, 7),
+                       self._values[7 * n:9 * n].reshape(n, 2),
+                       self._values[9 * n:].reshape(len(self.blocks), 7))
 
     @classmethod
     def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
@@ -161,26 +167,40 @@ class RobotScene:
 
     def tick_bytes(self, t: int, state: Any) -> list[tuple[str, bytes]]:
         """:meth:`tick`'s messages serialized (deterministic), through templates made once
-        from the reference builder (``tickcodec.ProtoTemplate``): the same bytes."""
+        from the reference builder (``tickcodec.ProtoBundle``): the same bytes. One vector
+        of values feeds them all (``/scene`` and ``/tf`` read the same block poses)."""
         q, v, b = self.split(state)
         trans, rot = self.joint_poses(q)
-        if self._templates is None:
-            self._templates = self._make_templates(t)
-        tf, js, scene, blocks = self._templates
-        ts = timestamp_bytes(t)
-        return [("/robot/tf", tf.encode(t, np.concatenate([trans, rot], axis=1), ts)),
-                ("/robot/joint_states", js.encode(t, np.stack([q, v], axis=1), ts)),
-                ("/scene", scene.encode(t, b, ts)), ("/tf", blocks.encode(t, b, ts))]
+        if self._bundle is None:
+            self._bundle = self._make_bundle(t)
+        pose, qv, blocks = self._views
+        pose[:, :3], pose[:, 3:] = trans, rot
+        qv[:, 0], qv[:, 1] = q, v
+        blocks[:] = b
+        return list(zip(TICK_TOPICS, self._bundle.encode(self._values, timestamp_bytes(t)),
+                        strict=True))
 
-    def _make_templates(self, t: int) -> tuple[ProtoTemplate, ...]:
+    def _shapes(self, t: int) -> list[tuple[Message, int]]:
+        """The per-tick messages (in :data:`TICK_TOPICS` order) built from sentinels, with
+        their numbers of slots: the shapes the templates are laid out from."""
         n, k = len(self.moving), len(self.blocks)
         pose = np.array(sentinels(7 * n)).reshape(n, 7)
         qv = np.array(sentinels(2 * n)).reshape(n, 2)
         b = np.array(sentinels(7 * k)).reshape(k, 7)
         shapes = dict(self._messages(t, pose[:, :3], pose[:, 3:], qv[:, 0], qv[:, 1], b))
-        return (ProtoTemplate(shapes["/robot/tf"], 7 * n),
-                ProtoTemplate(shapes["/robot/joint_states"], 2 * n),
-                ProtoTemplate(shapes["/scene"], 7 * k), ProtoTemplate(shapes["/tf"], 7 * k))
+        return [(shapes[topic], size) for topic, size in zip(
+            TICK_TOPICS, (7 * n, 2 * n, 7 * k, 7 * k), strict=True)]
+
+    def _make_templates(self, t: int) -> tuple[ProtoTemplate, ...]:
+        return tuple(ProtoTemplate(m, size) for m, size in self._shapes(t))
+
+    def _make_bundle(self, t: int) -> ProtoBundle:
+        """Values: the joint poses (7 n), positions and velocities (2 n), block poses (7 k);
+        ``/scene`` and ``/tf`` both read the block poses."""
+        n, k = len(self.moving), len(self.blocks)
+        blocks = 9 * n + np.arange(7 * k)
+        return bundle(self._shapes(t), [np.arange(7 * n), 7 * n + np.arange(2 * n), blocks,
+                                        blocks])
 
     def block_dicts(self, poses: np.ndarray) -> list[dict]:
         return [{"name": name, "x": float(p[0]), "y": float(p[1]), "z": float(p[2]),

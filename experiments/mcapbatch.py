@@ -13,6 +13,7 @@ the same messages through both writers and compares the files).
 from __future__ import annotations
 
 import struct
+from typing import Any
 
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
@@ -40,14 +41,33 @@ class BatchWriter(Writer):
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
                     sequence: int = 0) -> None:
+        self._count(log_time, (channel_id,))
+        self._append(channel_id, log_time, data, publish_time, sequence)
+
+    def add_messages(self, log_time: int, messages: list[tuple[int, bytes]]) -> None:
+        """``add_message(channel, log_time, data, log_time)`` for each (channel, data), in
+        order: the statistics counted once, the records written in one loop."""
+        self._count(log_time, [c for c, _ in messages])
+        for channel_id, data in messages:
+            self._append(channel_id, log_time, data, log_time, 0)
+
+    def _count(self, log_time: int, channels: Any) -> None:
+        """The file's statistics, as ``add_message`` keeps them, for messages at one time."""
         stats = self._Writer__statistics
         if stats.message_count == 0:
             stats.message_start_time = log_time
         else:
             stats.message_start_time = min(log_time, stats.message_start_time)
         stats.message_end_time = max(log_time, stats.message_end_time)
-        stats.channel_message_counts[channel_id] += 1
-        stats.message_count += 1
+        counts = stats.channel_message_counts
+        for channel_id in channels:
+            counts[channel_id] += 1
+        stats.message_count += len(channels)
+
+    def _append(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
+                sequence: int) -> None:
+        """The message into the open chunk (its index, its times), then the chunk closed if
+        it is over ``chunk_size``: ``ChunkBuilder.add_message`` and ``__maybe_finalize_chunk``."""
         chunk = self._Writer__chunk_builder
         buf = chunk.record_writer._buffer
         offset = buf.tell()

@@ -49,7 +49,7 @@ from .foxglove_robot import CHANNELS as ROBOT_CHANNELS
 from .foxglove_robot import RobotScene
 from .mcapbatch import BatchWriter
 from .spec import SCHEMA_VERSION, RunSpec, canonical_json
-from .tickcodec import VectorJson
+from .tickcodec import TickJson
 
 LIBRARY = "icarus-mahru-recorder/1 (mcap-python 1.6.0)"
 # The fast path (BatchWriter, VectorJson, ProtoTemplate) writes the same bytes as the reference
@@ -150,7 +150,7 @@ class McapRecorder:
         rec = spec.config["recording"]
         self._stream = stream
         self._fast = FAST
-        self._state_json, self._ctrl_json = VectorJson("state"), VectorJson("ctrl")
+        self._tick_json = TickJson("state", "ctrl")
         self._writer = (BatchWriter if self._fast else Writer)(
             stream,
             chunk_size=int(rec["chunk_size"]),
@@ -227,38 +227,46 @@ class McapRecorder:
     def tick(self, sim_time: float, state: Any, ctrl: Any) -> None:
         """One control tick of the MuJoCo world (state = mjSTATE_INTEGRATION vector)."""
         self._tick += 1
-        self._state_tick(self._tick, sim_time, state, ctrl)
-        self._robot_tick(time_ns(sim_time), state)
-
-    def _state_tick(self, tick: int, sim_time: float, state: Any, ctrl: Any) -> None:
         t = time_ns(sim_time)
-        if self._fast:
-            self._put("/mujoco/state", t, self._state_json.encode(tick, sim_time, state))
-            self._put("/mujoco/ctrl", t, self._ctrl_json.encode(tick, sim_time, ctrl))
-        else:
-            self._put("/mujoco/state", t, {"tick": tick, "time": float(sim_time),
-                                           "state": _floats(state)})
-            self._put("/mujoco/ctrl", t, {"tick": tick, "time": float(sim_time),
-                                          "ctrl": _floats(ctrl)})
-
-    def _robot_tick(self, t: int, state: Any) -> None:
-        if self._robot is None:
-            return
-        if self._fast:
-            for topic, data in self._robot.tick_bytes(t, state):
-                self._put(topic, t, data)
-        else:
-            for topic, msg in self._robot.tick(t, state):
-                self._put(topic, t, foxglove.encode(msg))
+        self._put_all(t, self._state_messages(self._tick, sim_time, state, ctrl)
+                      + self._robot_messages(t, state))
 
     def initial_state(self, sim_time: float, state: Any, ctrl: Any) -> None:
         """The state before the first tick (tick 0), so cycle 0 can be restored too."""
         t = time_ns(sim_time)
-        self._state_tick(0, sim_time, state, ctrl)
+        self._put_all(t, self._state_messages(0, sim_time, state, ctrl))
         if self._robot is not None:  # the robot's meshes and fixed frames, before any pose
-            for topic, msg in self._robot.once(t):
-                self._put(topic, t, foxglove.encode(msg))
-        self._robot_tick(t, state)
+            once = [(topic, foxglove.encode(msg)) for topic, msg in self._robot.once(t)]
+            self._put_all(t, once + self._robot_messages(t, state))
+
+    def _state_messages(self, tick: int, sim_time: float, state: Any,
+                        ctrl: Any) -> list[tuple[str, bytes]]:
+        if self._fast:
+            state_json, ctrl_json = self._tick_json.encode(tick, sim_time, state, ctrl)
+        else:
+            state_json = dumps({"tick": tick, "time": float(sim_time), "state": _floats(state)})
+            ctrl_json = dumps({"tick": tick, "time": float(sim_time), "ctrl": _floats(ctrl)})
+        return [("/mujoco/state", state_json), ("/mujoco/ctrl", ctrl_json)]
+
+    def _robot_messages(self, t: int, state: Any) -> list[tuple[str, bytes]]:
+        if self._robot is None:
+            return []
+        if self._fast:
+            return self._robot.tick_bytes(t, state)
+        return [(topic, foxglove.encode(msg)) for topic, msg in self._robot.tick(t, state)]
+
+    def _put_all(self, time_ns_: int, messages: list[tuple[str, bytes]]) -> None:
+        """:meth:`_put` of each (topic, payload) at one time (fast path: in one call)."""
+        if not self._fast:
+            for topic, data in messages:
+                self._put(topic, time_ns_, data)
+            return
+        self._last_ns = t = max(self._last_ns, time_ns_)
+        channels = self._channels
+        self._writer.add_messages(t, [(channels[topic], data) for topic, data in messages])
+        if self._tap is not None:
+            for topic, data in messages:
+                self._tap(topic, t, data)
 
     def cycle(self, rec: dict[str, Any]) -> None:
         """All channels derived from one cycle record (``CycleRecord.to_json()``)."""

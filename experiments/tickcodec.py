@@ -24,12 +24,14 @@ the constant parts and fill in only what changed:
 from __future__ import annotations
 
 import json
+import math
 import struct
 from typing import Any
 
 import numpy as np
 from google.protobuf.descriptor import FieldDescriptor
 from google.protobuf.message import Message
+from numpy.lib.stride_tricks import sliding_window_view
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
@@ -45,28 +47,91 @@ class VectorJson:
     def __init__(self, key: str):
         if key >= "tick":
             raise ValueError(f"key {key!r} must sort before 'tick'")
-        self._head = b"{" + json.dumps(key).encode() + b":["
+        self._head = "{" + json.dumps(key) + ":["
         self._key = key
-        self._bits: np.ndarray | None = None
-        self._texts: list[str] = []
+        self._bits: np.ndarray | None = None  # the bits ``texts`` are the reprs of
+        self.texts: list[str] = []
 
-    def encode(self, tick: int, time: float, values: Any) -> bytes:
-        v = np.asarray(values, dtype=np.float64)
-        if not (np.isfinite(v).all() and np.isfinite(time)):
-            self._bits = None
-            return json.dumps({self._key: v.tolist(), "tick": tick, "time": float(time)},
-                              sort_keys=True, separators=(",", ":")).encode()
-        bits = v.view(np.uint64)
-        floats = v.tolist()
-        if self._bits is None or len(self._bits) != len(bits):
-            self._texts = [repr(x) for x in floats]
-        else:
-            texts = self._texts
-            for i in np.flatnonzero(bits != self._bits).tolist():
-                texts[i] = repr(floats[i])
-        self._bits = bits.copy()
-        return b"".join((self._head, ",".join(self._texts).encode(), b'],"tick":',
-                         str(int(tick)).encode(), b',"time":', repr(float(time)).encode(), b"}"))
+    def encode(self, tick: int, time: float, values: Any, time_text: str | None = None) -> bytes:
+        """``time_text``: ``repr(float(time))`` if the caller has it (the same number)."""
+        v = np.ascontiguousarray(values, dtype=np.float64)
+        if not self.update(v) or not math.isfinite(time):
+            return self.plain(tick, time, v)
+        return self.text(tick, repr(float(time)) if time_text is None else time_text)
+
+    def plain(self, tick: int, time: float, v: np.ndarray) -> bytes:
+        """Through ``json.dumps`` (a NaN or an infinity: ``NaN``, ``Infinity``); no texts kept."""
+        self._bits = None
+        return json.dumps({self._key: v.tolist(), "tick": tick, "time": float(time)},
+                          sort_keys=True, separators=(",", ":")).encode()
+
+    def text(self, tick: int, time_text: str, texts: list[str] | None = None) -> bytes:
+        """The message of the current :attr:`texts` (or these ``texts``)."""
+        body = ",".join(self.texts if texts is None else texts)
+        return f'{self._head}{body}],"tick":{int(tick)},"time":{time_text}}}'.encode()
+
+    def bits(self) -> np.ndarray | None:
+        """The bits :attr:`texts` are the reprs of (None: no texts kept)."""
+        return self._bits
+
+    def update(self, v: np.ndarray) -> bool:
+        """Make :attr:`texts` the reprs of ``v``: only where the bits changed. False (and
+        nothing kept) if ``v`` holds a NaN or an infinity."""
+        bits, prev = v.view(np.uint64), self._bits
+        if prev is None or len(prev) != len(bits):
+            if not np.isfinite(v).all():
+                return False
+            self.texts = list(map(repr, v.tolist()))
+            self._bits = bits.copy()
+            return True
+        changed = np.flatnonzero(bits != prev)
+        if len(changed):
+            new = v[changed]
+            if not np.isfinite(new).all():
+                return False
+            texts = self.texts
+            for i, text in zip(changed.tolist(), map(repr, new.tolist()), strict=True):
+                texts[i] = text
+            prev[changed] = bits[changed]
+        return True
+
+
+class TickJson:
+    """``/mujoco/state`` and ``/mujoco/ctrl`` of one tick in one formatting pass: the state
+    vector's float texts (:class:`VectorJson`) serve the time (``state[0]``, the same number)
+    and the controls wherever they are the same bits as a run of the state
+    (``mjSTATE_INTEGRATION`` holds ``ctrl``); anything else is formatted on its own."""
+
+    def __init__(self, state_key: str = "state", ctrl_key: str = "ctrl"):
+        self.state, self.ctrl = VectorJson(state_key), VectorJson(ctrl_key)
+        self._at: int | None = None  # where ctrl sits in the state vector (last found)
+
+    def encode(self, tick: int, time: float, state: Any, ctrl: Any) -> tuple[bytes, bytes]:
+        s = np.ascontiguousarray(state, dtype=np.float64)
+        c = np.ascontiguousarray(ctrl, dtype=np.float64)
+        t = float(time)
+        if not self.state.update(s) or not math.isfinite(t):
+            return self.state.plain(tick, t, s), self.ctrl.encode(tick, t, c)
+        bits = self.state.bits()
+        shared = len(s) and np.float64(t).view(np.uint64) == bits[0]
+        t_text = self.state.texts[0] if shared else repr(t)
+        out = self.state.text(tick, t_text)
+        at = self._find(bits, c.view(np.uint64))
+        if at is None:
+            return out, self.ctrl.encode(tick, t, c, t_text)
+        return out, self.ctrl.text(tick, t_text, self.state.texts[at:at + len(c)])
+
+    def _find(self, bits: np.ndarray, cbits: np.ndarray) -> int | None:
+        """Where ``cbits`` is a run of ``bits``: the last place found if it still is, else
+        searched (None: nowhere, or an empty control vector)."""
+        n, at = len(cbits), self._at
+        if n == 0 or n > len(bits):
+            return None
+        if at is not None and at + n <= len(bits) and np.array_equal(bits[at:at + n], cbits):
+            return at
+        hits = np.flatnonzero((sliding_window_view(bits, n) == cbits).all(axis=1))
+        self._at = int(hits[0]) if len(hits) else None
+        return self._at
 
 
 def sentinels(n: int) -> list[float]:
@@ -100,6 +165,24 @@ def timestamp_bytes(time_ns: int) -> bytes:
     return varint(len(body)) + body
 
 
+def _laid_out(layouts: dict, present: np.ndarray, ts: bytes, make: Any) -> Any:
+    """The layout for this presence pattern and timestamp length: kept, or ``make``-d
+    (at most :data:`MAX_LAYOUTS` kept, then the cache starts over)."""
+    key = (present.tobytes(), len(ts))
+    lay = layouts.get(key)
+    if lay is None:
+        if len(layouts) >= MAX_LAYOUTS:
+            layouts.clear()
+        lay = layouts[key] = make(present, len(ts))
+    return lay
+
+
+def _gather(const: np.ndarray, v: np.ndarray, ts: bytes, gather: np.ndarray) -> bytes:
+    """``concat(const, the values' bytes, the timestamp's bytes)[gather]``."""
+    src = np.concatenate((const, v.view(np.uint8), np.frombuffer(ts, dtype=np.uint8)))
+    return src.take(gather).tobytes()
+
+
 _TS = "google.protobuf.Timestamp"
 _VARINT = {FieldDescriptor.TYPE_INT64, FieldDescriptor.TYPE_INT32, FieldDescriptor.TYPE_UINT32,
            FieldDescriptor.TYPE_UINT64, FieldDescriptor.TYPE_ENUM, FieldDescriptor.TYPE_BOOL}
@@ -121,15 +204,8 @@ class ProtoTemplate:
         v = np.ascontiguousarray(values, dtype=np.float64).reshape(self.nslots)
         present = (v.view(np.uint64) != 0) | self.explicit
         ts = timestamp_bytes(time_ns) if ts is None else ts
-        key = (present.tobytes(), len(ts))
-        lay = self._layouts.get(key)
-        if lay is None:
-            if len(self._layouts) >= MAX_LAYOUTS:
-                self._layouts.clear()
-            lay = self._layouts[key] = self._layout(present, len(ts))
-        const, gather = lay
-        src = np.concatenate((const, v.view(np.uint8), np.frombuffer(ts, dtype=np.uint8)))
-        return src.take(gather).tobytes()
+        const, gather = _laid_out(self._layouts, present, ts, self._layout)
+        return _gather(const, v, ts, gather)
 
     # -- laying out ------------------------------------------------------------------------
     def _layout(self, present: np.ndarray, ts_len: int) -> tuple[np.ndarray, np.ndarray]:
@@ -205,3 +281,70 @@ class ProtoTemplate:
         if f.type in _VARINT:
             return ("b", varint(f.number << 3) + varint(int(x)))
         raise ValueError(f"{f.full_name}: field type {f.type} is not templated")
+
+
+class ProtoBundle:
+    """Several templates encoded together, in one gather: the messages of a tick from one
+    vector of values (template ``j`` reads its slot ``s`` from ``values[maps[j][s]]``, so two
+    messages that carry the same numbers read them from the same place) and one timestamp.
+    Each message equals its template's :meth:`ProtoTemplate.encode`."""
+
+    def __init__(self, templates: list[ProtoTemplate], maps: list[Any]):
+        self.templates = list(templates)
+        self.maps = [np.asarray(m, dtype=np.intp).reshape(t.nslots)
+                     for t, m in zip(self.templates, maps, strict=True)]
+        self.nvalues = 1 + max((int(m.max()) for m in self.maps if len(m)), default=-1)
+        self._layouts: dict[tuple[bytes, int], tuple[np.ndarray, np.ndarray, list[int]]] = {}
+
+    def encode(self, values: np.ndarray, ts: bytes) -> list[bytes]:
+        """The messages (in template order) of these values and this ``timestamp_bytes``."""
+        v = np.ascontiguousarray(values, dtype=np.float64).reshape(self.nvalues)
+        present = v.view(np.uint64) != 0
+        const, gather, cuts = _laid_out(self._layouts, present, ts, self._layout)
+        out = _gather(const, v, ts, gather)
+        return [out[a:b] for a, b in zip(cuts, cuts[1:], strict=False)]
+
+    def _layout(self, present: np.ndarray, ts_len: int) -> tuple[np.ndarray, np.ndarray,
+                                                                  list[int]]:
+        """Each template's layout, its indices moved into one source: ``concat(every
+        template's constants, the values' bytes, the timestamp's bytes)``."""
+        lays = [t._layout(present[m] | t.explicit, ts_len)
+                for t, m in zip(self.templates, self.maps, strict=True)]
+        nconst = sum(len(c) for c, _ in lays)
+        values, stamp = nconst, nconst + 8 * self.nvalues
+        parts, cuts, at = [], [0], 0
+        for t, m, (c, g) in zip(self.templates, self.maps, lays, strict=True):
+            own_values, own_stamp = len(c), len(c) + 8 * t.nslots
+            moved = np.empty_like(g)
+            is_const, is_stamp = g < own_values, g >= own_stamp
+            is_value = ~(is_const | is_stamp)
+            moved[is_const] = at + g[is_const]
+            rel = g[is_value] - own_values
+            moved[is_value] = values + 8 * m[rel // 8] + rel % 8
+            moved[is_stamp] = stamp + g[is_stamp] - own_stamp
+            parts.append(moved)
+            cuts.append(cuts[-1] + len(g))
+            at += len(c)
+        const = np.concatenate([c for c, _ in lays]) if lays else np.zeros(0, np.uint8)
+        gather = np.concatenate(parts) if parts else np.zeros(0, np.intp)
+        return const, gather.astype(np.intp), cuts
+
+
+_BUNDLES: dict[tuple, ProtoBundle] = {}
+MAX_BUNDLES = 8  # bundles kept per process (then the cache starts over)
+
+
+def bundle(shapes: list[tuple[Message, int]], maps: list[Any]) -> ProtoBundle:
+    """The :class:`ProtoBundle` of these reference shapes (message, number of slots) and slot
+    maps, kept per process by content (the message type and its deterministic serialization,
+    which holds the sentinels: equal keys, equal templates), so the runs of one process lay
+    out each presence pattern once."""
+    key = tuple((m.DESCRIPTOR.full_name, m.SerializeToString(deterministic=True), n)
+                for m, n in shapes)
+    key += tuple(np.asarray(m, dtype=np.intp).tobytes() for m in maps)
+    found = _BUNDLES.get(key)
+    if found is None:
+        if len(_BUNDLES) >= MAX_BUNDLES:
+            _BUNDLES.clear()
+        found = _BUNDLES[key] = ProtoBundle([ProtoTemplate(m, n) for m, n in shapes], maps)
+    return found
