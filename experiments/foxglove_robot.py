@@ -24,6 +24,7 @@ the Foxglove view and the recorded state cannot disagree, and no MuJoCo call is 
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +61,7 @@ TICK_TOPICS = ("/robot/tf", "/robot/joint_states", "/scene", "/tf")  # per tick,
 MEDIA_TYPES = {".stl": "model/stl", ".dae": "model/vnd.collada+xml", ".obj": "model/obj",
                ".glb": "model/gltf-binary"}
 MAX_MESH_BYTES = 64 << 20  # [byte] all meshes together
+_ONCE: dict[tuple, tuple[list[bytes], list[tuple[str, bytes]]]] = {}  # once_bytes' last
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -86,7 +88,8 @@ class RobotScene:
 
     def __init__(self, urdf_text: str, blocks: list[str], table: dict, block_width: float,
                  share: Path | None = None):
-        self.model = UrdfModel.parse(urdf_text)
+        self.urdf_text = urdf_text
+        self.model = _parse(urdf_text)
         self.share = share
         by_name = {j.name: j for j in self.model.joints}
         self.moving = [by_name[n] for n in self.model.moving]
@@ -117,10 +120,8 @@ class RobotScene:
 
     @classmethod
     def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
-        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
-        from robot.assets import share_dir, talos_urdf  # example-robot-data; no mujoco import
-
-        return cls(talos_urdf(), blocks, table, block_width, share_dir())
+        urdf, share = _talos()
+        return cls(urdf, blocks, table, block_width, share)
 
     # -- the state vector ------------------------------------------------------------------
     def split(self, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -137,14 +138,29 @@ class RobotScene:
         return self.xyz + self.shift * q[:, None], self.spin * np.sin(half) + self.quat * np.cos(half)
 
     # -- messages --------------------------------------------------------------------------
-    def once(self, t: int) -> list[tuple[str, Message]]:
+    def once(self, t: int, meshes: list[bytes] | None = None) -> list[tuple[str, Message]]:
         """The messages sent once, at the first state: the robot's meshes, its fixed frames."""
         static = [_transform(t, foxglove.WORLD_FRAME, self.model.root, (0.0, 0.0, 0.0),
                              foxglove.IDENTITY)]
         static += [_transform(t, j.parent, j.child, j.origin.xyz, j.origin.quat)
                    for j in self.fixed]
-        return [("/robot/scene", self.robot_scene(t)),
+        return [("/robot/scene", self.robot_scene(t, meshes)),
                 ("/robot/tf_static", FrameTransforms(transforms=static))]
+
+    def once_bytes(self, t: int) -> list[tuple[str, bytes]]:
+        """:meth:`once`'s messages serialized. The last ones are kept per process (the
+        robot's meshes are megabytes) and reused for the same URDF text, package folder and
+        time as long as every mesh file still reads the same bytes."""
+        meshes = self._meshes()
+        key = (t, self.urdf_text, self.share)
+        kept = _ONCE.get(key)
+        if kept is not None and kept[0] == meshes:
+            return kept[1]
+        once = self.once(t, meshes)
+        out = [(topic, foxglove.encode(m)) for topic, m in once]
+        _ONCE.clear()
+        _ONCE[key] = (meshes, out)
+        return out
 
     def tick(self, t: int, state: Any) -> list[tuple[str, Message]]:
         """The per-tick messages: joint frames, joint states, the scene and block frames
@@ -207,15 +223,27 @@ class RobotScene:
                  "quat": tuple(float(c) for c in p[3:]), "width": self.block_width}
                 for name, p in zip(self.blocks, poses, strict=True)]
 
-    def robot_scene(self, t: int) -> SceneUpdate:
+    def robot_scene(self, t: int, meshes: list[bytes] | None = None) -> SceneUpdate:
+        """One entity per link; ``meshes``: :meth:`_meshes` if the caller has read them."""
+        data = iter(self._meshes() if meshes is None else meshes)
+        return SceneUpdate(entities=[self._entity(t, link, vs, data)
+                                     for link, vs in self._links().items()])
+
+    def _links(self) -> dict[str, list[Visual]]:
         links: dict[str, list[Visual]] = {}
         for vis in self.model.visuals:
             links.setdefault(vis.link, []).append(vis)
-        budget = [MAX_MESH_BYTES]
-        return SceneUpdate(entities=[self._entity(t, link, vs, budget)
-                                     for link, vs in links.items()])
+        return links
 
-    def _entity(self, t: int, link: str, visuals: list[Visual], budget: list[int]) -> SceneEntity:
+    def _meshes(self) -> list[bytes]:
+        """Every mesh file's bytes, in the order the scene embeds them (checked: a type
+        Foxglove loads, all of them within :data:`MAX_MESH_BYTES`)."""
+        budget = [MAX_MESH_BYTES]
+        return [_mesh_bytes(vis.mesh, budget) for vs in self._links().values() for vis in vs
+                if vis.mesh]
+
+    def _entity(self, t: int, link: str, visuals: list[Visual], meshes: Any) -> SceneEntity:
+        """``meshes``: an iterator of the mesh bytes, the next one for each mesh visual."""
         e = SceneEntity(timestamp=foxglove.stamp(t), frame_id=link, id=f"robot/{link}",
                         lifetime=Duration(seconds=0, nanos=0), frame_locked=True,
                         metadata=[KeyValuePair(key="link", value=link)])
@@ -223,7 +251,7 @@ class RobotScene:
             pose = foxglove.pose(vis.origin.xyz, vis.origin.quat)
             color = Color(r=vis.rgba[0], g=vis.rgba[1], b=vis.rgba[2], a=vis.rgba[3])
             if vis.mesh:
-                data = _mesh_bytes(vis.mesh, budget)
+                data = next(meshes)
                 e.models.append(ModelPrimitive(
                     pose=pose, scale=Vector3(x=vis.scale[0], y=vis.scale[1], z=vis.scale[2]),
                     color=color, override_color=True,
@@ -250,6 +278,21 @@ class RobotScene:
             except ValueError:
                 pass
         return Path(path).name
+
+
+@functools.lru_cache(maxsize=4)
+def _parse(urdf_text: str) -> UrdfModel:
+    """The parsed URDF, kept per process by text (the robot of every MuJoCo run)."""
+    return UrdfModel.parse(urdf_text)
+
+
+@functools.cache
+def _talos() -> tuple[str, Path]:
+    """The prepared Talos URDF and the example-robot-data folder of this install."""
+    # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
+    from robot.assets import share_dir, talos_urdf  # example-robot-data; no mujoco import
+
+    return talos_urdf(), share_dir()
 
 
 def _mesh_bytes(path: str, budget: list[int]) -> bytes:

@@ -13,12 +13,13 @@ the same messages through both writers and compares the files).
 from __future__ import annotations
 
 import struct
+import zlib
 from typing import Any
 
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import MessageIndex
-from mcap.writer import Writer
+from mcap.records import Chunk, ChunkIndex, MessageIndex
+from mcap.writer import CompressionType, IndexType, Writer, lz4, zstandard
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
@@ -38,6 +39,52 @@ class _PackedIndex(MessageIndex):
 
 class BatchWriter(Writer):
     """A chunked ``Writer`` (the only kind run.mcap uses) whose messages cost less."""
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **kwargs)
+        # what ``zstandard.compress(data)`` makes per call, made once: the same frames
+        self._zstd = zstandard.ZstdCompressor(level=3) if zstandard is not None else None
+
+    def _Writer__finalize_chunk(self) -> None:  # noqa: N802 - overrides the library's own
+        """mcap 1.6.0's ``__finalize_chunk`` line for line, with one zstd compressor for all
+        chunks instead of a new one per chunk (``zstandard.compress``)."""
+        builder = self._Writer__chunk_builder
+        if not builder or builder.num_messages == 0:
+            return
+        self._Writer__statistics.chunk_count += 1
+        chunk_data = builder.end()
+        if self._Writer__compression == CompressionType.LZ4:
+            compression, compressed = "lz4", lz4.frame.compress(chunk_data)
+        elif self._Writer__compression == CompressionType.ZSTD:
+            compression, compressed = "zstd", self._zstd.compress(chunk_data)
+        else:
+            compression, compressed = "", chunk_data
+        chunk = Chunk(compression=compression, data=compressed,
+                      message_start_time=builder.message_start_time,
+                      message_end_time=builder.message_end_time,
+                      uncompressed_crc=zlib.crc32(chunk_data) if self._Writer__enable_crcs else 0,
+                      uncompressed_size=len(chunk_data))
+        records, stream = self._Writer__record_builder, self._Writer__stream
+        self._Writer__flush()
+        chunk_start_offset = stream.tell()
+        chunk.write(records)
+        index = ChunkIndex(message_start_time=chunk.message_start_time,
+                           message_end_time=chunk.message_end_time,
+                           chunk_start_offset=chunk_start_offset, chunk_length=records.count,
+                           message_index_offsets={}, message_index_length=0,
+                           compression=chunk.compression, compressed_size=len(compressed),
+                           uncompressed_size=chunk.uncompressed_size)
+        self._Writer__flush()
+        message_index_start_offset = stream.tell()
+        if self._Writer__index_types & IndexType.MESSAGE:
+            for channel_id, message_index in builder.message_indices.items():
+                index.message_index_offsets[channel_id] = message_index_start_offset + \
+                    records.count
+                message_index.write(records)
+        index.message_index_length = records.count
+        self._Writer__flush()
+        self._Writer__chunk_indices.append(index)
+        builder.reset()
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
                     sequence: int = 0) -> None:

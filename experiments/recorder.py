@@ -31,6 +31,7 @@ Metadata records: ``icarus.run`` (schema version, run id, hash, seed), ``icarus.
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import json
 import platform
@@ -111,13 +112,19 @@ _COMPRESSION = {
 
 
 def versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> tuple[tuple[str, str], ...]:
+    """Read once per process (the installed distributions' metadata: milliseconds a run)."""
+    out = [("python", platform.python_version())]
     for name in VERSION_PACKAGES:
         try:
-            out[name] = importlib.metadata.version(name)
+            out.append((name, importlib.metadata.version(name)))
         except importlib.metadata.PackageNotFoundError:
-            out[name] = "not-installed"
-    return out
+            out.append((name, "not-installed"))
+    return tuple(out)
 
 
 def time_ns(sim_time: float) -> int:
@@ -236,7 +243,8 @@ class McapRecorder:
         t = time_ns(sim_time)
         self._put_all(t, self._state_messages(0, sim_time, state, ctrl))
         if self._robot is not None:  # the robot's meshes and fixed frames, before any pose
-            once = [(topic, foxglove.encode(msg)) for topic, msg in self._robot.once(t)]
+            once = self._robot.once_bytes(t) if self._fast else [
+                (topic, foxglove.encode(msg)) for topic, msg in self._robot.once(t)]
             self._put_all(t, once + self._robot_messages(t, state))
 
     def _state_messages(self, tick: int, sim_time: float, state: Any,
