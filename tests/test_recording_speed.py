@@ -111,11 +111,13 @@ def test_vector_json_equals_json_dumps():
         VectorJson("zzz")
 
 
+@pytest.mark.parametrize("background", [False, True])
 @pytest.mark.parametrize("compression", [CompressionType.ZSTD, CompressionType.LZ4,
                                          CompressionType.NONE])
-def test_batch_writer_equals_the_library_writer(compression):
+def test_batch_writer_equals_the_library_writer(compression, background):
     """Same calls (schemas, channels, messages of several channels across chunk boundaries,
-    a message larger than a chunk, metadata, flushes) -> the same file."""
+    a message larger than a chunk, metadata, flushes; one message at a time or a batch at
+    one time) -> the same file, chunks compressed in line or on the worker thread."""
     rng = random.Random(5)
     calls = []
     t = 0
@@ -123,14 +125,20 @@ def test_batch_writer_equals_the_library_writer(compression):
         t += rng.choice([0, 0, 1, 20_000_000])
         size = 70_000 if i == 1234 else rng.randint(0, 300)
         calls.append(("msg", rng.randint(1, 3), t, rng.randbytes(size)))
+        if i % 7 == 0:  # a tick's batch: several channels at one time, over chunk boundaries
+            t += rng.choice([0, 1])
+            calls.append(("batch", t, [(rng.randint(1, 3), rng.randbytes(rng.randint(0, 3000)))
+                                       for _ in range(rng.randint(0, 6))]))
         if i % 211 == 0:
             calls.append(("flush",))
         if i % 997 == 0:
             calls.append(("meta", f"m{i}", {"k": str(i)}))
+    calls.append(("batch", t + 5, []))  # no messages: nothing counted, not even the time
     files = []
     for cls in (Writer, BatchWriter):
         out = io.BytesIO()
-        w = cls(out, chunk_size=4096, compression=compression)
+        w = cls(out, chunk_size=4096, compression=compression, **(
+            {"background": background} if cls is BatchWriter else {}))
         w.start(profile="", library="test")
         sid = w.register_schema("s", "jsonschema", b"{}")
         for topic in ("/a", "/b", "/c"):
@@ -138,6 +146,11 @@ def test_batch_writer_equals_the_library_writer(compression):
         for c in calls:
             if c[0] == "msg":
                 w.add_message(c[1], c[2], c[3], c[2])
+            elif c[0] == "batch" and cls is Writer:
+                for channel, data in c[2]:
+                    w.add_message(channel, c[1], data, c[1])
+            elif c[0] == "batch":
+                w.add_messages(c[1], c[2])
             elif c[0] == "flush":
                 w.flush()
             else:
