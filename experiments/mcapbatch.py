@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import struct
 import zlib
-from concurrent.futures import Future, ThreadPoolExecutor
-from dataclasses import dataclass
 from typing import Any
 
 from mcap.data_stream import RecordBuilder
@@ -39,117 +37,54 @@ class _PackedIndex(MessageIndex):
                                  self.channel_id, 16 * n, *flat))
 
 
-@dataclass
-class _Sealed:
-    """A chunk closed to new messages: its records, times and message indexes, and the
-    compression job (``(compression, compressed bytes, CRC of the records)``)."""
-
-    job: Future | None
-    done: tuple[str, bytes, int] | None
-    start: int
-    end: int
-    size: int
-    indexes: list[MessageIndex]
-
-    def result(self) -> tuple[str, bytes, int]:
-        return self.done if self.job is None else self.job.result()
-
-
 class BatchWriter(Writer):
-    """A chunked ``Writer`` (the only kind run.mcap uses) whose messages cost less.
+    """A chunked ``Writer`` (the only kind run.mcap uses) whose messages cost less."""
 
-    ``background``: a closed chunk is compressed (and its CRC computed: both release the
-    GIL) on a worker thread while the next one fills; it is written when the next chunk
-    closes, or at :meth:`flush` / :meth:`finish` (which wait for it), so the stream gets the
-    same records in the same order. Everything written to the stream is written by the
-    caller's thread."""
-
-    def __init__(self, *args: Any, background: bool = False, **kwargs: Any):
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **kwargs)
         # what ``zstandard.compress(data)`` makes per call, made once: the same frames
         self._zstd = zstandard.ZstdCompressor(level=3) if zstandard is not None else None
-        self._pool = ThreadPoolExecutor(1, "mcap-chunks") if background else None
-        self._pending: _Sealed | None = None
-        super().__init__(*args, **kwargs)
-
-    def flush(self) -> None:
-        self._Writer__finalize_chunk()
-        self._write_pending()
-        super().flush()
-
-    def finish(self) -> None:
-        self._Writer__finalize_chunk()
-        self._write_pending()
-        try:
-            super().finish()
-        finally:
-            if self._pool is not None:
-                self._pool.shutdown()
-
-    def _Writer__flush(self) -> None:  # noqa: N802 - overrides the library's own
-        """Whatever the library writes goes after the chunk still pending."""
-        self._write_pending()
-        Writer._Writer__flush(self)
 
     def _Writer__finalize_chunk(self) -> None:  # noqa: N802 - overrides the library's own
-        """mcap 1.6.0's ``__finalize_chunk``: the same records, with one zstd compressor for
-        all chunks instead of a new one per chunk (``zstandard.compress``), the compression
-        in the background if asked."""
+        """mcap 1.6.0's ``__finalize_chunk`` line for line, with one zstd compressor for all
+        chunks instead of a new one per chunk (``zstandard.compress``)."""
         builder = self._Writer__chunk_builder
         if not builder or builder.num_messages == 0:
             return
         self._Writer__statistics.chunk_count += 1
-        data = builder.end()
-        indexes = list(builder.message_indices.values())
-        if self._pool is None:
-            sealed = _Sealed(None, self._pack(data), builder.message_start_time,
-                             builder.message_end_time, len(data), indexes)
-        else:
-            sealed = _Sealed(self._pool.submit(self._pack, data), None,
-                             builder.message_start_time, builder.message_end_time, len(data),
-                             indexes)
-        builder.reset()
-        self._write_pending()
-        self._pending = sealed
-        if self._pool is None:
-            self._write_pending()
-
-    def _pack(self, data: bytes) -> tuple[str, bytes, int]:
-        crc = zlib.crc32(data) if self._Writer__enable_crcs else 0
+        chunk_data = builder.end()
         if self._Writer__compression == CompressionType.LZ4:
-            return "lz4", lz4.frame.compress(data), crc
-        if self._Writer__compression == CompressionType.ZSTD:
-            return "zstd", self._zstd.compress(data), crc
-        return "", data, crc
-
-    def _write_pending(self) -> None:
-        """The pending chunk's record, its index entry and message indexes, as the library
-        writes them (the record builder is empty between records: each is flushed)."""
-        sealed, self._pending = self._pending, None
-        if sealed is None:
-            return
-        compression, compressed, crc = sealed.result()
-        chunk = Chunk(compression=compression, data=compressed, message_start_time=sealed.start,
-                      message_end_time=sealed.end, uncompressed_crc=crc,
-                      uncompressed_size=sealed.size)
+            compression, compressed = "lz4", lz4.frame.compress(chunk_data)
+        elif self._Writer__compression == CompressionType.ZSTD:
+            compression, compressed = "zstd", self._zstd.compress(chunk_data)
+        else:
+            compression, compressed = "", chunk_data
+        chunk = Chunk(compression=compression, data=compressed,
+                      message_start_time=builder.message_start_time,
+                      message_end_time=builder.message_end_time,
+                      uncompressed_crc=zlib.crc32(chunk_data) if self._Writer__enable_crcs else 0,
+                      uncompressed_size=len(chunk_data))
         records, stream = self._Writer__record_builder, self._Writer__stream
-        Writer._Writer__flush(self)
+        self._Writer__flush()
         chunk_start_offset = stream.tell()
         chunk.write(records)
-        index = ChunkIndex(message_start_time=sealed.start, message_end_time=sealed.end,
+        index = ChunkIndex(message_start_time=chunk.message_start_time,
+                           message_end_time=chunk.message_end_time,
                            chunk_start_offset=chunk_start_offset, chunk_length=records.count,
                            message_index_offsets={}, message_index_length=0,
-                           compression=compression, compressed_size=len(compressed),
-                           uncompressed_size=sealed.size)
-        Writer._Writer__flush(self)
+                           compression=chunk.compression, compressed_size=len(compressed),
+                           uncompressed_size=chunk.uncompressed_size)
+        self._Writer__flush()
         message_index_start_offset = stream.tell()
         if self._Writer__index_types & IndexType.MESSAGE:
-            for message_index in sealed.indexes:
-                index.message_index_offsets[message_index.channel_id] = \
-                    message_index_start_offset + records.count
+            for channel_id, message_index in builder.message_indices.items():
+                index.message_index_offsets[channel_id] = message_index_start_offset + \
+                    records.count
                 message_index.write(records)
         index.message_index_length = records.count
-        Writer._Writer__flush(self)
+        self._Writer__flush()
         self._Writer__chunk_indices.append(index)
+        builder.reset()
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int,
                     sequence: int = 0) -> None:

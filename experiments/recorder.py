@@ -56,8 +56,6 @@ LIBRARY = "icarus-mahru-recorder/1 (mcap-python 1.6.0)"
 # The fast path (BatchWriter, VectorJson, ProtoTemplate) writes the same bytes as the reference
 # path (mcap's Writer, json.dumps, the Protobuf classes), which stays for tests and benchmarks.
 FAST = True
-# Fast path: chunks compressed on a worker thread while the next one fills (mcapbatch.py).
-BACKGROUND = True
 PROFILE = ""
 VERSION_PACKAGES = (
     "numpy",
@@ -162,8 +160,7 @@ class McapRecorder:
         self._tick_json = TickJson("state", "ctrl")
         chunking = {"chunk_size": int(rec["chunk_size"]),
                     "compression": _COMPRESSION[str(rec["compression"])]}
-        self._writer = BatchWriter(stream, background=BACKGROUND, **chunking) if self._fast \
-            else Writer(stream, **chunking)
+        self._writer = (BatchWriter if self._fast else Writer)(stream, **chunking)
         self._writer.start(profile=PROFILE, library=LIBRARY)
         self._channels: dict[str, int] = {}
         self._last_ns = 0

@@ -111,13 +111,12 @@ def test_vector_json_equals_json_dumps():
         VectorJson("zzz")
 
 
-@pytest.mark.parametrize("background", [False, True])
 @pytest.mark.parametrize("compression", [CompressionType.ZSTD, CompressionType.LZ4,
                                          CompressionType.NONE])
-def test_batch_writer_equals_the_library_writer(compression, background):
+def test_batch_writer_equals_the_library_writer(compression):
     """Same calls (schemas, channels, messages of several channels across chunk boundaries,
     a message larger than a chunk, metadata, flushes; one message at a time or a batch at
-    one time) -> the same file, chunks compressed in line or on the worker thread."""
+    one time) -> the same file."""
     rng = random.Random(5)
     calls = []
     t = 0
@@ -137,8 +136,7 @@ def test_batch_writer_equals_the_library_writer(compression, background):
     files = []
     for cls in (Writer, BatchWriter):
         out = io.BytesIO()
-        w = cls(out, chunk_size=4096, compression=compression, **(
-            {"background": background} if cls is BatchWriter else {}))
+        w = cls(out, chunk_size=4096, compression=compression)
         w.start(profile="", library="test")
         sid = w.register_schema("s", "jsonschema", b"{}")
         for topic in ("/a", "/b", "/c"):
