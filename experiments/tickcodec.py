@@ -127,7 +127,8 @@ class TickJson:
         n, at = len(cbits), self._at
         if n == 0 or n > len(bits):
             return None
-        if at is not None and at + n <= len(bits) and np.array_equal(bits[at:at + n], cbits):
+        if at is not None and at + n <= len(bits) and \
+                bits[at:at + n].tobytes() == cbits.tobytes():
             return at
         hits = np.flatnonzero((sliding_window_view(bits, n) == cbits).all(axis=1))
         self._at = int(hits[0]) if len(hits) else None
