@@ -117,9 +117,16 @@ def recording(quick: bool, repeats: int) -> dict:
     # deferred: pulls in robot/ (mujoco, heavy), only for this section
     from experiments.bench_recording import bench
 
+    # MuJoCo: each pair also records through the reference path (the same bytes), the before
     rows = [bench(sim, repeats or pairs, ["layout=partial_L"],
-                  lambda t: cm.progress("recording", t)) for sim, pairs in RECORDING_SIMS[quick]]
-    return {"layout": "partial_L", "rows": rows,
+                  lambda t: cm.progress("recording", t), reference=sim == "mujoco")
+            for sim, pairs in RECORDING_SIMS[quick]]
+    label = "reference path, recorder.FAST=False"
+    same_run = [{"figure": f"recording {r['sim']} on/off, {what}", "old": r[f"ref_{key}"],
+                 "new": r[key], "old_label": label}
+                for r in rows if "ref_ratio" in r
+                for what, key in (("episode wall", "ratio"), ("CPU", "cpu_ratio"))]
+    return {"layout": "partial_L", "rows": rows, "same_run": same_run,
             "note": "ratio = median over interleaved off/on pairs of on/off episode wall "
                     "time (writing run.mcap); cpu_ratio the same for CPU time, setup "
                     "included; times are medians; run.rrd is derived after the episode (rrd_s)"}
@@ -202,6 +209,10 @@ def recording_rows(d: dict) -> list[tuple[str, str, str]]:
                     f"x{r['ratio']:.2f} episode wall ({r['off_s']:.3f} s -> "
                     f"{r['on_s']:.3f} s), x{r['cpu_ratio']:.2f} CPU with setup "
                     f"({r['cpu_off_s']:.3f} s -> {r['cpu_on_s']:.3f} s)"))
+        if "ref_ratio" in r:
+            out.append((f"recording, {r['sim']} partial_L", "reference path, same pairs",
+                        f"x{r['ref_ratio']:.2f} episode wall ({r['ref_on_s']:.3f} s), "
+                        f"x{r['ref_cpu_ratio']:.2f} CPU (the same bytes)"))
         out.append((f"recording, {r['sim']} partial_L", "bytes per run",
                     f"run.mcap {cm.mb(r['mcap_bytes'])}, run.rrd {cm.mb(r['rrd_bytes'])} "
                     f"(derived in {r['rrd_s']:.2f} s)"))
