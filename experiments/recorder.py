@@ -53,7 +53,7 @@ from .spec import SCHEMA_VERSION, RunSpec, canonical_json
 from .tickcodec import TickJson
 
 LIBRARY = "icarus-mahru-recorder/1 (mcap-python 1.6.0)"
-# The fast path (BatchWriter, VectorJson, ProtoTemplate) writes the same bytes as the reference
+# The fast path (BatchWriter, TickJson, ProtoBundle) writes the same bytes as the reference
 # path (mcap's Writer, json.dumps, the Protobuf classes), which stays for tests and benchmarks.
 FAST = True
 PROFILE = ""

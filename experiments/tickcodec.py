@@ -19,6 +19,13 @@ the constant parts and fill in only what changed:
   order, the wire format of ``double``, ``string``, ``bool``, varint and message fields;
   anything else is refused when the template is made), which the tests check on random and
   edge values.
+
+Two more share work between the messages of a tick: :class:`TickJson` formats the state
+vector once and takes the controls' texts (``mjSTATE_INTEGRATION`` holds ``ctrl``) and the
+time's (``state[0]``) from it wherever the bits are the same; :class:`ProtoBundle` lays out
+several templates as one gather from one vector of values, so the robot's four per-tick
+messages are one ``take`` (``/scene`` and ``/tf`` read the same block poses). Bundles are kept
+per process by the content of their shapes (:func:`bundle`).
 """
 
 from __future__ import annotations
