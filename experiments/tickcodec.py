@@ -339,7 +339,8 @@ class ProtoBundle:
 
 
 _BUNDLES: dict[tuple, ProtoBundle] = {}
-MAX_BUNDLES = 8  # bundles kept per process (then the cache starts over)
+MAX_BUNDLES = 4  # bundles kept per process (then the cache starts over; each holds up to
+# MAX_LAYOUTS layouts of a few 10 KB)
 
 
 def bundle(shapes: list[tuple[Message, int]], maps: list[Any]) -> ProtoBundle:
