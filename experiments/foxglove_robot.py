@@ -24,6 +24,7 @@ the Foxglove view and the recorded state cannot disagree, and no MuJoCo call is 
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +48,7 @@ from google.protobuf.message import Message
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import foxglove
-from .tickcodec import ProtoTemplate, sentinels, timestamp_bytes
+from .tickcodec import ProtoBundle, ProtoTemplate, bundle, sentinels, timestamp_bytes
 from .urdfmodel import RobotViewError, UrdfModel, Visual
 
 CHANNELS = {
@@ -56,9 +57,11 @@ CHANNELS = {
     "/robot/tf": "foxglove.FrameTransforms",
     "/robot/joint_states": "foxglove.JointStates",
 }
+TICK_TOPICS = ("/robot/tf", "/robot/joint_states", "/scene", "/tf")  # per tick, in order
 MEDIA_TYPES = {".stl": "model/stl", ".dae": "model/vnd.collada+xml", ".obj": "model/obj",
                ".glb": "model/gltf-binary"}
 MAX_MESH_BYTES = 64 << 20  # [byte] all meshes together
+_ONCE: dict[tuple, tuple[list[bytes], list[tuple[str, bytes]]]] = {}  # once_bytes' last
 
 
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -85,7 +88,8 @@ class RobotScene:
 
     def __init__(self, urdf_text: str, blocks: list[str], table: dict, block_width: float,
                  share: Path | None = None):
-        self.model = UrdfModel.parse(urdf_text)
+        self.urdf_text = urdf_text
+        self.model = _parse(urdf_text)
         self.share = share
         by_name = {j.name: j for j in self.model.joints}
         self.moving = [by_name[n] for n in self.model.moving]
@@ -107,14 +111,17 @@ class RobotScene:
         blocks = 1 + n + 7 * np.arange(len(self.blocks))[:, None] + np.array([0, 1, 2, 4, 5, 6, 3])
         self._q, self._v = base, base + self.nq
         self._b = blocks.reshape(len(self.blocks), 7)  # x y z qx qy qz qw (MuJoCo: qw first)
-        self._templates: tuple[ProtoTemplate, ...] | None = None
+        self._templates: tuple[ProtoTemplate, ...] | None = None  # the tests' reference
+        self._bundle: ProtoBundle | None = None
+        self._values = np.zeros(9 * n + 7 * len(self.blocks))  # what the bundle reads
+        self._views = (self._values[:7 * n].reshape(n, 7),
+                       self._values[7 * n:9 * n].reshape(n, 2),
+                       self._values[9 * n:].reshape(len(self.blocks), 7))
 
     @classmethod
     def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
-        # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
-        from robot.assets import share_dir, talos_urdf  # example-robot-data; no mujoco import
-
-        return cls(talos_urdf(), blocks, table, block_width, share_dir())
+        urdf, share = _talos()
+        return cls(urdf, blocks, table, block_width, share)
 
     # -- the state vector ------------------------------------------------------------------
     def split(self, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -131,14 +138,29 @@ class RobotScene:
         return self.xyz + self.shift * q[:, None], self.spin * np.sin(half) + self.quat * np.cos(half)
 
     # -- messages --------------------------------------------------------------------------
-    def once(self, t: int) -> list[tuple[str, Message]]:
+    def once(self, t: int, meshes: list[bytes] | None = None) -> list[tuple[str, Message]]:
         """The messages sent once, at the first state: the robot's meshes, its fixed frames."""
         static = [_transform(t, foxglove.WORLD_FRAME, self.model.root, (0.0, 0.0, 0.0),
                              foxglove.IDENTITY)]
         static += [_transform(t, j.parent, j.child, j.origin.xyz, j.origin.quat)
                    for j in self.fixed]
-        return [("/robot/scene", self.robot_scene(t)),
+        return [("/robot/scene", self.robot_scene(t, meshes)),
                 ("/robot/tf_static", FrameTransforms(transforms=static))]
+
+    def once_bytes(self, t: int) -> list[tuple[str, bytes]]:
+        """:meth:`once`'s messages serialized. The last ones are kept per process (the
+        robot's meshes are megabytes) and reused for the same URDF text, package folder and
+        time as long as every mesh file still reads the same bytes."""
+        meshes = self._meshes()
+        key = (t, self.urdf_text, self.share)
+        kept = _ONCE.get(key)
+        if kept is not None and kept[0] == meshes:
+            return kept[1]
+        once = self.once(t, meshes)
+        out = [(topic, foxglove.encode(m)) for topic, m in once]
+        _ONCE.clear()
+        _ONCE[key] = (meshes, out)
+        return out
 
     def tick(self, t: int, state: Any) -> list[tuple[str, Message]]:
         """The per-tick messages: joint frames, joint states, the scene and block frames
@@ -161,41 +183,67 @@ class RobotScene:
 
     def tick_bytes(self, t: int, state: Any) -> list[tuple[str, bytes]]:
         """:meth:`tick`'s messages serialized (deterministic), through templates made once
-        from the reference builder (``tickcodec.ProtoTemplate``): the same bytes."""
+        from the reference builder (``tickcodec.ProtoBundle``): the same bytes. One vector
+        of values feeds them all (``/scene`` and ``/tf`` read the same block poses)."""
         q, v, b = self.split(state)
         trans, rot = self.joint_poses(q)
-        if self._templates is None:
-            self._templates = self._make_templates(t)
-        tf, js, scene, blocks = self._templates
-        ts = timestamp_bytes(t)
-        return [("/robot/tf", tf.encode(t, np.concatenate([trans, rot], axis=1), ts)),
-                ("/robot/joint_states", js.encode(t, np.stack([q, v], axis=1), ts)),
-                ("/scene", scene.encode(t, b, ts)), ("/tf", blocks.encode(t, b, ts))]
+        if self._bundle is None:
+            self._bundle = self._make_bundle(t)
+        pose, qv, blocks = self._views
+        pose[:, :3], pose[:, 3:] = trans, rot
+        qv[:, 0], qv[:, 1] = q, v
+        blocks[:] = b
+        return list(zip(TICK_TOPICS, self._bundle.encode(self._values, timestamp_bytes(t)),
+                        strict=True))
 
-    def _make_templates(self, t: int) -> tuple[ProtoTemplate, ...]:
+    def _shapes(self, t: int) -> list[tuple[Message, int]]:
+        """The per-tick messages (in :data:`TICK_TOPICS` order) built from sentinels, with
+        their numbers of slots: the shapes the templates are laid out from."""
         n, k = len(self.moving), len(self.blocks)
         pose = np.array(sentinels(7 * n)).reshape(n, 7)
         qv = np.array(sentinels(2 * n)).reshape(n, 2)
         b = np.array(sentinels(7 * k)).reshape(k, 7)
         shapes = dict(self._messages(t, pose[:, :3], pose[:, 3:], qv[:, 0], qv[:, 1], b))
-        return (ProtoTemplate(shapes["/robot/tf"], 7 * n),
-                ProtoTemplate(shapes["/robot/joint_states"], 2 * n),
-                ProtoTemplate(shapes["/scene"], 7 * k), ProtoTemplate(shapes["/tf"], 7 * k))
+        return [(shapes[topic], size) for topic, size in zip(
+            TICK_TOPICS, (7 * n, 2 * n, 7 * k, 7 * k), strict=True)]
+
+    def _make_templates(self, t: int) -> tuple[ProtoTemplate, ...]:
+        return tuple(ProtoTemplate(m, size) for m, size in self._shapes(t))
+
+    def _make_bundle(self, t: int) -> ProtoBundle:
+        """Values: the joint poses (7 n), positions and velocities (2 n), block poses (7 k);
+        ``/scene`` and ``/tf`` both read the block poses."""
+        n, k = len(self.moving), len(self.blocks)
+        blocks = 9 * n + np.arange(7 * k)
+        return bundle(self._shapes(t), [np.arange(7 * n), 7 * n + np.arange(2 * n), blocks,
+                                        blocks])
 
     def block_dicts(self, poses: np.ndarray) -> list[dict]:
         return [{"name": name, "x": float(p[0]), "y": float(p[1]), "z": float(p[2]),
                  "quat": tuple(float(c) for c in p[3:]), "width": self.block_width}
                 for name, p in zip(self.blocks, poses, strict=True)]
 
-    def robot_scene(self, t: int) -> SceneUpdate:
+    def robot_scene(self, t: int, meshes: list[bytes] | None = None) -> SceneUpdate:
+        """One entity per link; ``meshes``: :meth:`_meshes` if the caller has read them."""
+        data = iter(self._meshes() if meshes is None else meshes)
+        return SceneUpdate(entities=[self._entity(t, link, vs, data)
+                                     for link, vs in self._links().items()])
+
+    def _links(self) -> dict[str, list[Visual]]:
         links: dict[str, list[Visual]] = {}
         for vis in self.model.visuals:
             links.setdefault(vis.link, []).append(vis)
-        budget = [MAX_MESH_BYTES]
-        return SceneUpdate(entities=[self._entity(t, link, vs, budget)
-                                     for link, vs in links.items()])
+        return links
 
-    def _entity(self, t: int, link: str, visuals: list[Visual], budget: list[int]) -> SceneEntity:
+    def _meshes(self) -> list[bytes]:
+        """Every mesh file's bytes, in the order the scene embeds them (checked: a type
+        Foxglove loads, all of them within :data:`MAX_MESH_BYTES`)."""
+        budget = [MAX_MESH_BYTES]
+        return [_mesh_bytes(vis.mesh, budget) for vs in self._links().values() for vis in vs
+                if vis.mesh]
+
+    def _entity(self, t: int, link: str, visuals: list[Visual], meshes: Any) -> SceneEntity:
+        """``meshes``: an iterator of the mesh bytes, the next one for each mesh visual."""
         e = SceneEntity(timestamp=foxglove.stamp(t), frame_id=link, id=f"robot/{link}",
                         lifetime=Duration(seconds=0, nanos=0), frame_locked=True,
                         metadata=[KeyValuePair(key="link", value=link)])
@@ -203,7 +251,7 @@ class RobotScene:
             pose = foxglove.pose(vis.origin.xyz, vis.origin.quat)
             color = Color(r=vis.rgba[0], g=vis.rgba[1], b=vis.rgba[2], a=vis.rgba[3])
             if vis.mesh:
-                data = _mesh_bytes(vis.mesh, budget)
+                data = next(meshes)
                 e.models.append(ModelPrimitive(
                     pose=pose, scale=Vector3(x=vis.scale[0], y=vis.scale[1], z=vis.scale[2]),
                     color=color, override_color=True,
@@ -230,6 +278,21 @@ class RobotScene:
             except ValueError:
                 pass
         return Path(path).name
+
+
+@functools.lru_cache(maxsize=4)
+def _parse(urdf_text: str) -> UrdfModel:
+    """The parsed URDF, kept per process by text (the robot of every MuJoCo run)."""
+    return UrdfModel.parse(urdf_text)
+
+
+@functools.cache
+def _talos() -> tuple[str, Path]:
+    """The prepared Talos URDF and the example-robot-data folder of this install."""
+    # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
+    from robot.assets import share_dir, talos_urdf  # example-robot-data; no mujoco import
+
+    return talos_urdf(), share_dir()
 
 
 def _mesh_bytes(path: str, budget: list[int]) -> bytes:
