@@ -28,6 +28,7 @@ from operator import itemgetter
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import Budget, OverBudget
+from .joins import tuple_of
 from .match import BeliefIndex, PerceptIndex, run
 from .percept_delta import inherit_sorted, percept_changes
 from .plans import Plan, plan
@@ -63,6 +64,13 @@ class _Rule:
         self.neg_keys = tuple(_neg_key(r, at) for r in self.negs)
         self.watch = _watch(self.reads)
         self.preds = frozenset(r.pred for r in c.relations)
+        # per percept pattern: (index, type, attributes read, its name if a constant)
+        self.patterns = tuple((j, p.type, self.reads[j][1], None if isinstance(p.name, Var)
+                               else p.name) for j, p in enumerate(c.percepts))
+        # per positive relation: (index, pred, what _matching keeps of its facts)
+        self.lit_sigs = tuple((j, r.pred, _signature(r.args)) for j, r in enumerate(self.lits))
+        self._head = tuple_of(self.head)
+        self._keyfns: tuple = ()  # (index, sol -> key), once the indexes exist
         self.main = self._plan(frozenset(), None)
         self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
         self.cost = 1  # join rows its full plan took last time
@@ -70,6 +78,7 @@ class _Rule:
         self.by_pid: dict[tuple, set[tuple]] = {}
         self.by_fact: dict[tuple, set[tuple]] = {}
         self.by_neg: dict[tuple, set[tuple]] = {}
+        self._keyfns = self._key_functions()
 
     def _plan(self, bound: frozenset[Var], first, widen=False) -> tuple[Plan, Callable]:
         c = self.concept
@@ -93,21 +102,29 @@ class _Rule:
                 self._seeded[key] = self._plan(frozenset(self.neg_keys[j][2]), None, widen)
         return self._seeded[key]
 
+    def _key_functions(self) -> tuple:
+        """(index, sol -> key) of what a solution depends on (see :meth:`keys`)."""
+        out = []
+        for j, (ptype, (isvar, x)) in enumerate(self.pids):
+            out.append((self.by_pid, _keyed((j, ptype), tuple_of(((True, x),))) if isvar
+                        else (lambda sol, k=(j, ptype, x): k)))
+        for pred, spec in self.facts:
+            out.append((self.by_fact, _keyed((pred,), tuple_of(spec), nested=True)))
+        for pred, mask, _, spec in self.neg_keys:
+            out.append((self.by_neg, _keyed((pred, mask), tuple_of(spec), nested=True)))
+        return tuple(out)
+
     def keys(self, sol: tuple):
         """What ``sol`` depends on: (index, key) pairs."""
-        for j, (ptype, (isvar, x)) in enumerate(self.pids):
-            yield self.by_pid, (j, ptype, sol[x] if isvar else x)
-        for pred, spec in self.facts:
-            yield self.by_fact, (pred, _args(spec, sol))
-        for pred, mask, _, spec in self.neg_keys:
-            yield self.by_neg, (pred, mask, _args(spec, sol))
+        return [(index, fn(sol)) for index, fn in self._keyfns]
 
     def add(self, sol: tuple) -> tuple | None:
         """Keep ``sol``: its head, or None when it was kept already."""
         if sol in self.sols:
             return None
-        head = self.sols[sol] = _args(self.head, sol)
-        for index, key in self.keys(sol):
+        head = self.sols[sol] = self._head(sol)
+        for index, fn in self._keyfns:
+            key = fn(sol)
             s = index.get(key)
             if s is None:
                 index[key] = {sol}
@@ -117,7 +134,8 @@ class _Rule:
 
     def drop(self, sol: tuple) -> tuple:
         head = self.sols.pop(sol)
-        for index, key in self.keys(sol):
+        for index, fn in self._keyfns:
+            key = fn(sol)
             s = index.get(key)
             if s is not None:
                 s.discard(sol)
@@ -148,16 +166,20 @@ def _watch(reads) -> frozenset:
     return frozenset({(t, a) for t, attrs in reads for a in attrs} | {(t, None) for t, _ in reads})
 
 
-def _concerns(change: frozenset | None, attrs: frozenset) -> bool:
-    return change is None or not change.isdisjoint(attrs)
-
-
 def _spec(args, at: dict[Var, int]) -> tuple:
     return tuple((True, at[a]) if isinstance(a, Var) else (False, a) for a in args)
 
 
-def _args(spec, sol: tuple) -> tuple:
-    return tuple(sol[x] if isvar else x for isvar, x in spec)
+def _keyed(prefix: tuple, of, nested: bool = False):
+    """sol -> ``prefix`` followed by what ``of`` takes of it (as one element if ``nested``)."""
+    if nested:
+        return lambda sol: (*prefix, of(sol))
+    return lambda sol: prefix + of(sol)
+
+
+def _signature(args) -> tuple:
+    """(arity, ((position, constant), ...)) of a literal's ``args``."""
+    return len(args), tuple((i, a) for i, a in enumerate(args) if not isinstance(a, Var))
 
 
 def _neg_key(r, at: dict[Var, int]) -> tuple:
@@ -260,6 +282,10 @@ class Maintained:
     def _update(self, pi, old: BeliefIndex, gone: dict, fresh: dict, budget) -> BeliefIndex:
         bi = old.fork()
         delta: Delta = {}
+        matched: dict = {}  # (pred, signature) -> the new beliefs a literal can match
+        gone_by_type: dict[str, list] = {}
+        for pid, ch in gone.items():
+            gone_by_type.setdefault(pid[0], []).append((pid, ch))
         changes = {(t, a) for (t, _), ch in gone.items() for a in (ch or (None,))}
         changes |= {(t, a) for t, new in fresh.items() for _, ch in new for a in (ch or (None,))}
         for st in self.strata:
@@ -271,8 +297,8 @@ class Maintained:
             touched: set[tuple] = set()
             for r in st.rules:
                 if not (r.watch.isdisjoint(changes) and r.preds.isdisjoint(delta)):
-                    self._drop(st, r, gone, delta, touched)
-                    self._seed(st, r, pi, bi, fresh, delta, budget, touched)
+                    self._drop(st, r, gone_by_type, delta, touched)
+                    self._seed(st, r, pi, bi, fresh, delta, budget, touched, matched)
             (pred,) = st.preds
             held = bi.facts.get(pred, ())
             added = {h for h in touched if h in st.count and h not in held}
@@ -282,22 +308,30 @@ class Maintained:
                 bi.apply(pred, added, removed)
         return bi
 
-    def _drop(self, st: Stratum, r: _Rule, gone, delta: Delta, touched: set) -> None:
-        """Forget the solutions of ``r`` that no longer hold."""
+    def _drop(self, st: Stratum, r: _Rule, gone: dict, delta: Delta, touched: set) -> None:
+        """Forget the solutions of ``r`` that no longer hold (``gone``: type -> (type and
+        name, attributes changed or None) of the percepts that changed or vanished)."""
         dead: set[tuple] = set()
-        for j, (ptype, attrs) in enumerate(r.reads):
-            for pid, change in gone.items():
-                if pid[0] == ptype and _concerns(change, attrs):
-                    dead |= r.by_pid.get((j, *pid), set())
+        by_pid = r.by_pid
+        for j, ptype, reads, _ in r.patterns:
+            for pid, change in gone.get(ptype, ()):
+                if change is None or not change.isdisjoint(reads):
+                    sols = by_pid.get((j, *pid))
+                    if sols:
+                        dead |= sols
         for pred, (added, removed) in delta.items():
             if pred not in r.preds:
                 continue
             for f in removed:
-                dead |= r.by_fact.get((pred, f), set())
+                sols = r.by_fact.get((pred, f))
+                if sols:
+                    dead |= sols
             for npred, mask, _, _ in r.neg_keys:
                 if npred == pred:
                     for f in added:
-                        dead |= r.by_neg.get((pred, mask, tuple(f[i] for i in mask)), set())
+                        sols = r.by_neg.get((pred, mask, tuple([f[i] for i in mask])))
+                        if sols:
+                            dead |= sols
         count = st.count
         for sol in dead:
             head = r.drop(sol)
@@ -308,13 +342,14 @@ class Maintained:
                 del count[head]
             touched.add(head)
 
-    def _seed(self, st, r: _Rule, pi, bi, fresh: dict, delta: Delta, budget, touched) -> None:
+    def _seed(self, st, r: _Rule, pi, bi, fresh: dict, delta: Delta, budget, touched,
+              matched: dict) -> None:
         """Find and keep the new solutions of ``r``: by its seeded plans, or by its full
         plan once they cost more than it did (many changes, or many places a change fits)."""
         found: list = []
         start = budget.spent
         runs = 0
-        for pl, emit, b, seed in _seeds(r, pi, bi, fresh, delta):
+        for pl, emit, b, seed in _seeds(r, pi, bi, fresh, delta, matched):
             if budget.spent - start + RUN_COST * runs > r.cost:
                 pl, emit = r.main
                 found = self._run(r, pl, pi, bi, None, emit, budget, None)
@@ -325,21 +360,31 @@ class Maintained:
         st.keep(r, found, touched)
 
 
-def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta):
+def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta,
+           matched: dict):
     """The seeded plans (plan, emit, bindings, seed) that find ``r``'s new solutions: from
     each changed percept a pattern reads, each new belief of a relation, and the bindings
     under which a negated relation lost its last belief. Looser range look-ups pay from
-    :data:`WIDEN_AT` percepts on (below, scanning costs less)."""
+    :data:`WIDEN_AT` percepts on (below, scanning costs less). ``matched``: the cycle's
+    :func:`_matching` answers."""
     widen = len(pi.percepts) >= WIDEN_AT
-    for j, p in enumerate(r.concept.percepts):
-        cands = [i for i, change in fresh.get(p.type, ()) if _concerns(change, r.reads[j][1])]
-        if cands and not isinstance(p.name, Var):
-            cands = [i for i in cands if pi.percepts[i].name == p.name]
+    for j, ptype, reads, name in r.patterns:
+        new = fresh.get(ptype)
+        if not new:
+            continue
+        cands = [i for i, change in new if change is None or not change.isdisjoint(reads)]
+        if cands and name is not None:
+            percepts = pi.percepts
+            cands = [i for i in cands if percepts[i].name == name]
         if cands:
             yield (*r.seeded("p", j, widen), None, cands)
-    for j, lit in enumerate(r.lits):
-        if lit.pred in delta:
-            seed = _matching(lit.args, delta[lit.pred][0])
+    for j, pred, sig in r.lit_sigs:
+        d = delta.get(pred)
+        if d is not None and d[0]:
+            key = (pred, sig)
+            seed = matched.get(key)
+            if seed is None:
+                seed = matched[key] = _matching(sig, d[0])
             if seed:
                 yield (*r.seeded("l", j, widen), None, seed)
     for j, (pred, mask, _, _) in enumerate(r.neg_keys):
@@ -354,10 +399,10 @@ def _many(gone: dict, fresh: dict, pi: PerceptIndex) -> bool:
     return n > REBUILD * len(pi.percepts)
 
 
-def _matching(args, facts: set[tuple]) -> list[tuple]:
-    """The ``facts`` a literal with ``args`` can match (arity, constants), sorted."""
-    n = len(args)
-    consts = [(i, a) for i, a in enumerate(args) if not isinstance(a, Var)]
+def _matching(sig: tuple, facts: set[tuple]) -> list[tuple]:
+    """The ``facts`` a literal of signature ``sig`` (:func:`_signature`) can match,
+    sorted."""
+    n, consts = sig
     return sorted((f for f in facts if len(f) == n and all(f[i] == a for i, a in consts)),
                   key=repr)
 
