@@ -28,7 +28,7 @@ from operator import itemgetter
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import Budget, OverBudget
-from .joins import tuple_of
+from .joins import needs, tuple_of
 from .match import BeliefIndex, PerceptIndex, run
 from .percept_delta import inherit_sorted, percept_changes
 from .plans import Plan, plan
@@ -70,6 +70,7 @@ class _Rule:
         # per positive relation: (index, pred, what _matching keeps of its facts)
         self.lit_sigs = tuple((j, r.pred, _signature(r.args)) for j, r in enumerate(self.lits))
         self._head = tuple_of(self.head)
+        self.need = needs([p.type for p in c.percepts])
         self._keyfns: tuple = ()  # (index, sol -> key), once the indexes exist
         self.main = self._plan(frozenset(), None)
         self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
@@ -346,6 +347,10 @@ class Maintained:
               matched: dict) -> None:
         """Find and keep the new solutions of ``r``: by its seeded plans, or by its full
         plan once they cost more than it did (many changes, or many places a change fits)."""
+        by_type = pi.by_type
+        for t, n in r.need:  # fewer percepts of a type than patterns: no solution
+            if len(by_type.get(t, ())) < n:
+                return
         found: list = []
         start = budget.spent
         runs = 0

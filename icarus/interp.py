@@ -96,7 +96,11 @@ def compile_expr(e: Expr, tol: float = DEFAULT_TOLERANCE, slots: Mapping[Var, in
             return None
         return f_or
     if len(args) == 2 and fn in _FAST2:
-        return _fast2(fn, args[0], args[1], tol)
+        return _fast2(fn, _operand(e.args[0], args[0], fn, slots),
+                      _operand(e.args[1], args[1], fn, slots), tol)
+    if len(args) == 2 and fn in ("eq", "equal"):
+        a0, a1 = args
+        return lambda b: True if _eqv(tol, a0(b), a1(b)) else None
     op = _OPS[fn]
     if len(args) == 2:
         a0, a1 = args
@@ -107,29 +111,49 @@ def compile_expr(e: Expr, tol: float = DEFAULT_TOLERANCE, slots: Mapping[Var, in
 _FAST2 = {"+", "-", "*", "<", ">", "<=", ">=", "="}
 
 
-def _fast2(fn: str, a0: Fn, a1: Fn, tol: float) -> Fn:
-    """Binary arithmetic and comparison without building argument tuples."""
+def _operand(e: Expr, compiled: Fn, fn: str, slots) -> Fn:
+    """The numeric value of the argument ``e`` of ``fn`` (``compiled``: its function): a
+    slot read and checked in one function (as ``compiled`` then :func:`_num` would)."""
+    if isinstance(e, Var) and slots is not None:
+        i = slots[e]
 
-    def num(x):
+        def slot_num(env):
+            x = env[i]
+            if x.__class__ is float or x.__class__ is int:
+                return x
+            if x is UNBOUND:
+                raise EvalError(f"variable {e} is unbound")
+            return _num(x, fn)
+
+        return slot_num
+
+    def num(b):
+        x = compiled(b)
         if x.__class__ is float or x.__class__ is int:
             return x
         return _num(x, fn)
 
+    return num
+
+
+def _fast2(fn: str, a0: Fn, a1: Fn, tol: float) -> Fn:
+    """Binary arithmetic and comparison without building argument tuples (``a0``, ``a1``:
+    the arguments' numeric values, :func:`_operand`)."""
     if fn == "+":
-        return lambda b: num(a0(b)) + num(a1(b))
+        return lambda b: a0(b) + a1(b)
     if fn == "-":
-        return lambda b: num(a0(b)) - num(a1(b))
+        return lambda b: a0(b) - a1(b)
     if fn == "*":
-        return lambda b: num(a0(b)) * num(a1(b))
+        return lambda b: a0(b) * a1(b)
     if fn == "<":
-        return lambda b: True if num(a0(b)) < num(a1(b)) - tol else None
+        return lambda b: True if a0(b) < a1(b) - tol else None
     if fn == ">":
-        return lambda b: True if num(a0(b)) > num(a1(b)) + tol else None
+        return lambda b: True if a0(b) > a1(b) + tol else None
     if fn == "<=":
-        return lambda b: True if num(a0(b)) <= num(a1(b)) + tol else None
+        return lambda b: True if a0(b) <= a1(b) + tol else None
     if fn == ">=":
-        return lambda b: True if num(a0(b)) >= num(a1(b)) - tol else None
-    return lambda b: True if abs(num(a0(b)) - num(a1(b))) <= tol else None
+        return lambda b: True if a0(b) >= a1(b) - tol else None
+    return lambda b: True if abs(a0(b) - a1(b)) <= tol else None
 
 
 def _eqv(tol, x, y) -> bool:

@@ -5,7 +5,8 @@
 (type, slots, constants, the next step) fixed when it is built, so a join step does no
 dispatch and no unpacking of its instruction: look-ups by a bound name check existence only,
 a percept pattern whose type no other pattern of the clause has skips the check that two
-patterns match different percepts, and keys are built by :func:`operator.itemgetter` (:func:`tuple_of`). The
+patterns match different percepts (and a clause with more patterns of a type than there
+are percepts of it is not searched), and keys are built by :func:`operator.itemgetter` (:func:`tuple_of`). The
 search visits candidates in the same order, and charges the same rows, as the instructions
 say (:mod:`icarus.budget`).
 """
@@ -37,35 +38,63 @@ class Over(Exception):
 
 def chain(steps) -> tuple:
     """``(first, first_seeded)``: the compiled steps' entry, and the entry whose first step
-    takes its candidates from the search's ``seed``."""
-    nxt = _solution
+    takes its candidates from the search's ``seed``. A relation's step followed by a
+    look-up of a percept by a name is one function (one call per belief, not two)."""
     types = [st[1] for st in steps if st[0] == "percept"]
-    seen: list[str] = []
-    compiled = []
+    flags, n = [], 0  # per step: (an earlier pattern has its type, a later one has)
     for st in steps:
         if st[0] == "percept":
-            seen.append(st[1])
-        compiled.append((st, len(seen)))
-    first = seeded = None
-    for k in range(len(compiled) - 1, -1, -1):
-        st, n_seen = compiled[k]
-        if st[0] == "percept":
-            before, after = types[:n_seen - 1], types[n_seen:]
-            check, mark = st[1] in before, st[1] in after
-            fn = _percept(st, nxt, check, mark, False)
-            if k == 0:
-                seeded = _percept(st, nxt, check, mark, True)
-        elif st[0] == "lit":
-            fn = _lit(st, nxt, False)
-            if k == 0:
-                seeded = _lit(st, nxt, True)
-        elif st[0] == "neg":
-            fn = _neg(st, nxt)
+            flags.append((st[1] in types[:n], st[1] in types[n + 1:]))
+            n += 1
         else:
-            fn = _test(st, nxt)
-        nxt = fn
-    first = nxt
-    return first, seeded or first
+            flags.append(None)
+    fns: list = [None] * len(steps) + [_solution]
+    seeded = None
+    for k in range(len(steps) - 1, -1, -1):
+        st = steps[k]
+        if st[0] == "percept":
+            fns[k] = _percept(st, fns[k + 1], *flags[k], False)
+            if k == 0:
+                seeded = _percept(st, fns[k + 1], *flags[k], True)
+        elif st[0] == "lit":
+            nxt = steps[k + 1] if k + 1 < len(steps) else None
+            if nxt is not None and nxt[0] == "percept" and nxt[2][0] != _BIND:
+                fns[k] = _lit_then(st, nxt, fns[k + 2], *flags[k + 1], False)
+                if k == 0:
+                    seeded = _lit_then(st, nxt, fns[k + 2], *flags[k + 1], True)
+            else:
+                fns[k] = _lit(st, fns[k + 1], False)
+                if k == 0:
+                    seeded = _lit(st, fns[k + 1], True)
+        elif st[0] == "neg":
+            fns[k] = _neg(st, fns[k + 1])
+        else:
+            fns[k] = _test(st, fns[k + 1])
+    first = fns[0]
+    return _guarded(first, types), _guarded(seeded or first, types)
+
+
+def needs(types) -> tuple:
+    """(type, n) of each type that ``types`` (a clause's percept patterns') has more than
+    once: there is no solution without n percepts of it."""
+    return tuple((t, types.count(t)) for t in sorted(set(types)) if types.count(t) > 1)
+
+
+def _guarded(entry, types: list[str]):
+    """``entry``, first checking that there are as many percepts of each type as patterns
+    of it (they match different percepts: with fewer, there is no solution)."""
+    need = needs(types)
+    if not need:
+        return entry
+
+    def step(s) -> None:
+        by_type = s.pi.by_type
+        for t, n in need:
+            if len(by_type.get(t, ())) < n:
+                return
+        entry(s)
+
+    return step
 
 
 def _solution(s) -> None:
@@ -149,15 +178,67 @@ def _lit(st, nxt, seeded: bool):
     return step
 
 
+def _lit_then(st, pst, nxt, check: bool, mark: bool, seeded: bool):
+    """A relation's step and the percept pattern after it, whose name is a constant or
+    bound (its look-up is not charged: :func:`_by_name`)."""
+    _, pred, mask, keyspec, specs, arity = st
+    key = tuple_of(keyspec)
+    binds = tuple((i, x) for i, (mode, x) in enumerate(specs) if mode == _BIND)
+    sames = tuple((i, x) for i, (mode, x) in enumerate(specs) if mode == _SAME)
+    _, ptype, (nmode, ns), attrs, _ = pst
+    match, pslots = _attr_matcher(attrs)
+    const_key = (ptype, ns) if nmode == _CONST else None
+
+    def step(s) -> None:
+        env = s.env
+        facts = s.seed if seeded else s.bi.lookup(pred, mask, key(env))
+        s.spent += len(facts)
+        if s.spent > s.cap:
+            raise Over
+        pi, used = s.pi, s.used
+        by_name = pi.by_name
+        for fact in facts:
+            if len(fact) != arity:
+                continue
+            for j, x in binds:
+                env[x] = fact[j]
+            for j, x in sames:
+                if env[x] != fact[j]:
+                    break
+            else:
+                i = by_name.get(const_key or (ptype, env[ns]))
+                if i is None or (check and i in used):
+                    continue
+                if match is not None and not match(pi.attrs[i], env):
+                    continue
+                if mark:
+                    used.add(i)
+                    nxt(s)
+                    used.discard(i)
+                else:
+                    nxt(s)
+        for _, x in binds:
+            env[x] = UNB
+        for x in pslots:
+            env[x] = UNB
+
+    return step
+
+
+def _attr_matcher(attrs) -> tuple:
+    """(:func:`_matcher` of a pattern's ``attrs``, the slots it binds)."""
+    consts = tuple((a, x) for a, mode, x in attrs if mode == _CONST)
+    binds = tuple((a, x) for a, mode, x in attrs if mode == _BIND)
+    bounds = tuple((a, x) for a, mode, x in attrs if mode not in (_BIND, _CONST))
+    return _matcher(consts, binds, bounds), tuple(x for _, x in binds)
+
+
 def _percept(st, nxt, check: bool, mark: bool, seeded: bool):
     """A percept pattern's step. ``check``: an earlier pattern of the clause has its type
     (skip percepts it matched); ``mark``: a later one has (mark this one's percept)."""
     _, ptype, (nmode, ns), attrs, ranges = st
-    consts = tuple((a, x) for a, mode, x in attrs if mode == _CONST)
-    binds = tuple((a, x) for a, mode, x in attrs if mode == _BIND)
-    bounds = tuple((a, x) for a, mode, x in attrs if mode not in (_BIND, _CONST))
-    slots = tuple(x for _, x in binds) + ((ns,) if nmode == _BIND else ())
-    match = _matcher(consts, binds, bounds)
+    match, slots = _attr_matcher(attrs)
+    slots += (ns,) if nmode == _BIND else ()
     if nmode != _BIND and not seeded:
         return _by_name(ptype, nmode, ns, match, nxt, check, mark)
 
