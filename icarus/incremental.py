@@ -289,15 +289,16 @@ class Maintained:
             gone_by_type.setdefault(pid[0], []).append((pid, ch))
         changes = {(t, a) for (t, _), ch in gone.items() for a in (ch or (None,))}
         changes |= {(t, a) for t, new in fresh.items() for _, ch in new for a in (ch or (None,))}
+        preds = delta.keys()  # (isdisjoint goes through the smaller side)
         for st in self.strata:
-            if st.watch.isdisjoint(changes) and st.deps.isdisjoint(delta):
+            if st.watch.isdisjoint(changes) and preds.isdisjoint(st.deps):
                 continue
             if st.recursive:
                 _recompute(self.full_stratum, st, pi, bi, budget, delta)
                 continue
             touched: set[tuple] = set()
             for r in st.rules:
-                if not (r.watch.isdisjoint(changes) and r.preds.isdisjoint(delta)):
+                if not (r.watch.isdisjoint(changes) and preds.isdisjoint(r.preds)):
                     self._drop(st, r, gone_by_type, delta, touched)
                     self._seed(st, r, pi, bi, fresh, delta, budget, touched, matched)
             (pred,) = st.preds
@@ -320,9 +321,11 @@ class Maintained:
                     sols = by_pid.get((j, *pid))
                     if sols:
                         dead |= sols
-        for pred, (added, removed) in delta.items():
-            if pred not in r.preds:
+        for pred in r.preds:
+            d = delta.get(pred)
+            if d is None:
                 continue
+            added, removed = d
             for f in removed:
                 sols = r.by_fact.get((pred, f))
                 if sols:
