@@ -37,6 +37,10 @@ from .terms import Concept, Var
 # changes per percept beyond which a cycle is inferred in full (measured: following one
 # change costs about a tenth of a full recomputation on 100 blocks)
 REBUILD = 0.125
+# changes followed whatever the number of percepts (measured on 7 blocks: following 3 moved
+# blocks costs about what a full recomputation and the next cycle's rebuild of what is kept
+# cost together: 1.45 ms against 1.25 + 1.45 ms)
+FOLLOW = 3
 WIDEN_AT = 40  # percepts (measured: on 10 the looser ranges cost 20 %, on 100 they save 15 %)
 RUN_COST = 4  # rows a seeded plan's run is reckoned to cost beyond those it charges
 Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
@@ -402,9 +406,10 @@ def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delt
 
 
 def _many(gone: dict, fresh: dict, pi: PerceptIndex) -> bool:
-    """More percepts changed, came or went than :data:`REBUILD` of them."""
+    """More percepts changed, came or went than :data:`REBUILD` of them (and than
+    :data:`FOLLOW`)."""
     n = sum(map(len, fresh.values())) + sum(1 for ch in gone.values() if ch is None)
-    return n > REBUILD * len(pi.percepts)
+    return n > FOLLOW and n > REBUILD * len(pi.percepts)
 
 
 def _matching(sig: tuple, facts: set[tuple]) -> list[tuple]:
