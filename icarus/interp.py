@@ -105,6 +105,9 @@ def compile_expr(e: Expr, tol: float = DEFAULT_TOLERANCE, slots: Mapping[Var, in
     if len(args) == 2:
         a0, a1 = args
         return lambda b: op(tol, (a0(b), a1(b)))
+    if len(args) == 3:
+        a0, a1, a2 = args
+        return lambda b: op(tol, (a0(b), a1(b), a2(b)))
     return lambda b: op(tol, tuple(a(b) for a in args))
 
 

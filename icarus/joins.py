@@ -369,9 +369,12 @@ def _range_candidates(pi, ptype: str, ranges, env):
         for a, (lo, hi) in items[1:]:
             lo, hi = lo - 1e-12, hi + 1e-12
             cands = [i for i in cands if _in(attrs[i].get(a), lo, hi)]  # (a) present: a pattern attr
-    return sorted(cands)
+    cands.sort()
+    return cands
 
 
 def _in(v, lo: float, hi: float) -> bool:
     """In range, or not a number (then the test itself decides, or raises)."""
+    if v.__class__ is float or v.__class__ is int:
+        return lo <= v <= hi
     return not isinstance(v, (int, float)) or isinstance(v, bool) or lo <= v <= hi

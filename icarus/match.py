@@ -63,9 +63,11 @@ def run(
     and name it wants, or beliefs of the arity and constants it wants; a seeded plan,
     :func:`icarus.plans.plan` with ``first``)."""
     env = [UNB] * len(pl.slots)
-    for v, x in (bindings or {}).items():
-        if v in pl.slots:
-            env[pl.slots[v]] = x
+    if bindings:
+        slots = pl.slots
+        for v, x in bindings.items():
+            if v in slots:
+                env[slots[v]] = x
     if emit is None:
         names = pl.names
 
