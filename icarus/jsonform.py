@@ -54,42 +54,92 @@ def fields_of(cls: type) -> tuple[tuple[str, str, Any, bool], ...]:
 
 def to_json(value: Any, hint: Any) -> Any:
     """``value`` (of type ``hint``) in JSON-native form."""
-    origin, args = typing.get_origin(hint), typing.get_args(hint)
-    if origin is Annotated:
-        if OBJECT in args[1:]:
-            (vtype,) = typing.get_args(typing.get_args(args[0])[0])[1:]
-            return {k: to_json(v, vtype) for k, v in value}
-        return to_json(value, args[0])
-    if isinstance(value, enum.Enum):
-        return value.value
-    if value is None or isinstance(value, (str, bool, int, float)):
-        return value
-    if type(value) in _LEAVES:
-        return value.to_json()
-    if dataclasses.is_dataclass(value):
-        return record_json(value)
-    if origin in (typing.Union, types.UnionType):
-        rest = [a for a in args if a is not type(None)]
-        if len(rest) != 1:
-            raise TypeError(f"{type(value).__name__} of {hint}: which member is ambiguous")
-        return to_json(value, rest[0])
-    if origin is tuple:
-        if len(args) == 2 and args[1] is Ellipsis:
-            return [to_json(v, args[0]) for v in value]
-        return [to_json(v, t) for v, t in zip(value, args, strict=True)]
-    raise TypeError(f"no JSON form for {hint!r}")
+    return converter(hint)(value)
 
 
 def record_json(obj: Any) -> dict:
     """A dataclass instance as a JSON object (see the module docstring)."""
-    cls = type(obj)
-    out = {"kind": cls.KIND.value} if hasattr(cls, "KIND") else {}
-    for attr, name, hint, optional in fields_of(cls):
-        v = getattr(obj, attr)
-        if v is None and optional:
-            continue
-        out[name] = to_json(v, hint)
-    return out
+    return _record_converter(type(obj))(obj)
+
+
+_PLAIN = frozenset({str, bool, int, float, type(None)})  # classes that are their JSON form
+
+
+def _plain_ok(hint: Any) -> bool:
+    """Whether a value of a :data:`_PLAIN` class is its own JSON form as a ``hint``
+    (not so for a ``Pairs`` hint, which wants key-value pairs)."""
+    return typing.get_origin(hint) is not Annotated
+
+
+@cache
+def converter(hint: Any):
+    """The function giving the JSON form of a value of type ``hint`` (built once per hint:
+    what the rules decide from the hint alone is decided here, what depends on the value,
+    in the rules' order, when it is converted)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is Annotated:
+        if OBJECT in args[1:]:
+            (vtype,) = typing.get_args(typing.get_args(args[0])[0])[1:]
+            conv, plain = converter(vtype), _plain_ok(vtype)
+            return lambda value: {k: v if plain and v.__class__ in _PLAIN else conv(v)
+                                  for k, v in value}
+        return converter(args[0])
+    rest = _by_hint(hint, origin, args)
+
+    def conv(value):
+        if isinstance(value, enum.Enum):
+            return value.value
+        if value is None or isinstance(value, (str, bool, int, float)):
+            return value
+        if type(value) in _LEAVES:
+            return value.to_json()
+        if dataclasses.is_dataclass(value):
+            return record_json(value)
+        return rest(value)
+
+    return conv
+
+
+def _by_hint(hint: Any, origin: Any, args: tuple):
+    """What :func:`converter`'s function does with a value that is no enum, scalar, leaf
+    or dataclass: by ``hint``, a union's one other member, or a tuple's items."""
+    if origin in (typing.Union, types.UnionType):
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) != 1:
+            def ambiguous(value):
+                raise TypeError(f"{type(value).__name__} of {hint}: which member is ambiguous")
+            return ambiguous
+        return lambda value: converter(rest[0])(value)
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            item, plain = converter(args[0]), _plain_ok(args[0])
+            return lambda value: [v if plain and v.__class__ in _PLAIN else item(v)
+                                  for v in value]
+        items = tuple(converter(a) for a in args)
+        return lambda value: [c(v) for v, c in zip(value, items, strict=True)]
+
+    def unknown(value):
+        raise TypeError(f"no JSON form for {hint!r}")
+    return unknown
+
+
+@cache
+def _record_converter(cls: type):
+    """:func:`record_json` of instances of ``cls``."""
+    fields = tuple((attr, name, converter(hint), optional, _plain_ok(hint))
+                   for attr, name, hint, optional in fields_of(cls))
+    kind = hasattr(cls, "KIND")
+
+    def conv(obj) -> dict:
+        out = {"kind": cls.KIND.value} if kind else {}
+        for attr, name, c, optional, plain in fields:
+            v = getattr(obj, attr)
+            if v is None and optional:
+                continue
+            out[name] = v if plain and v.__class__ in _PLAIN else c(v)
+        return out
+
+    return conv
 
 
 _SIMPLE = {str: "string", bool: "boolean", int: "integer", float: "number",
