@@ -40,10 +40,10 @@ from .goals import as_goals, goals_text, ground
 from .infer import Inference
 from .learning import Learner
 from .match import BeliefIndex, PerceptIndex
-from .record import ActionReport, CycleRecord, PathStep
+from .record import ActionReport, BeliefTexts, CycleRecord, PathStep
 from .solver import Outcome, ProblemSolver
 from .terms import Knowledge, Literal, Skill, Var
-from .unparse import literal_text, skill_text, term_text
+from .unparse import literal_text, skill_text
 
 GROUNDINGS = ("none", "name", "random")
 MAX_REPEATS = 3  # starts of one skill instance in one world state before it is banned
@@ -126,9 +126,7 @@ class Agent:
         self._starts: dict = {}
         self._failures: dict = {}  # action key -> failures so far
         self._failed_in: dict = {}  # banned (index, bindings) -> the state it failed in
-        # the beliefs whose texts are kept: (belief key -> text, the texts in order)
-        self._texts_of: BeliefIndex | None = None
-        self._texts: tuple[dict, tuple[str, ...]] = ({}, ())
+        self._belief_texts = BeliefTexts()  # the record's, kept from cycle to cycle
 
     @property
     def learned_skills(self) -> tuple[Skill, ...]:
@@ -231,7 +229,7 @@ class Agent:
             cycle=self.cycle,
             sim_time=env.sim_time,
             percepts=tuple((p.type, p.name, p.attrs) for p in percepts),
-            beliefs=self._belief_texts(bi),
+            beliefs=self._belief_texts(bi),  # kept from cycle to cycle
             goal_stack=self.solver.goal_stack(),
             skill_path=tuple(self._path_steps(self._path)),
             impasse=impasse,
@@ -246,21 +244,6 @@ class Agent:
             success=self.success,
             failure_reason=self.failure_reason,
         )
-
-    def _belief_texts(self, bi: BeliefIndex) -> tuple[str, ...]:
-        """Every belief as text, sorted: the last cycle's when the beliefs are the same
-        index (nothing changed), else each belief's text of the last cycle if it held then
-        (a belief's text depends on its values' types too: 1, 1.0 and t differ)."""
-        if bi is self._texts_of:
-            return self._texts[1]
-        old, new = self._texts[0], {}
-        for x in bi.sorted_items():
-            args = x[1]
-            key = x if all(a.__class__ is str for a in args) else (x, tuple(map(type, args)))
-            text = old.get(key)
-            new[key] = _belief_text(*x) if text is None else text
-        self._texts_of, self._texts = bi, (new, tuple(new.values()))
-        return self._texts[1]
 
     def _action_failed(self, percepts, reason: str, events: list[Event], pi, bi) -> None:
         """A failed action is not retried in the state it failed in (banned until the world
@@ -391,10 +374,6 @@ def _coarse(percepts) -> tuple:
         (p.type, p.name, tuple((k, round(v, 3) if isinstance(v, float) else v) for k, v in p.attrs))
         for p in percepts
     )
-
-
-def _belief_text(pred: str, args: tuple) -> str:
-    return "(" + " ".join([pred, *(term_text(a) for a in args)]) + ")"
 
 
 def _jsonable(x):

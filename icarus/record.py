@@ -14,6 +14,7 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 from .env import Status
 from .events import AnyEvent
 from .jsonform import Pairs, Scalar, record_json
+from .terms import term_text
 
 Percept = tuple[str, str, Pairs[Scalar]]  # (type, name, ((attr, value), ...))
 
@@ -60,3 +61,31 @@ class CycleRecord:
 
     def to_json(self) -> dict:
         return record_json(self)
+
+
+class BeliefTexts:
+    """The beliefs of a cycle as text, sorted (:attr:`CycleRecord.beliefs`), kept from one
+    cycle to the next: the last tuple when the beliefs are the same index (nothing changed),
+    else each belief formatted only if it did not hold last cycle (a belief's text depends on
+    its values' types too: 1, 1.0 and t differ)."""
+
+    def __init__(self):
+        self._of = None  # the BeliefIndex the texts are of
+        self._texts: dict = {}  # belief key -> text
+        self._all: tuple[str, ...] = ()
+
+    def __call__(self, bi) -> tuple[str, ...]:
+        if bi is self._of:
+            return self._all
+        old, new = self._texts, {}
+        for x in bi.sorted_items():
+            args = x[1]
+            key = x if all(a.__class__ is str for a in args) else (x, tuple(map(type, args)))
+            text = old.get(key)
+            new[key] = belief_text(*x) if text is None else text
+        self._of, self._texts, self._all = bi, new, tuple(new.values())
+        return self._all
+
+
+def belief_text(pred: str, args: tuple) -> str:
+    return "(" + " ".join([pred, *(term_text(a) for a in args)]) + ")"
