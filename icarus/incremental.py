@@ -22,150 +22,26 @@ to a full recomputation. All joins charge the cycle's :class:`~icarus.budget.Bud
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from operator import itemgetter
+from collections.abc import Sequence
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .budget import Budget, OverBudget
 from .match import BeliefIndex, PerceptIndex, run
 from .percept_delta import inherit_sorted, percept_changes
-from .plans import Plan, plan
+from .rules import Rule, watch
 from .terms import Concept, Var
 
 # changes per percept beyond which a cycle is inferred in full (measured: following one
 # change costs about a tenth of a full recomputation on 100 blocks)
 REBUILD = 0.125
+# changes followed whatever the number of percepts (measured on 7 blocks: following 3 moved
+# blocks costs about what a full recomputation and the next cycle's rebuild of what is kept
+# cost together: 1.45 ms against 1.25 + 1.45 ms)
+FOLLOW = 3
 WIDEN_AT = 40  # percepts (measured: on 10 the looser ranges cost 20 %, on 100 they save 15 %)
 RUN_COST = 4  # rows a seeded plan's run is reckoned to cost beyond those it charges
 Delta = dict[str, tuple[set[tuple], set[tuple]]]  # predicate -> (added, removed)
-
-
-class _Rule:
-    """One concept compiled for maintenance: its plans, its solutions and their indexes.
-    A solution is the tuple of its positive variables' values (sorted by name)."""
-
-    def __init__(self, c: Concept, tol: float):
-        self.concept, self.tol = c, tol
-        pos = sorted({v for p in c.percepts for v in p.vars()}
-                     | {v for r in c.relations if not r.negated for v in r.vars()},
-                     key=lambda v: v.name)
-        self.vars = tuple(pos)
-        at = {v: i for i, v in enumerate(pos)}
-        self.head = _spec(c.head.args, at)
-        self.pids = tuple((p.type, _spec((p.name,), at)[0]) for p in c.percepts)
-        # per percept pattern: its type and the attributes it reads (a change of others
-        # leaves its matches as they are)
-        self.reads = tuple((p.type, frozenset(a for a, _ in p.attrs)) for p in c.percepts)
-        self.lits = tuple(r for r in c.relations if not r.negated)
-        self.facts = tuple((r.pred, _spec(r.args, at)) for r in self.lits)
-        self.negs = tuple(r for r in c.relations if r.negated)
-        self.neg_keys = tuple(_neg_key(r, at) for r in self.negs)
-        self.watch = _watch(self.reads)
-        self.preds = frozenset(r.pred for r in c.relations)
-        self.main = self._plan(frozenset(), None)
-        self._seeded: dict[tuple[str, int], tuple[Plan, Callable]] = {}
-        self.cost = 1  # join rows its full plan took last time
-        self.sols: dict[tuple, tuple] = {}  # solution -> head arguments
-        self.by_pid: dict[tuple, set[tuple]] = {}
-        self.by_fact: dict[tuple, set[tuple]] = {}
-        self.by_neg: dict[tuple, set[tuple]] = {}
-
-    def _plan(self, bound: frozenset[Var], first, widen=False) -> tuple[Plan, Callable]:
-        c = self.concept
-        pl = _compiled(c, self.tol, bound, first, widen)
-        slots = [pl.slots[v] for v in self.vars]
-        if len(slots) > 1:
-            return pl, itemgetter(*slots)
-        return pl, (lambda env, s=slots[0]: (env[s],)) if slots else (lambda env: ())
-
-    def seeded(self, kind: str, j: int, widen: bool) -> tuple[Plan, Callable]:
-        """The plan joined from percept pattern ``j`` ("p"), positive relation ``j`` ("l")
-        or with negated relation ``j``'s looked-up variables bound ("n"); ``widen``: with
-        the range look-ups of :mod:`icarus.bounds`. Built once."""
-        key = (kind, j, widen)
-        if key not in self._seeded:
-            if kind == "p":
-                self._seeded[key] = self._plan(frozenset(), self.concept.percepts[j], widen)
-            elif kind == "l":
-                self._seeded[key] = self._plan(frozenset(), self.lits[j], widen)
-            else:
-                self._seeded[key] = self._plan(frozenset(self.neg_keys[j][2]), None, widen)
-        return self._seeded[key]
-
-    def keys(self, sol: tuple):
-        """What ``sol`` depends on: (index, key) pairs."""
-        for j, (ptype, (isvar, x)) in enumerate(self.pids):
-            yield self.by_pid, (j, ptype, sol[x] if isvar else x)
-        for pred, spec in self.facts:
-            yield self.by_fact, (pred, _args(spec, sol))
-        for pred, mask, _, spec in self.neg_keys:
-            yield self.by_neg, (pred, mask, _args(spec, sol))
-
-    def add(self, sol: tuple) -> tuple | None:
-        """Keep ``sol``: its head, or None when it was kept already."""
-        if sol in self.sols:
-            return None
-        head = self.sols[sol] = _args(self.head, sol)
-        for index, key in self.keys(sol):
-            s = index.get(key)
-            if s is None:
-                index[key] = {sol}
-            else:
-                s.add(sol)
-        return head
-
-    def drop(self, sol: tuple) -> tuple:
-        head = self.sols.pop(sol)
-        for index, key in self.keys(sol):
-            s = index.get(key)
-            if s is not None:
-                s.discard(sol)
-                if not s:
-                    del index[key]
-        return head
-
-
-_PLANS: dict[tuple, Plan] = {}  # (concept, its place, tol, bound, first) -> seeded plan
-MAX_PLANS = 4096  # then the cache starts anew
-
-
-def _compiled(c: Concept, tol: float, bound: frozenset[Var], first, widen: bool) -> Plan:
-    """The seeded plan of ``c``'s conditions, compiled once per process for each concept
-    (by value and place: a knowledge file loaded again finds the plans of the last load)."""
-    key = (c, c.pos, tol, bound, first, widen)
-    pl = _PLANS.get(key)
-    if pl is None:
-        if len(_PLANS) >= MAX_PLANS:
-            _PLANS.clear()
-        pl = _PLANS[key] = plan(c.percepts, c.relations, c.tests, bound, tol, first, widen)
-    return pl
-
-
-def _watch(reads) -> frozenset:
-    """The percept changes that concern patterns reading ``reads``: (type, attribute), and
-    (type, None) for a percept of the type that came or went."""
-    return frozenset({(t, a) for t, attrs in reads for a in attrs} | {(t, None) for t, _ in reads})
-
-
-def _concerns(change: frozenset | None, attrs: frozenset) -> bool:
-    return change is None or not change.isdisjoint(attrs)
-
-
-def _spec(args, at: dict[Var, int]) -> tuple:
-    return tuple((True, at[a]) if isinstance(a, Var) else (False, a) for a in args)
-
-
-def _args(spec, sol: tuple) -> tuple:
-    return tuple(sol[x] if isvar else x for isvar, x in spec)
-
-
-def _neg_key(r, at: dict[Var, int]) -> tuple:
-    """(pred, mask, variables, spec): a negated relation looks up the beliefs of ``pred``
-    agreeing with it at ``mask`` (its constants and positive variables, as planned)."""
-    mask = tuple(i for i, a in enumerate(r.args) if not isinstance(a, Var) or a in at)
-    spec = _spec(tuple(r.args[i] for i in mask), at)
-    return r.pred, mask, frozenset(a for a in r.args if isinstance(a, Var) and a in at), spec
 
 
 class Stratum:
@@ -174,13 +50,13 @@ class Stratum:
     def __init__(self, index: int, concepts: Sequence[Concept], recursive: bool, tol: float):
         self.index, self.recursive = index, recursive
         self.preds = frozenset(c.head.pred for c in concepts)
-        self.rules = [] if recursive else [_Rule(c, tol) for c in concepts]
-        self.watch = _watch([(p.type, frozenset(a for a, _ in p.attrs))
+        self.rules = [] if recursive else [Rule(c, tol) for c in concepts]
+        self.watch = watch([(p.type, frozenset(a for a, _ in p.attrs))
                              for c in concepts for p in c.percepts])
         self.deps = frozenset(r.pred for c in concepts for r in c.relations) - self.preds
         self.count: dict[tuple, int] = {}
 
-    def keep(self, r: _Rule, sols, touched: set[tuple]) -> None:
+    def keep(self, r: Rule, sols, touched: set[tuple]) -> None:
         """Keep ``r``'s solutions ``sols``, counting the head of each new one (and noting
         it in ``touched``)."""
         count = self.count
@@ -251,7 +127,7 @@ class Maintained:
                 bi.apply(pred, set(st.count), set())
         return bi
 
-    def _run(self, r: _Rule, pl, pi, bi, bindings, emit, budget, seed) -> list:
+    def _run(self, r: Rule, pl, pi, bi, bindings, emit, budget, seed) -> list:
         try:
             return run(pl, pi, bi, bindings, emit, None, budget, seed)
         except OverBudget:
@@ -260,19 +136,24 @@ class Maintained:
     def _update(self, pi, old: BeliefIndex, gone: dict, fresh: dict, budget) -> BeliefIndex:
         bi = old.fork()
         delta: Delta = {}
+        matched: dict = {}  # (pred, signature) -> the new beliefs a literal can match
+        gone_by_type: dict[str, list] = {}
+        for pid, ch in gone.items():
+            gone_by_type.setdefault(pid[0], []).append((pid, ch))
         changes = {(t, a) for (t, _), ch in gone.items() for a in (ch or (None,))}
         changes |= {(t, a) for t, new in fresh.items() for _, ch in new for a in (ch or (None,))}
+        preds = delta.keys()  # (isdisjoint goes through the smaller side)
         for st in self.strata:
-            if st.watch.isdisjoint(changes) and st.deps.isdisjoint(delta):
+            if st.watch.isdisjoint(changes) and preds.isdisjoint(st.deps):
                 continue
             if st.recursive:
                 _recompute(self.full_stratum, st, pi, bi, budget, delta)
                 continue
             touched: set[tuple] = set()
             for r in st.rules:
-                if not (r.watch.isdisjoint(changes) and r.preds.isdisjoint(delta)):
-                    self._drop(st, r, gone, delta, touched)
-                    self._seed(st, r, pi, bi, fresh, delta, budget, touched)
+                if not (r.watch.isdisjoint(changes) and preds.isdisjoint(r.preds)):
+                    self._drop(st, r, gone_by_type, delta, touched)
+                    self._seed(st, r, pi, bi, fresh, delta, budget, touched, matched)
             (pred,) = st.preds
             held = bi.facts.get(pred, ())
             added = {h for h in touched if h in st.count and h not in held}
@@ -282,22 +163,32 @@ class Maintained:
                 bi.apply(pred, added, removed)
         return bi
 
-    def _drop(self, st: Stratum, r: _Rule, gone, delta: Delta, touched: set) -> None:
-        """Forget the solutions of ``r`` that no longer hold."""
+    def _drop(self, st: Stratum, r: Rule, gone: dict, delta: Delta, touched: set) -> None:
+        """Forget the solutions of ``r`` that no longer hold (``gone``: type -> (type and
+        name, attributes changed or None) of the percepts that changed or vanished)."""
         dead: set[tuple] = set()
-        for j, (ptype, attrs) in enumerate(r.reads):
-            for pid, change in gone.items():
-                if pid[0] == ptype and _concerns(change, attrs):
-                    dead |= r.by_pid.get((j, *pid), set())
-        for pred, (added, removed) in delta.items():
-            if pred not in r.preds:
+        by_pid = r.by_pid
+        for j, ptype, reads, _ in r.patterns:
+            for pid, change in gone.get(ptype, ()):
+                if change is None or not change.isdisjoint(reads):
+                    sols = by_pid.get((j, *pid))
+                    if sols:
+                        dead |= sols
+        for pred in r.preds:
+            d = delta.get(pred)
+            if d is None:
                 continue
+            added, removed = d
             for f in removed:
-                dead |= r.by_fact.get((pred, f), set())
+                sols = r.by_fact.get((pred, f))
+                if sols:
+                    dead |= sols
             for npred, mask, _, _ in r.neg_keys:
                 if npred == pred:
                     for f in added:
-                        dead |= r.by_neg.get((pred, mask, tuple(f[i] for i in mask)), set())
+                        sols = r.by_neg.get((pred, mask, tuple([f[i] for i in mask])))
+                        if sols:
+                            dead |= sols
         count = st.count
         for sol in dead:
             head = r.drop(sol)
@@ -308,13 +199,18 @@ class Maintained:
                 del count[head]
             touched.add(head)
 
-    def _seed(self, st, r: _Rule, pi, bi, fresh: dict, delta: Delta, budget, touched) -> None:
+    def _seed(self, st, r: Rule, pi, bi, fresh: dict, delta: Delta, budget, touched,
+              matched: dict) -> None:
         """Find and keep the new solutions of ``r``: by its seeded plans, or by its full
         plan once they cost more than it did (many changes, or many places a change fits)."""
+        by_type = pi.by_type
+        for t, n in r.need:  # fewer percepts of a type than patterns: no solution
+            if len(by_type.get(t, ())) < n:
+                return
         found: list = []
         start = budget.spent
         runs = 0
-        for pl, emit, b, seed in _seeds(r, pi, bi, fresh, delta):
+        for pl, emit, b, seed in _seeds(r, pi, bi, fresh, delta, matched):
             if budget.spent - start + RUN_COST * runs > r.cost:
                 pl, emit = r.main
                 found = self._run(r, pl, pi, bi, None, emit, budget, None)
@@ -325,21 +221,31 @@ class Maintained:
         st.keep(r, found, touched)
 
 
-def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta):
+def _seeds(r: Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delta,
+           matched: dict):
     """The seeded plans (plan, emit, bindings, seed) that find ``r``'s new solutions: from
     each changed percept a pattern reads, each new belief of a relation, and the bindings
     under which a negated relation lost its last belief. Looser range look-ups pay from
-    :data:`WIDEN_AT` percepts on (below, scanning costs less)."""
+    :data:`WIDEN_AT` percepts on (below, scanning costs less). ``matched``: the cycle's
+    :func:`_matching` answers."""
     widen = len(pi.percepts) >= WIDEN_AT
-    for j, p in enumerate(r.concept.percepts):
-        cands = [i for i, change in fresh.get(p.type, ()) if _concerns(change, r.reads[j][1])]
-        if cands and not isinstance(p.name, Var):
-            cands = [i for i in cands if pi.percepts[i].name == p.name]
+    for j, ptype, reads, name in r.patterns:
+        new = fresh.get(ptype)
+        if not new:
+            continue
+        cands = [i for i, change in new if change is None or not change.isdisjoint(reads)]
+        if cands and name is not None:
+            percepts = pi.percepts
+            cands = [i for i in cands if percepts[i].name == name]
         if cands:
             yield (*r.seeded("p", j, widen), None, cands)
-    for j, lit in enumerate(r.lits):
-        if lit.pred in delta:
-            seed = _matching(lit.args, delta[lit.pred][0])
+    for j, pred, sig in r.lit_sigs:
+        d = delta.get(pred)
+        if d is not None and d[0]:
+            key = (pred, sig)
+            seed = matched.get(key)
+            if seed is None:
+                seed = matched[key] = _matching(sig, d[0])
             if seed:
                 yield (*r.seeded("l", j, widen), None, seed)
     for j, (pred, mask, _, _) in enumerate(r.neg_keys):
@@ -349,15 +255,16 @@ def _seeds(r: _Rule, pi: PerceptIndex, bi: BeliefIndex, fresh: dict, delta: Delt
 
 
 def _many(gone: dict, fresh: dict, pi: PerceptIndex) -> bool:
-    """More percepts changed, came or went than :data:`REBUILD` of them."""
+    """More percepts changed, came or went than :data:`REBUILD` of them (and than
+    :data:`FOLLOW`)."""
     n = sum(map(len, fresh.values())) + sum(1 for ch in gone.values() if ch is None)
-    return n > REBUILD * len(pi.percepts)
+    return n > FOLLOW and n > REBUILD * len(pi.percepts)
 
 
-def _matching(args, facts: set[tuple]) -> list[tuple]:
-    """The ``facts`` a literal with ``args`` can match (arity, constants), sorted."""
-    n = len(args)
-    consts = [(i, a) for i, a in enumerate(args) if not isinstance(a, Var)]
+def _matching(sig: tuple, facts: set[tuple]) -> list[tuple]:
+    """The ``facts`` a literal of signature ``sig`` (:func:`_signature`) can match,
+    sorted."""
+    n, consts = sig
     return sorted((f for f in facts if len(f) == n and all(f[i] == a for i, a in consts)),
                   key=repr)
 
