@@ -46,13 +46,14 @@ class LiveView:
         url = live_viewer(mode, **ports)
         return cls(lambda stream: stream.connect_grpc(url))
 
-    def begin(self, run_id: str, mujoco: bool, blocks: list[str]) -> None:
+    def begin(self, run_id: str, mujoco: bool, blocks: list[str], sim: Any = None) -> None:
+        """``sim``: the run's effective ``sim`` config section (the scene's joints follow it)."""
         self.stream.log("panels/run", rr.TextDocument(f"# {run_id}\n\n(live)",
                                                       media_type=rr.MediaType.MARKDOWN),
                         static=True)
         self.stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         if mujoco:
-            self.view = RobotView.from_recording(blocks)
+            self.view = RobotView.from_recording(blocks, sim)
         if self.view is not None:
             self.view.log_static(self.stream)
         self.log.block_transforms = self.view is None

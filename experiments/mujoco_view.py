@@ -1,11 +1,15 @@
 """The robot in the Rerun view: the Talos URDF through Rerun's URDF support, moved by the
 joint values of the recorded MuJoCo states.
 
-Never builds a MuJoCo world (nor imports mujoco): the recorded ``/mujoco/state`` vectors are
+Never builds a MuJoCo world: the recorded ``/mujoco/state`` vectors are
 ``mj_getState(mjSTATE_INTEGRATION)``, i.e. ``[time, qpos..., qvel..., ...]``, and the qpos
-layout of the scene (``robot/scene.py``) is known from the URDF and the layout alone: the
-robot's moving joints in the URDF tree's depth-first order (MuJoCo's body order), one value
-each, then one free joint per block, blocks sorted by name (position [m], quaternion wxyz).
+layout of the scene (``robot/scene.py``) follows from the recorded ``sim`` config: the joints
+of the robot in the (uncompiled) ``MjSpec`` that config builds (:func:`urdfmodel.scene_joints`:
+the URDF's moving joints, and the finger hinges with robot collisions on), which are the
+URDF's moving joints once the fixed joints the scene moves are made moving
+(:func:`urdfmodel.articulated`), in the URDF tree's depth-first order (MuJoCo's body order),
+one value each; then one free joint per block, blocks sorted by name (position [m],
+quaternion wxyz).
 
 Entities (the URDF loader's, under ``world/<robot>``)::
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 import sys
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +33,8 @@ import rerun as rr
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
-from .urdfmodel import RobotViewError, moving_joints, view_urdf
+from .spec import mujoco_config
+from .urdfmodel import RobotViewError, SceneJoint, articulated, moving_joints, scene_joints, view_urdf
 
 __all__ = ["RobotView", "RobotViewError", "moving_joints", "view_urdf"]
 
@@ -39,22 +45,32 @@ WORLD_FRAME = "tf#/world"  # the implicit frame of the ``world`` entity
 class RobotView:
     """The URDF tree, its moving joints and the blocks, in qpos order."""
 
-    def __init__(self, urdf_text: str, blocks: list[str]):
-        self.urdf_text = view_urdf(urdf_text)
+    def __init__(self, urdf_text: str, blocks: list[str], scene: Sequence[SceneJoint] = ()):
+        """``scene``: the robot's joints of the simulated scene in qpos order (none: the
+        URDF's moving joints), see :func:`urdfmodel.scene_joints`."""
+        self.urdf_text = view_urdf(articulated(urdf_text, scene))
         self.root, self.joints = moving_joints(self.urdf_text)
+        if scene and self.joints != tuple(j.name for j in scene):
+            raise RobotViewError(f"the URDF's moving joints {', '.join(self.joints)} are not "
+                                 f"the scene's {', '.join(j.name for j in scene)}")
         self.blocks = tuple(sorted(blocks))
         self.nq = len(self.joints) + 7 * len(self.blocks)
         self.nv = len(self.joints) + 6 * len(self.blocks)
 
     @classmethod
-    def from_recording(cls, blocks: list[str]) -> RobotView | None:
-        """The Talos view for a run with these blocks, or ``None`` (a line on stderr says
-        why) when the robot description is not installed."""
+    def from_recording(cls, blocks: list[str], sim: Any) -> RobotView | None:
+        """The Talos view for a run with these blocks and this recorded ``sim`` config section
+        (the effective :class:`robot.world.MujocoConfig` fields), or ``None`` (a line on
+        stderr says why) when the robot description is not installed or the config is not
+        one a MuJoCo world accepts."""
         # deferred: robot/ (example-robot-data), only when a robot is drawn
         from robot.assets import talos_urdf  # example-robot-data; no mujoco import
 
         try:
-            return cls(talos_urdf(), blocks)
+            if not isinstance(sim, dict):
+                raise RobotViewError(f"the recorded sim config is {type(sim).__name__}, "
+                                     "expected a mapping")
+            return cls(talos_urdf(), blocks, scene_joints(mujoco_config(sim)))
         except Exception as exc:  # noqa: BLE001 - the view is optional; say why it is missing
             print(f"rrd: robot not drawn: {exc}", file=sys.stderr)
             return None

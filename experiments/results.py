@@ -108,7 +108,8 @@ class McapFile:
         try:
             robot = _robot_scene(world, blocks) if is_mujoco else None
             if live is not None:
-                live.begin(spec.run_id, is_mujoco, [b["name"] for b in blocks])
+                live.begin(spec.run_id, is_mujoco, [b["name"] for b in blocks],
+                           spec.config["sim"])
             tap = live.message if live is not None else None
             self.recorder = self._do(McapRecorder, self.stream, spec, blocks, is_mujoco, robot,
                                      tap)

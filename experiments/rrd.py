@@ -123,7 +123,7 @@ def _log_recording(stream: rr.RecordingStream, rec: mcapio.Recording) -> None:
     )
     stream.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     states = rec.topic("/mujoco/state")
-    view = RobotView.from_recording(_block_names(rec)) if states else None
+    view = RobotView.from_recording(_block_names(rec), _sim_config(rec)) if states else None
     q = None
     if view is not None:
         try:
@@ -150,6 +150,14 @@ def _block_names(rec: mcapio.Recording) -> list[str]:
         blocks, _ = blocks_and_table(m.json().get("percepts") or ())
         return [b["name"] for b in blocks]
     return []
+
+
+def _sim_config(rec: mcapio.Recording) -> Any:
+    """The recorded ``sim`` config section (``icarus.config``), or ``None`` if unreadable."""
+    try:
+        return json.loads(rec.metadata["icarus.config"]["json"]).get("sim")
+    except (KeyError, ValueError, TypeError, AttributeError):
+        return None
 
 
 def _run_text(rec: mcapio.Recording) -> str:

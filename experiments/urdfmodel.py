@@ -5,7 +5,11 @@ Used by the Rerun view (``mujoco_view.py``) and the Foxglove channels (``foxglov
 The recorded ``/mujoco/state`` vectors are ``mj_getState(mjSTATE_INTEGRATION)``, i.e.
 ``[time, qpos..., qvel..., ...]``; the qpos layout of the scene (``robot/scene.py``) is the
 robot's moving joints in the URDF tree's depth-first order (MuJoCo's body order), one value
-each, then one free joint per block, blocks sorted by name.
+each, then one free joint per block, blocks sorted by name. The scene may move links the URDF
+fixes (the articulated fingers with robot collisions on): :func:`scene_joints` lists the
+joints of the scene a config builds (the uncompiled ``MjSpec`` of ``robot.scene``, nothing
+simulated) and :func:`articulated` turns the URDF's fixed joints they move into moving ones,
+so the URDF's moving joints are the scene's, in its order.
 """
 
 from __future__ import annotations
@@ -13,9 +17,12 @@ from __future__ import annotations
 import math
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+from domains.blocks.layout import from_mapping
 
 MOVING = ("revolute", "continuous", "prismatic")
 
@@ -68,6 +75,86 @@ def moving_joints(text: str) -> tuple[str, tuple[str, ...]]:
         elif kind != "fixed":
             raise RobotViewError(f"joint {name}: type {kind} has no one-value pose")
     return root, tuple(order)
+
+
+@dataclass(frozen=True)
+class SceneJoint:
+    """A one-value joint of the simulated scene on a URDF link (``link``, MuJoCo's body of the
+    same name) at the link's origin: ``kind`` revolute or prismatic, ``axis`` in the link's
+    frame, ``limits`` [rad] or [m]."""
+
+    name: str
+    kind: str
+    link: str
+    axis: tuple[float, float, float]
+    limits: tuple[float, float]
+
+
+def scene_joints(config: Any) -> tuple[SceneJoint, ...]:
+    """The robot's joints, in qpos order, of the scene ``robot.scene`` builds for ``config``
+    (a :class:`robot.world.MujocoConfig`): walked on its uncompiled ``MjSpec`` without blocks
+    (theirs are free joints after the robot's), nothing compiled or simulated."""
+    # deferred: mujoco and robot/ (heavy), only when a MuJoCo scene's robot is drawn
+    import mujoco
+
+    # deferred: robot/ (mujoco, heavy), as above
+    from robot.scene import build_spec
+
+    kinds = {mujoco.mjtJoint.mjJNT_HINGE: "revolute", mujoco.mjtJoint.mjJNT_SLIDE: "prismatic"}
+    spec = build_spec(from_mapping({"name": "robot", "blocks": []}), config.scene_config())
+    out: list[SceneJoint] = []
+    stack = list(reversed(spec.worldbody.bodies))
+    while stack:
+        body = stack.pop()
+        for j in body.joints:
+            kind = kinds.get(j.type)
+            if kind is None or any(abs(float(v)) > 1e-12 for v in j.pos):
+                raise RobotViewError(f"scene joint {j.name} ({j.type}, at {list(j.pos)}) is "
+                                     "not a one-value joint at its link's origin")
+            out.append(SceneJoint(str(j.name), kind, str(body.name),
+                                  tuple(float(v) for v in j.axis),
+                                  tuple(float(v) for v in j.range)))
+        stack.extend(reversed(body.bodies))
+    return tuple(out)
+
+
+def articulated(text: str, joints: Sequence[SceneJoint]) -> str:
+    """``text`` with each fixed joint onto a link that a scene joint moves turned into that
+    joint (its name, kind, axis and limits); a moving URDF joint must be the scene's own."""
+    by_link = {j.link: j for j in joints}
+    done: set[str] = set()
+
+    def swap(m: re.Match) -> str:
+        el = ET.fromstring(m.group(0))
+        child = el.find("child")
+        sj = by_link.get(str(child.get("link"))) if child is not None else None
+        if sj is None:
+            return m.group(0)
+        done.add(sj.link)
+        if el.get("type") in MOVING:
+            if el.get("name") != sj.name or el.get("type") != sj.kind:
+                raise RobotViewError(f"link {sj.link}: the URDF moves it by {el.get('type')} "
+                                     f"{el.get('name')}, the scene by {sj.kind} {sj.name}")
+            return m.group(0)
+        if el.get("type") != "fixed":
+            raise RobotViewError(f"joint {el.get('name')}: type {el.get('type')} "
+                                 "has no one-value pose")
+        el.set("name", sj.name)
+        el.set("type", sj.kind)
+        for tag in ("axis", "limit", "mimic"):
+            for old in el.findall(tag):
+                el.remove(old)
+        ET.SubElement(el, "axis", xyz=" ".join(repr(v) for v in sj.axis))
+        ET.SubElement(el, "limit", lower=repr(sj.limits[0]), upper=repr(sj.limits[1]),
+                      effort="0", velocity="0")
+        return ET.tostring(el, encoding="unicode")
+
+    out = re.sub(r"<joint\b[^>]*?(?<!/)>.*?</joint>", swap, text, flags=re.S)
+    missing = sorted(set(by_link) - done - {_tree(ET.fromstring(out))[0]})
+    if missing:
+        raise RobotViewError(f"scene joints on links the URDF has no joint to: "
+                             f"{', '.join(missing)}")
+    return out
 
 
 def _floats(text: str | None, n: int, default: float = 0.0) -> tuple[float, ...]:

@@ -87,6 +87,13 @@ class MujocoConfig:
         """[s] between control ticks."""
         return self.timestep * self.control_decimation
 
+    def scene_config(self) -> SceneConfig:
+        """The scene this world compiles: ``scene`` with the physics ``timestep``, and robot
+        collisions on with the friction grasp (also read by the recording viewers, whose qpos
+        layout follows the scene's joints)."""
+        return SceneConfig(**{**self.scene.__dict__, "timestep": self.timestep,
+                              "collisions": self.scene.collisions or self.grasp == "friction"})
+
 
 class MujocoWorld:
     """Talos at a table of cubes; implements :class:`icarus.env.Environment`."""
@@ -95,8 +102,7 @@ class MujocoWorld:
         self.layout = layout
         self.config = config
         friction = config.grasp == "friction"
-        scene = SceneConfig(**{**config.scene.__dict__, "timestep": config.timestep,
-                               "collisions": config.scene.collisions or friction})
+        scene = config.scene_config()
         self.model, self.spec = compile_scene(layout, scene)
         self.data = mujoco.MjData(self.model)
         self.data.qpos[:] = home_qpos(self.model, scene)
