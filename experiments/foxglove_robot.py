@@ -24,6 +24,7 @@ the Foxglove view and the recorded state cannot disagree, and no MuJoCo call is 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,7 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import foxglove
 from .tickcodec import ProtoTemplate, sentinels, timestamp_bytes
-from .urdfmodel import RobotViewError, UrdfModel, Visual
+from .urdfmodel import RobotViewError, SceneJoint, UrdfModel, Visual, scene_joints, scene_urdf
 
 CHANNELS = {
     "/robot/scene": "foxglove.SceneUpdate",
@@ -84,8 +85,10 @@ class RobotScene:
     """The URDF's frames and visuals, the blocks, and the qpos/qvel layout of the scene."""
 
     def __init__(self, urdf_text: str, blocks: list[str], table: dict, block_width: float,
-                 share: Path | None = None):
-        self.model = UrdfModel.parse(urdf_text)
+                 share: Path | None = None, scene: Sequence[SceneJoint] = ()):
+        """``scene``: the robot's joints of the simulated scene in qpos order (none: the
+        URDF's moving joints), see :func:`urdfmodel.scene_joints`."""
+        self.model = UrdfModel.parse(scene_urdf(urdf_text, scene))
         self.share = share
         by_name = {j.name: j for j in self.model.joints}
         self.moving = [by_name[n] for n in self.model.moving]
@@ -110,11 +113,15 @@ class RobotScene:
         self._templates: tuple[ProtoTemplate, ...] | None = None
 
     @classmethod
-    def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
+    def talos(cls, blocks: list[str], table: dict, block_width: float,
+              config: Any = None) -> RobotScene:
+        """Talos in the scene of ``config`` (a :class:`robot.world.MujocoConfig`; none: the
+        URDF's moving joints only)."""
         # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
         from robot.assets import share_dir, talos_urdf  # example-robot-data; no mujoco import
 
-        return cls(talos_urdf(), blocks, table, block_width, share_dir())
+        scene = scene_joints(config) if config is not None else ()
+        return cls(talos_urdf(), blocks, table, block_width, share_dir(), scene)
 
     # -- the state vector ------------------------------------------------------------------
     def split(self, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

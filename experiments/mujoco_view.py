@@ -34,7 +34,7 @@ import rerun as rr
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .spec import mujoco_config
-from .urdfmodel import RobotViewError, SceneJoint, articulated, moving_joints, scene_joints, view_urdf
+from .urdfmodel import RobotViewError, SceneJoint, moving_joints, scene_joints, scene_urdf, view_urdf
 
 __all__ = ["RobotView", "RobotViewError", "moving_joints", "view_urdf"]
 
@@ -48,11 +48,8 @@ class RobotView:
     def __init__(self, urdf_text: str, blocks: list[str], scene: Sequence[SceneJoint] = ()):
         """``scene``: the robot's joints of the simulated scene in qpos order (none: the
         URDF's moving joints), see :func:`urdfmodel.scene_joints`."""
-        self.urdf_text = view_urdf(articulated(urdf_text, scene))
+        self.urdf_text = scene_urdf(urdf_text, scene)
         self.root, self.joints = moving_joints(self.urdf_text)
-        if scene and self.joints != tuple(j.name for j in scene):
-            raise RobotViewError(f"the URDF's moving joints {', '.join(self.joints)} are not "
-                                 f"the scene's {', '.join(j.name for j in scene)}")
         self.blocks = tuple(sorted(blocks))
         self.nq = len(self.joints) + 7 * len(self.blocks)
         self.nv = len(self.joints) + 6 * len(self.blocks)

@@ -166,4 +166,5 @@ def _robot_scene(world, blocks: list[dict]):
 
     t = world.layout.table
     table = {k: float(getattr(t, k)) for k in ("xmin", "xmax", "ymin", "ymax", "height")}
-    return RobotScene.talos([b["name"] for b in blocks], table, world.layout.block_width)
+    return RobotScene.talos([b["name"] for b in blocks], table, world.layout.block_width,
+                            world.config)

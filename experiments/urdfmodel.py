@@ -157,6 +157,18 @@ def articulated(text: str, joints: Sequence[SceneJoint]) -> str:
     return out
 
 
+def scene_urdf(text: str, joints: Sequence[SceneJoint]) -> str:
+    """The view's URDF text (:func:`view_urdf`) of a scene with these robot joints in qpos
+    order (none: the URDF's own): :func:`articulated`, checked to move exactly those joints
+    in that order."""
+    out = view_urdf(articulated(text, joints))
+    _, moving = moving_joints(out)
+    if joints and moving != tuple(j.name for j in joints):
+        raise RobotViewError(f"the URDF's moving joints {', '.join(moving)} are not the "
+                             f"scene's {', '.join(j.name for j in joints)}")
+    return out
+
+
 def _floats(text: str | None, n: int, default: float = 0.0) -> tuple[float, ...]:
     if not text:
         return (default,) * n

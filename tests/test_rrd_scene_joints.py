@@ -110,8 +110,9 @@ def _angle(quat, origin) -> float:
 @pytest.mark.slow
 def test_rrd_of_a_collisions_run_poses_fingers_and_blocks_as_recorded(tmp_path):
     """A short run with robot collisions on: the .rrd's finger joint angles and block
-    positions are the recorded ones at the compiled scene's qpos addresses (read by the
-    URDF's joints alone, the six finger values would shift every block's pose)."""
+    positions, and the Foxglove joint states and block frames of run.mcap, are the recorded
+    ones at the compiled scene's qpos addresses (read by the URDF's joints alone, the six
+    finger values would shift every block's pose)."""
     from robot.assets import talos_urdf
 
     out = tmp_path / "run"
@@ -136,3 +137,14 @@ def test_rrd_of_a_collisions_run_poses_fingers_and_blocks_as_recorded(tmp_path):
         adr = 1 + int(model.jnt_qposadr[model.joint(f"{b}_joint").id])
         xyz = _rows(chunks, f"/world/blocks/{b}", "Transform3D:translation")
         assert np.allclose([t[0] for t in xyz], states[:, adr:adr + 3], atol=1e-5), b
+    # the Foxglove channels of run.mcap, written during the run, read the states alike
+    k = len(states) // 2
+    js = {j["name"]: j["position"] for j in rec.topic("/robot/joint_states")[k].decoded()["joints"]}
+    assert set(FINGERS) <= set(js)
+    for name, value in js.items():
+        assert value == pytest.approx(recorded(name)[k], abs=1e-9), name
+    tf = {t["child_frame_id"]: t["translation"] for t in rec.topic("/tf")[k].decoded()["transforms"]}
+    for b in blocks:
+        adr = 1 + int(model.jnt_qposadr[model.joint(f"{b}_joint").id])
+        got = [tf[f"block/{b}"][c] for c in "xyz"]
+        assert np.allclose(got, states[k, adr:adr + 3], atol=1e-6), b
