@@ -87,20 +87,23 @@ def table(rows: list[Episode], kinematic: dict | None = None) -> str:
 
 def summary(rows: list[Episode], kinematic: dict) -> str:
     """One row over ``rows``: episodes ok of all, episodes with the kinematic move count, total
-    moves, cycles, sim and wall time, their RTF, the worst error and drift, physics per step
-    over all steps, contacts per tick weighted by ticks, the most contacts."""
+    moves, cycles, sim and wall time (summed over the processes), their RTF, the worst error
+    (of the letters built) and drift, physics per step over all steps, contacts per tick
+    weighted by ticks, the most contacts."""
     steps = sum(e.steps for e in rows)
     ticks = [e.steps for e in rows] if steps else [1] * len(rows)
     same = sum(e.moves == kinematic.get((e.letter, e.layout)) for e in rows)
     sim, wall = sum(e.sim_time for e in rows), sum(e.wall for e in rows)
     contacts = sum(e.contacts_mean * n for e, n in zip(rows, ticks, strict=True)) / sum(ticks)
-    err, drift = max(e.placement_error for e in rows), max(e.drift for e in rows)
+    built = [e for e in rows if e.binding] or rows  # an unbuilt letter has no placement error
+    err, drift = max(e.placement_error for e in built), max(e.drift for e in rows)
     physics = sum(e.physics for e in rows) / steps if steps else 0.0
     return (f"all    {len(rows):3d} runs   {sum(e.ok() for e in rows):3d} ok, {same} with the "
             f"kinematic moves; moves {sum(e.moves for e in rows)} / "
             f"{sum(kinematic.get((e.letter, e.layout), 0) for e in rows)}, cycles "
             f"{sum(e.cycles for e in rows)}, sim {sim:.1f} s, wall {wall:.1f} s, RTF "
-            f"{sim / wall if wall else 0.0:.1f}, worst error {1000 * err:.2f} mm, worst drift "
+            f"{sim / wall if wall else 0.0:.1f}, worst error {1000 * err:.2f} mm (of "
+            f"{sum(bool(e.binding) for e in rows)} built), worst drift "
             f"{1000 * drift:.2f} mm, physics {1e6 * physics:.1f} us/step, contacts/tick "
             f"{contacts:.1f} (max {max(e.contacts_max for e in rows)})")
 
