@@ -11,7 +11,8 @@ from tests.test_import_graph import import_graph
 
 # What runs an episode, or drives the agent: never reached from analysis/.
 RUNS_EPISODES = ("experiments.pipeline", "experiments.run", "experiments.standard_sweep",
-                 "experiments.report", "experiments.letters", "experiments.recorder",
+                 "experiments.report", "experiments.letters", "experiments.letter_episode",
+                 "experiments.recorder",
                  "icarus.agent", "icarus.runner", "robot")
 # What robot/ may import of the project: the world's own vocabulary, nothing of the agent,
 # of the experiments or of the analysis.
