@@ -27,10 +27,7 @@ import statistics
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
-from robot.benchmark import DEFAULT_LAYOUT, load_layout
-from robot.world import GRASPS, MujocoConfig
-
-from .letter_episode import (
+from experiments.letter_episode import (
     MAX_CYCLES,
     TOL,
     Contacts,
@@ -50,6 +47,8 @@ from .letter_episode import (
     setup_label,
     shipped_letters,
 )
+from robot.benchmark import DEFAULT_LAYOUT, load_layout
+from robot.world import GRASPS, MujocoConfig
 
 __all__ = ["MAX_CYCLES", "TOL", "Contacts", "Episode", "Watched", "binding_of", "goal_text",
            "ideal_offsets", "knowledge", "letter_concept", "off_table", "partial_l",
