@@ -61,11 +61,17 @@ class Episode:
     steps: int = 0  # physics steps of the episode (MuJoCo)
     contacts_mean: float = 0.0  # contacts per control tick (after its last physics step)
     contacts_max: int = 0
+    cpu: float = 0.0  # [s] CPU time of this process in the episode (less load-dependent)
 
     @property
     def rtf(self) -> float:
         """Real-time factor: sim time / wall time."""
         return self.sim_time / self.wall if self.wall > 0 else float("inf")
+
+    @property
+    def cpu_rtf(self) -> float:
+        """Real-time factor by CPU time: sim time / the episode's CPU time."""
+        return self.sim_time / self.cpu if self.cpu > 0 else float("inf")
 
     @property
     def physics_per_step(self) -> float:
@@ -219,11 +225,11 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
         contacts = env.on_tick = Contacts(env)
     watched = Watched(env)
     failed: list[str] = []
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     for rec in run_episode(agent, watched, max_cycles):
         failed.extend(f"{e.action} {e.reason}" for e in rec.events
                       if e.kind is EventKind.ACTION_FAILED)
-    wall = time.perf_counter() - t1
+    wall, cpu = time.perf_counter() - t1, time.process_time() - c1
     end = _positions(env)
     binding = binding_of(agent, env, concept.head.pred)
     error = placement_error(binding, concept, layout.block_width, end) if binding else float("inf")
@@ -237,7 +243,7 @@ def run(letter: str, layout: Layout, world: str = "mujoco", max_cycles: int = MA
         agent.cycle, agent.problem_solving_cycles, env.sim_time, wall, build,
         getattr(env, "physics_time", 0.0), getattr(getattr(env, "robot", None), "ik_time", 0.0),
         wall - watched.advance_time, binding, error, drift, off_table(layout, end), tuple(failed),
-        setup_label(world, mujoco_config), steps, mean, most)
+        setup_label(world, mujoco_config), steps, mean, most, cpu)
 
 
 def _world(world: str, layout: Layout, mujoco_config=None) -> Environment:

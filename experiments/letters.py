@@ -92,7 +92,8 @@ def summary(rows: list[Episode], kinematic: dict) -> str:
     steps = sum(e.steps for e in rows)
     ticks = [e.steps for e in rows] if steps else [1] * len(rows)
     same = sum(e.moves == kinematic.get((e.letter, e.layout)) for e in rows)
-    sim, wall = sum(e.sim_time for e in rows), sum(e.wall for e in rows)
+    sim, wall, cpu = (sum(e.sim_time for e in rows), sum(e.wall for e in rows),
+                      sum(e.cpu for e in rows))
     contacts = sum(e.contacts_mean * n for e, n in zip(rows, ticks, strict=True)) / sum(ticks)
     built = [e for e in rows if e.binding] or rows  # an unbuilt letter has no placement error
     err, drift = max(e.placement_error for e in built), max(e.drift for e in rows)
@@ -101,7 +102,8 @@ def summary(rows: list[Episode], kinematic: dict) -> str:
             f"kinematic moves; moves {sum(e.moves for e in rows)} / "
             f"{sum(kinematic.get((e.letter, e.layout), 0) for e in rows)}, cycles "
             f"{sum(e.cycles for e in rows)}, sim {sim:.1f} s, wall {wall:.1f} s, RTF "
-            f"{sim / wall if wall else 0.0:.1f}, worst error {1000 * err:.2f} mm (of "
+            f"{sim / wall if wall else 0.0:.1f} (CPU {sim / cpu if cpu else 0.0:.1f}), worst "
+            f"error {1000 * err:.2f} mm (of "
             f"{sum(bool(e.binding) for e in rows)} built), worst drift "
             f"{1000 * drift:.2f} mm, physics {1e6 * physics:.1f} us/step, contacts/tick "
             f"{contacts:.1f} (max {max(e.contacts_max for e in rows)})")
@@ -145,13 +147,16 @@ SETUPS = (("weld", False), ("weld", True), ("friction", True))  # --compare
 
 
 def compare_table(rounds: list[list[Episode]]) -> str:
-    """``--compare``: per setup, the median RTF, physics per step and contacts per tick."""
-    head = f"{'setup':20} {'RTF':>6} {'phys us/step':>13} {'contacts/tick':>14} {'max':>4}"
+    """``--compare``: per setup, the median RTF (by wall and by CPU time), physics per step
+    and contacts per tick, the most contacts."""
+    head = (f"{'setup':20} {'RTF':>6} {'CPU RTF':>8} {'phys us/step':>13} {'contacts/tick':>14} "
+            f"{'max':>4}")
     lines = [head, "-" * len(head)]
     for k in range(len(rounds[0])):
         runs = [r[k] for r in rounds]
         lines.append(
             f"{runs[0].setup:20} {statistics.median(e.rtf for e in runs):6.1f} "
+            f"{statistics.median(e.cpu_rtf for e in runs):8.1f} "
             f"{1e6 * statistics.median(e.physics_per_step for e in runs):13.1f} "
             f"{statistics.median(e.contacts_mean for e in runs):14.1f} "
             f"{max(e.contacts_max for e in runs):4d}")
