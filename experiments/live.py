@@ -46,7 +46,7 @@ class LiveView:
         url = live_viewer(mode, **ports)
         return cls(lambda stream: stream.connect_grpc(url))
 
-    def begin(self, run_id: str, mujoco: bool, blocks: list[str], sim: Any = None) -> None:
+    def begin(self, run_id: str, mujoco: bool, blocks: list[str], sim: Any) -> None:
         """``sim``: the run's effective ``sim`` config section (the scene's joints follow it)."""
         self.stream.log("panels/run", rr.TextDocument(f"# {run_id}\n\n(live)",
                                                       media_type=rr.MediaType.MARKDOWN),
