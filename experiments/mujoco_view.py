@@ -67,7 +67,12 @@ class RobotView:
             if not isinstance(sim, dict):
                 raise RobotViewError(f"the recorded sim config is {type(sim).__name__}, "
                                      "expected a mapping")
-            return cls(talos_urdf(), blocks, scene_joints(mujoco_config(sim)))
+            try:
+                scene = scene_joints(mujoco_config(sim))
+            except (TypeError, ValueError, AttributeError) as exc:  # a doctored config
+                raise RobotViewError(f"the recorded sim config builds no MuJoCo scene: {exc}"
+                                     ) from None
+            return cls(talos_urdf(), blocks, scene)
         except Exception as exc:  # noqa: BLE001 - the view is optional; say why it is missing
             print(f"rrd: robot not drawn: {exc}", file=sys.stderr)
             return None

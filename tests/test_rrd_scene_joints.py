@@ -89,7 +89,8 @@ def test_view_refuses_a_scene_the_urdf_does_not_match():
                              SceneJoint("ja", "revolute", "a", (0.0, 0.0, 1.0), (0, 1))])
 
 
-@pytest.mark.parametrize("sim", [None, [1, 2], {"grasp": "glue"}, {"scene": {"nosuch": 1}}])
+@pytest.mark.parametrize("sim", [None, [1, 2], {"grasp": "glue"}, {"scene": {"nosuch": 1}},
+                                 {"scene": "no"}])
 def test_unusable_recorded_config_draws_no_robot(sim, capsys):
     assert RobotView.from_recording(["b1"], sim) is None
     err = capsys.readouterr().err
