@@ -93,7 +93,8 @@ class SceneJoint:
 def scene_joints(config: Any) -> tuple[SceneJoint, ...]:
     """The robot's joints, in qpos order, of the scene ``robot.scene`` builds for ``config``
     (a :class:`robot.world.MujocoConfig`): walked on its uncompiled ``MjSpec`` without blocks
-    (theirs are free joints after the robot's), nothing compiled or simulated."""
+    (theirs are free joints after the robot's), nothing simulated and nothing compiled (but
+    the bare URDF, once, when ``scene.hulls`` is ``box``: robot.scene fits its boxes so)."""
     # deferred: mujoco and robot/ (heavy), only when a MuJoCo scene's robot is drawn
     import mujoco
 
