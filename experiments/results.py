@@ -15,7 +15,7 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .recorder import McapRecorder
 from .rundir import RunIOError, writing
-from .spec import RunSpec, canonical_json
+from .spec import RunSpec, canonical_json, mujoco_config
 
 
 def final_state_hash(world) -> str:
@@ -106,7 +106,7 @@ class McapFile:
         is_mujoco = spec.config["sim"]["kind"] == "mujoco"
         self.live = live
         try:
-            robot = _robot_scene(world, blocks) if is_mujoco else None
+            robot = _robot_scene(world, blocks, spec) if is_mujoco else None
             if live is not None:
                 live.begin(spec.run_id, is_mujoco, [b["name"] for b in blocks],
                            spec.config["sim"])
@@ -159,12 +159,13 @@ class McapFile:
         return None
 
 
-def _robot_scene(world, blocks: list[dict]):
-    """The robot and blocks of a MuJoCo world for the Foxglove channels of run.mcap."""
+def _robot_scene(world, blocks: list[dict], spec: RunSpec):
+    """The robot and blocks of a MuJoCo world for the Foxglove channels of run.mcap (the
+    scene's joints from the run's ``sim`` config, as the viewers read them back)."""
     # deferred: example-robot-data meshes, only for MuJoCo runs
     from .foxglove_robot import RobotScene
 
     t = world.layout.table
     table = {k: float(getattr(t, k)) for k in ("xmin", "xmax", "ymin", "ymax", "height")}
     return RobotScene.talos([b["name"] for b in blocks], table, world.layout.block_width,
-                            world.config)
+                            mujoco_config(spec.config["sim"]))
