@@ -95,16 +95,16 @@ def summary(rows: list[Episode], kinematic: dict) -> str:
     sim, wall, cpu = (sum(e.sim_time for e in rows), sum(e.wall for e in rows),
                       sum(e.cpu for e in rows))
     contacts = sum(e.contacts_mean * n for e, n in zip(rows, ticks, strict=True)) / sum(ticks)
-    built = [e for e in rows if e.binding] or rows  # an unbuilt letter has no placement error
-    err, drift = max(e.placement_error for e in built), max(e.drift for e in rows)
+    built = [e.placement_error for e in rows if e.binding]  # an unbuilt letter has none
+    err = f"{1000 * max(built):.2f} mm" if built else "-"
+    drift = max(e.drift for e in rows)
     physics = sum(e.physics for e in rows) / steps if steps else 0.0
     return (f"all    {len(rows):3d} runs   {sum(e.ok() for e in rows):3d} ok, {same} with the "
             f"kinematic moves; moves {sum(e.moves for e in rows)} / "
             f"{sum(kinematic.get((e.letter, e.layout), 0) for e in rows)}, cycles "
             f"{sum(e.cycles for e in rows)}, sim {sim:.1f} s, wall {wall:.1f} s, RTF "
             f"{sim / wall if wall else 0.0:.1f} (CPU {sim / cpu if cpu else 0.0:.1f}), worst "
-            f"error {1000 * err:.2f} mm (of "
-            f"{sum(bool(e.binding) for e in rows)} built), worst drift "
+            f"error {err} (of {len(built)} built), worst drift "
             f"{1000 * drift:.2f} mm, physics {1e6 * physics:.1f} us/step, contacts/tick "
             f"{contacts:.1f} (max {max(e.contacts_max for e in rows)})")
 
