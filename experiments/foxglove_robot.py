@@ -25,6 +25,7 @@ the Foxglove view and the recorded state cannot disagree, and no MuJoCo call is 
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +50,7 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from . import foxglove
 from .tickcodec import ProtoBundle, ProtoTemplate, bundle, sentinels, timestamp_bytes
-from .urdfmodel import RobotViewError, UrdfModel, Visual
+from .urdfmodel import RobotViewError, SceneJoint, UrdfModel, Visual, scene_joints, scene_urdf
 
 CHANNELS = {
     "/robot/scene": "foxglove.SceneUpdate",
@@ -87,9 +88,11 @@ class RobotScene:
     """The URDF's frames and visuals, the blocks, and the qpos/qvel layout of the scene."""
 
     def __init__(self, urdf_text: str, blocks: list[str], table: dict, block_width: float,
-                 share: Path | None = None):
-        self.urdf_text = urdf_text
-        self.model = _parse(urdf_text)
+                 share: Path | None = None, scene: Sequence[SceneJoint] = ()):
+        """``scene``: the robot's joints of the simulated scene in qpos order (none: the
+        URDF's moving joints), see :func:`urdfmodel.scene_joints`."""
+        self.urdf_text = scene_urdf(urdf_text, scene)
+        self.model = _parse(self.urdf_text)
         self.share = share
         by_name = {j.name: j for j in self.model.joints}
         self.moving = [by_name[n] for n in self.model.moving]
@@ -119,9 +122,13 @@ class RobotScene:
                        self._values[9 * n:].reshape(len(self.blocks), 7))
 
     @classmethod
-    def talos(cls, blocks: list[str], table: dict, block_width: float) -> RobotScene:
+    def talos(cls, blocks: list[str], table: dict, block_width: float,
+              config: Any = None) -> RobotScene:
+        """Talos in the scene of ``config`` (a :class:`robot.world.MujocoConfig`; none: the
+        URDF's moving joints only)."""
         urdf, share = _talos()
-        return cls(urdf, blocks, table, block_width, share)
+        scene = scene_joints(config) if config is not None else ()
+        return cls(urdf, blocks, table, block_width, share, scene)
 
     # -- the state vector ------------------------------------------------------------------
     def split(self, state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
