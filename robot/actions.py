@@ -235,8 +235,11 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     """[m] above its resting height at which the block is let go: RELEASE_GAP, or, where the
     fingertips would come down on a neighbour (a cell between blocks on two sides: no hand
     yaw keeps the 25 mm deep fingertips out of them), high enough that they stay above the
-    neighbours' tops and the block drops into its cell."""
-    if not hits(yaw, x, y, pregrasp_gap(w), _level(robot, block, z, w), w):
+    neighbours' tops and the block drops into its cell (only where they can touch a
+    neighbour: a robot without collisions lowers the block all the way, as the kinematic
+    world places it, instead of dropping it a block's height into a cell it may bounce out
+    of by millimetres)."""
+    if not robot.solid or not hits(yaw, x, y, pregrasp_gap(w), _level(robot, block, z, w), w):
         return RELEASE_GAP
     return w / 2 + FINGER_BELOW + FINGER_CLEAR
 

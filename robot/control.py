@@ -19,7 +19,7 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 from .assets import BASE_JOINTS, GRIPPER_JOINT
 from .ik import ArmIK, IKConfig
 from .joints import GRASP_FRAME, JointMap, pin_model
-from .scene import QUARTERS, weld_name
+from .scene import QUARTERS, ROBOT, weld_name
 
 GRIPPER_OPEN = 0.0  # [rad]
 GRIPPER_CLOSED = -0.6  # [rad] closed on a 0.05 m cube (visual; the weld holds the block)
@@ -65,6 +65,9 @@ class Robot:
         self.lead = -model.actuator_biasprm[ik_act, 2] / model.actuator_gainprm[ik_act, 0]
         self.ik_time = 0.0  # [s] wall time spent in IK (benchmark only, never fed back)
         self.jaws = None  # robot.fingers.Jaws with the friction grasp (sim.grasp)
+        # the robot's hulls touch table and blocks (sim.scene.collisions): else its fingers
+        # pass through a neighbour as the arm does
+        self.solid = bool(np.any(model.geom_contype & ROBOT))
         grip = self.jmap.index(GRIPPER_JOINT)
         self._grip_dof = self.jmap.mj_dof[grip]
         self.body_dofs = span([d for i, d in enumerate(self.jmap.mj_dof) if i != grip])

@@ -49,10 +49,17 @@ def hits(yaw: float, x: float, y: float, gap: float, others, width: float) -> in
     return n
 
 
+# quarter turns of the hand from its default yaw (primitives.hand_yaw) the right arm reaches:
+# turned half around, the shoulder, the forearm and the wrist sit on their joint limits (the
+# hand stalls centimetres short of the target or never comes to rest)
+REACHABLE_TURNS = (0, 1, -1)
+
+
 def clear_yaw(first: float, x: float, y: float, gap: float, others, width: float) -> float:
-    """Of the four right-angle hand yaws from ``first`` [rad], the one whose fingertips touch
-    the fewest neighbours (``first`` first, then a quarter turn, then the other two)."""
-    options = [first + k * math.pi / 2 for k in (0, 1, -1, 2)]
+    """Of the hand yaws the arm reaches from its default ``first`` [rad] (REACHABLE_TURNS
+    quarter turns), the one whose fingertips touch the fewest neighbours (``first`` first,
+    then a quarter turn one way, then the other)."""
+    options = [first + k * math.pi / 2 for k in REACHABLE_TURNS]
     return min(options, key=lambda yaw: hits(yaw, x, y, gap, others, width))
 
 

@@ -113,7 +113,7 @@ class MoveHand(Primitive):
         if self.point is None:
             self.point = robot.hand_cmd.translation.copy()
             r = robot.hand_cmd.rotation
-            self.point_yaw = self.yaw - _wrap(self.yaw - math.atan2(r[1, 0], r[0, 0]))
+            self.point_yaw = self.yaw - _turn(robot, math.atan2(r[1, 0], r[0, 0]), self.yaw)
         # integral action on the measured tracking error (actuator sag, weld compliance): the
         # hand measured now answers the point commanded last tick
         hand = robot.hand()
@@ -268,6 +268,17 @@ def _norm(v: np.ndarray) -> float:
 def _wrap(angle: float) -> float:
     """``angle`` [rad] wrapped to [-pi, pi)."""
     return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+def _turn(robot: Robot, yaw: float, goal: float) -> float:
+    """The turn [rad] of the hand from ``yaw`` to ``goal`` about world z: the shorter way,
+    unless that way passes behind the hand's default yaw for the base (:func:`hand_yaw`),
+    where the arm cannot follow (a base that walked around the table carries the arm's
+    posture with it, so the shorter way in the world can be the long way for the arm)."""
+    short = _wrap(goal - yaw)
+    ref = hand_yaw(float(robot.base_cmd[2]))
+    arm = _wrap(goal - ref) - _wrap(yaw - ref)  # never through ref + pi
+    return arm if abs(arm - short) > 1e-9 else short
 
 
 def point(x: float, y: float, z: float) -> Callable[[Robot], np.ndarray]:
