@@ -88,8 +88,9 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
 
 def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
             width: float) -> float:
-    """Hand yaw [rad] for work on a block centred at (x, y, z): of the four right-angle
-    options, the one whose open fingertips (robot.fingers) touch the fewest blocks beside it."""
+    """Hand yaw [rad] for work on a block centred at (x, y, z): of the right-angle options
+    the arm reaches (robot.fingers.clear_yaw), the one whose open fingertips touch the fewest
+    blocks beside it."""
     others = _level(robot, ignore, z, width)
     return clear_yaw(hand_yaw(base_yaw), x, y, pregrasp_gap(width), others, width)
 
