@@ -209,6 +209,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     if why:
         return f"*release: target {why}"
     tx, ty = x, y  # the target the placement is checked against
+    friction = robot.jaws is not None
     stand = stand_pose(layout, x, y)
     yaw = jaw_yaw(robot, x, y, z, stand[2], block, w)
     top = _carry_height(robot, layout, z, block)
@@ -221,7 +222,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         lambda: MoveHand("carry", placing(block, x, y, top), yaw, tol=2e-3),
         lambda: MoveHand("place", placing(block, x, y, z + SLOW), yaw, speed=0.2, tol=1e-3),
         lambda: MoveHand("align", placing(block, x, y, z + SLOW), yaw, speed=0.02, tol=2e-4),
-        lambda: MoveHand("place", placing(block, x, y, z + drop), yaw,
+        lambda: MoveHand("place", placing(block, x, y, z + drop, frozen=friction), yaw,
                          speed=SLOW_SPEED, tol=3e-4, accel=SLOW_ACCEL, still=STILL),
         lambda: Grip(block, close=False, open_to=opening),
         lambda: Settle(block),

@@ -269,12 +269,22 @@ def point(x: float, y: float, z: float) -> Callable[[Robot], np.ndarray]:
     return lambda robot: goal
 
 
-def placing(block: str, x: float, y: float, z: float) -> Callable[[Robot], np.ndarray]:
-    """Goal for the site such that the held block's centre goes to (x, y, z) [m]."""
+def placing(block: str, x: float, y: float, z: float,
+            frozen: bool = False) -> Callable[[Robot], np.ndarray]:
+    """Goal for the site such that the held block's centre goes to (x, y, z) [m]: the block's
+    offset in the hand measured every call, or (``frozen``) once, at the first call. A block
+    held by friction creeps in the jaws and, once it rests on the table, slides up in them as
+    the hand rises: a goal following it would lift the hand after it for ever."""
     goal = np.array([x, y, z])
+    offset: list[np.ndarray] = []
 
     def fn(robot: Robot) -> np.ndarray:
-        return goal + (robot.hand() - robot.block(block))
+        if frozen and offset:
+            return goal + offset[0]
+        now = robot.hand() - robot.block(block)
+        if frozen:
+            offset.append(now)
+        return goal + now
 
     return fn
 

@@ -107,6 +107,7 @@ def block_site(block: str, quarter: int = 0) -> str:
 
 def _robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     boxes = _hull_boxes() if cfg.hulls == "box" else {}
+    pads = _fingertip_boxes() if cfg.collisions else {}
     n = 0
     for geom in list(spec.geoms):
         if geom.contype or geom.conaffinity:  # a URDF collision mesh (MuJoCo: its convex hull)
@@ -117,6 +118,10 @@ def _robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
             if geom.name in boxes and not geom.meshname.endswith(KEEP_MESH):
                 geom.type = mujoco.mjtGeom.mjGEOM_BOX
                 geom.pos, geom.size = boxes[geom.name]
+            if geom.name in pads:  # a right fingertip: its box (see _fingertip_boxes)
+                geom.type = mujoco.mjtGeom.mjGEOM_BOX
+                geom.pos, geom.quat, geom.size = pads[geom.name]
+                geom.meshname = ""  # else the compiler fits the box to the mesh again
             geom.contype, geom.conaffinity = ROBOT, 0  # touches table and blocks, not itself
             geom.group = COLLISION_GROUP
             geom.rgba = [0.8, 0.2, 0.2, 0.0]
@@ -164,7 +169,11 @@ FINGER_MIMIC = (
     ("gripper_right_fingertip_2", -1.0), ("gripper_right_motor_single", -1.0),
     ("gripper_right_inner_single", -1.0), ("gripper_right_fingertip_3", -1.0),
 )
+FINGERTIPS = tuple(f"{link}_link" for link, _ in FINGER_MIMIC if "fingertip" in link)
 FINGER_ARMATURE = 1e-3  # [kg m^2] on the passive finger hinges (stability at 500 Hz)
+# [kg m^2] on the driven gripper joint once the fingers are articulated: the arm's 0.1 made the
+# jaws a flywheel that bounced open off the block they closed on, and dropped it
+GRIPPER_ARMATURE = 5e-3
 
 
 KEEP_MESH = ("fingertip_collision.STL",)  # hulls kept as meshes with ``hulls = "box"``
@@ -189,6 +198,51 @@ def _hull_boxes() -> dict[str, tuple[list[float], list[float]]]:
     return out
 
 
+@functools.cache
+def _fingertip_boxes() -> dict[str, tuple[list[float], list[float], list[float]]]:
+    """Each fingertip's collision box, name -> (pos, quat wxyz, half sizes) [m] in its body's
+    frame: the bounding box of its hull in the grasp frame (the four-bar keeps a fingertip's
+    orientation in the hand fixed, so the box stays square to a held cube). The hull's inner
+    face is not flat (a raised pad near its top): a cube between the jaws touched it on a 6 mm
+    band near its top edge, 1.4 mm in from its corners for the double jaw, and pivoted and
+    crept out of the grasp; the box's inner face is the pad's plane, the whole fingertip."""
+    spec = mujoco.MjSpec.from_string(talos_urdf())
+    _fingers(spec, SceneConfig())
+    n = 0
+    for geom in spec.geoms:
+        if geom.contype or geom.conaffinity:
+            geom.name, n = f"hull{n}", n + 1
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    hand = model.body("arm_right_7_link").id
+    pos, quat = grasp_site_placement(pin_model())
+    site_rot = data.xmat[hand].reshape(3, 3) @ _matrix(quat)
+    site_pos = data.xpos[hand] + data.xmat[hand].reshape(3, 3) @ pos
+    out = {}
+    for g in range(model.ngeom):
+        mesh, body = model.geom_dataid[g], model.geom_bodyid[g]
+        if not model.geom(g).name.startswith("hull") or \
+                model.body(body).name not in FINGERTIPS:
+            continue
+        v = model.mesh_vert[model.mesh_vertadr[mesh]:][:model.mesh_vertnum[mesh]]
+        local = (v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g] - site_pos) @ site_rot
+        lo, hi = local.min(axis=0), local.max(axis=0)
+        body_rot = data.xmat[body].reshape(3, 3)
+        centre = site_pos + site_rot @ ((lo + hi) / 2)
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, (body_rot.T @ site_rot).flatten())
+        out[model.geom(g).name] = (list(body_rot.T @ (centre - data.xpos[body])), list(q),
+                                   list((hi - lo) / 2))
+    return out
+
+
+def _matrix(quat) -> np.ndarray:
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, np.asarray(quat, float))
+    return out.reshape(3, 3)
+
+
 def _rotate(quat, v) -> np.ndarray:
     out = np.zeros(3)
     mujoco.mju_rotVecQuat(out, np.asarray(v, float), np.asarray(quat, float))
@@ -196,7 +250,9 @@ def _rotate(quat, v) -> np.ndarray:
 
 
 def _fingers(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
-    lo, hi = spec.joint(GRIPPER_JOINT).range
+    driven = spec.joint(GRIPPER_JOINT)
+    driven.armature = GRIPPER_ARMATURE
+    lo, hi = driven.range
     for link, mult in FINGER_MIMIC:
         joint = spec.body(f"{link}_link").add_joint()
         joint.name = f"{link}_joint"
