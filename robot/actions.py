@@ -60,6 +60,10 @@ STILL = 0.005  # [rad/s] the arm is at rest when it lets go (a moving hand throw
 TOUCH_GAP = 1e-4  # [m] between a neighbour and a target moved out of it
 PREGRASP_CLEAR = 0.006  # [m] between an open jaw and the cube it closes on or lets go
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
+# the base's motion while the jaws hold a block by friction: slower, and speeding up and
+# slowing down gently (the full 0.8 m/s and 1.5 rad/s, started and stopped in a tick, shook a
+# block out of the jaws on the walk round the table)
+CARRY_BASE = {"speed": 0.5, "yaw_rate": 1.0, "accel": 0.5}
 
 Factory = Callable[[Robot, Layout, tuple[Value, ...]], "Primitive | str"]
 
@@ -218,7 +222,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     opening = angle_for(pregrasp_gap(w)) if drop == RELEASE_GAP else GRIPPER_OPEN
     return Chain("*release", [
         _lift_first(robot, top),
-        lambda: Approach(route(layout, robot.base(), stand)),
+        lambda: Approach(route(layout, robot.base(), stand), **(CARRY_BASE if friction else {})),
         lambda: MoveHand("carry", placing(block, x, y, top), yaw, tol=2e-3),
         lambda: MoveHand("place", placing(block, x, y, z + SLOW), yaw, speed=0.2, tol=1e-3),
         lambda: MoveHand("align", placing(block, x, y, z + SLOW), yaw, speed=0.02, tol=2e-4),

@@ -47,16 +47,20 @@ class Primitive:
 
 
 class Approach(Primitive):
-    """Drive the base through waypoints (x [m], y [m], yaw [rad]) at ``speed`` [m/s]."""
+    """Drive the base through waypoints (x [m], y [m], yaw [rad]) at ``speed`` [m/s] and
+    ``yaw_rate`` [rad/s]; with ``accel`` [m/s^2], speeding up from and slowing down to rest at
+    each waypoint (the yaw at the same fraction of its rate), so a block held by friction is
+    not shaken out of the jaws by a step change of the base's speed."""
 
     name = "approach"
     timeout = 30.0
 
     def __init__(self, waypoints: Sequence[tuple[float, float, float]], speed: float = 0.8,
-                 yaw_rate: float = 1.5, tol: float = 1e-3):
+                 yaw_rate: float = 1.5, tol: float = 1e-3, accel: float | None = None):
         super().__init__()
         self.waypoints = list(waypoints)
-        self.speed, self.yaw_rate, self.tol = speed, yaw_rate, tol
+        self.speed, self.yaw_rate, self.tol, self.accel = speed, yaw_rate, tol, accel
+        self.fraction = 0.0  # of speed and yaw_rate, ramped at accel
 
     def step(self, robot: Robot, dt: float) -> Result:
         cmd = robot.base_cmd
@@ -64,17 +68,30 @@ class Approach(Primitive):
             goal = np.array(self.waypoints[0])
             delta = goal - cmd
             dist = float(np.linalg.norm(delta[:2]))
+            frac = self._fraction(dist, abs(float(delta[2])), dt)
             # the same fraction of the way for translation and yaw, each within its rate
-            n = max(dist / (self.speed * dt), abs(delta[2]) / (self.yaw_rate * dt), 1.0)
+            n = max(dist / (frac * self.speed * dt), abs(delta[2]) / (frac * self.yaw_rate * dt),
+                    1.0)
             robot.base_cmd = cmd + delta / n
             if n <= 1.0:
                 self.waypoints.pop(0)
+                self.fraction = 0.0
             robot.hand_cmd = robot.ik.grasp_pose(robot.q_cmd, tuple(robot.base_cmd))
             return ONGOING
         err = np.abs(np.array(robot.base()) - cmd)
         if err[:2].max() < self.tol and err[2] < self.tol and robot.robot_speed() < 0.02:
             return DONE
         return ONGOING
+
+    def _fraction(self, dist: float, turn: float, dt: float) -> float:
+        """This tick's fraction of the top speed and yaw rate (1 without ``accel``)."""
+        if self.accel is None:
+            return 1.0
+        alpha = self.accel * self.yaw_rate / self.speed  # [rad/s^2]
+        stop = max(math.sqrt(2 * self.accel * dist) / self.speed,
+                   math.sqrt(2 * alpha * turn) / self.yaw_rate)
+        self.fraction = min(1.0, self.fraction + self.accel * dt / self.speed, stop)
+        return max(self.fraction, 1e-6)
 
 
 class MoveHand(Primitive):

@@ -58,6 +58,10 @@ class SceneConfig:
     collisions: bool = False
     hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
     grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
+    # ratio of the frictional to the normal contact impedance (elliptic cones) with collisions
+    # on: at MuJoCo's default 1 a cube squeezed by the jaws crept down through them at about
+    # 1 mm/s (soft friction) and turned in them on a long carry; off, MuJoCo's 1 is kept
+    impratio: float = 10.0
     dampratio: float = 1.0  # position actuator damping ratio
     armature: float = 0.1  # [kg m^2] on the robot's active joints
     start_x: float = 0.0  # [m] base start, −y side of the table facing +y
@@ -72,7 +76,9 @@ def build_spec(layout: Layout, cfg: SceneConfig) -> mujoco.MjSpec:
     spec.option.timestep = cfg.timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.noslip_iterations = 0
+    spec.option.noslip_iterations = 0  # measured: slower, and no better than impratio
+    if cfg.collisions:
+        spec.option.impratio = cfg.impratio
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     _robot(spec, cfg)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import mujoco
@@ -184,8 +185,8 @@ def test_every_shipped_action_is_registered():
 @pytest.mark.parametrize("q", [0.0, -0.2, -0.3])
 def test_finger_geometry_matches_the_model(q):
     """robot.fingers' jaw gap and fingertip footprint agree with the fingertips' collision
-    hulls in the compiled model (to 1.5 mm), so the yaw and release-height choices see the
-    fingers where MuJoCo has them."""
+    boxes in the compiled model (to 1.5 mm), so the yaw and release-height choices see the
+    fingers where MuJoCo has them; the boxes stay square to the grasp frame at any opening."""
     model, _ = compile_scene(LAYOUT, SceneConfig(collisions=True))
     data = mujoco.MjData(model)
     data.qpos[model.joint("gripper_right_joint").qposadr[0]] = q
@@ -198,9 +199,10 @@ def test_finger_geometry_matches_the_model(q):
         body = model.body(f"gripper_right_fingertip_{k}_link").id
         g = next(g for g in range(model.ngeom) if model.geom_bodyid[g] == body
                  and model.geom_contype[g])
-        mesh = model.geom_dataid[g]
-        v = model.mesh_vert[model.mesh_vertadr[mesh]:][:model.mesh_vertnum[mesh]]
+        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX  # robot.scene._fingertip_boxes
+        v = np.array(list(itertools.product(*[(-h, h) for h in model.geom_size[g]])))
         local = (v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g] - site) @ rot
+        assert np.allclose(rot.T @ data.geom_xmat[g].reshape(3, 3), np.eye(3), atol=1e-6)
         boxes.append((local[:, 0].min(), local[:, 0].max(), local[:, 1].min(), local[:, 1].max()))
     expected = footprint(gap_of(q))
     for got, want in zip(sorted(boxes), sorted(expected), strict=True):
