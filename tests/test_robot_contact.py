@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from domains.blocks.layout import BlockSpec, Layout
@@ -76,3 +77,30 @@ def test_grasp_benchmark_trial_figures():
     assert r["success_rate"] == 1.0 and r["slips"] == 0, r["failures"]
     assert 0 <= r["error_p95_mm"] < 3 and r["contacts_per_tick"] > 7 * 4
     assert r["base_table_contact_ticks"] == 0
+
+
+def _in_hand(world, block):
+    """[m] the block's centre from the grasp point, in the hand's frame."""
+    robot = world.robot
+    rot = robot.data.site_xmat[robot.site].reshape(3, 3)
+    return rot.T @ (robot.block(block) - robot.hand())
+
+
+def test_friction_grip_holds_the_block_still_in_the_jaws():
+    """Held by friction, a cube stays where the jaws took it: within 2.5 mm of the grasp
+    point after the lift (measured 1.5 mm), and it creeps less than 1.2 mm in the jaws in
+    2 s of holding still (measured 0.8 mm). Before: the fingertips' hulls touched it on a 6 mm
+    band near its top, the gripper bounced open as it closed, and soft friction let it creep
+    down at about 1 mm/s: 5-6 mm by the end of the lift, 1.9 mm in the 2 s, and on a long
+    carry out of the jaws."""
+    from robot.benchmark import DEFAULT_LAYOUT, load_layout
+
+    world = MujocoWorld(load_layout(DEFAULT_LAYOUT), MujocoConfig(grasp="friction"))
+    status = run_action(world, Action("*grasp", ("b5", "g-right", "cube")))
+    assert status.status.name == "SUCCEEDED", status.reason
+    lifted = _in_hand(world, "b5")
+    assert np.linalg.norm(lifted) < 2.5e-3, lifted
+    for _ in range(4):
+        world.advance()  # 2 s, the commands held
+    assert world.robot.held() == "b5"
+    assert np.linalg.norm(_in_hand(world, "b5") - lifted) < 1.2e-3

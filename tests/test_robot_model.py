@@ -220,3 +220,38 @@ def test_finger_hits():
     assert hits(math.pi / 2, 0.0, 0.0, gap, [(0.0, 0.05)], w) == 0
     assert hits(0.0, 0.0, 0.0, gap, [(0.05, -0.05)], w) == 0  # diagonal, single-jaw side
     assert hits(0.0, 0.0, 0.0, gap, [(0.05, 0.05)], w) == 1  # diagonal, double-jaw side
+
+
+class _Base:
+    """The part of robot.control.Robot that Approach's waypoint phase uses."""
+
+    def __init__(self):
+        self.base_cmd, self.q_cmd = np.zeros(3), None
+        self.ik = type("IK", (), {"grasp_pose": staticmethod(lambda q, base: None)})()
+
+
+def _base_speeds(approach, dt=0.02, ticks=400):
+    """[m/s] of the base command, tick by tick, until the waypoints are done."""
+    robot, speeds = _Base(), []
+    while approach.waypoints and len(speeds) < ticks:
+        before = robot.base_cmd.copy()
+        approach.step(robot, dt)
+        speeds.append(float(np.linalg.norm(robot.base_cmd[:2] - before[:2])) / dt)
+    return robot, np.array(speeds)
+
+
+def test_approach_accel_ramps_the_base_speed():
+    """With ``accel`` the base command speeds up and slows down at most accel [m/s^2] (a block
+    held by friction was shaken out of the jaws by a start at full speed), reaching the
+    waypoint; without it the first tick is already at full speed."""
+    from robot.primitives import Approach
+
+    dt, accel = 0.02, 0.5
+    robot, speeds = _base_speeds(Approach([(1.0, 0.0, 0.5)], speed=0.5, yaw_rate=1.0,
+                                          accel=accel), dt)
+    assert robot.base_cmd == pytest.approx([1.0, 0.0, 0.5])
+    assert speeds.max() <= 0.5 + 1e-9 and speeds.max() > 0.45
+    # (the last tick covers what is left: the discrete stopping profile ends a little harder)
+    assert np.abs(np.diff(np.r_[0.0, speeds, 0.0])).max() <= accel * dt * 2
+    _, jerky = _base_speeds(Approach([(1.0, 0.0, 0.5)], speed=0.5, yaw_rate=1.0), dt)
+    assert jerky[0] == pytest.approx(0.5)
