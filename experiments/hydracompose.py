@@ -112,10 +112,11 @@ def _digest(node) -> str:
     return hit[1]
 
 
-def _store_signature() -> tuple:
-    """(path, digest) of every ConfigStore entry: an option registered again with other
-    data (a user layout file edited between two sweeps of one process) is a new shape."""
-    out, stack = [], [("", ConfigStore.instance().repo)]
+def store_signature(store=None) -> tuple:
+    """(path, digest) of every entry of ``store`` (default: the ConfigStore): an option
+    registered again with other data (a user layout file edited between two sweeps of one
+    process) is a new shape."""
+    out, stack = [], [("", (store or ConfigStore.instance()).repo)]
     while stack:
         prefix, tree = stack.pop()
         for name, entry in tree.items():
@@ -130,7 +131,7 @@ def _shape(loader, config_name, parsed, plain, run_mode, from_shell, validate) -
     fixed = tuple(("value", o.key_or_group) if p else o.input_line
                   for o, p in zip(parsed, plain, strict=True))
     return (config_name, str(run_mode), from_shell, validate, fixed, _files_signature(loader),
-            _store_signature())
+            store_signature())
 
 
 def _derive(template, parsed, plain):

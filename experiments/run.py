@@ -22,9 +22,12 @@ from omegaconf.errors import OmegaConfBaseException
 
 # Absolute imports: launcher subprocesses (joblib, submitit, ray) import this file again by
 # name; they find the project as every process does, installed (``pip install -e .``, `make`).
-from experiments import cliguard, entry, hydracompose, schema, schemacheck, spec
+from experiments import cliguard, entry, hydracompose, jobstate, schema, schemacheck, spec
 
-hydracompose.install()  # a sweep's jobs composed once per shape (also in launcher workers)
+# A sweep's jobs composed once per shape, and (joblib) the launcher's shared state unpickled
+# once per worker; a worker imports this module to unpickle ``job``, so it installs them too.
+if hydracompose.install():
+    jobstate.install()
 
 schema.register()
 
@@ -171,4 +174,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # As the installed ``icarus-run`` does: the task function is then ``experiments.run.job``,
+    # which a launcher's worker imports by name (this module, its composition installed)
+    # instead of receiving a copy of the script's function.
+    from experiments.run import main as installed_main
+
+    installed_main()

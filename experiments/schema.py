@@ -1,9 +1,10 @@
 """Structured-config schemas: a wrong type or an unknown key fails when Hydra composes the
 config, with Hydra's message, before any world is built.
 
-The ``sim`` schema is derived from :class:`robot.world.MujocoConfig` (field names, types and
-optionality) when ``robot.world`` is importable, so a new MuJoCo field needs no change here;
-every derived field defaults to ``None`` = "the MujocoConfig default".
+The ``sim`` schema is derived from :class:`robot.config.MujocoConfig` (field names, types and
+optionality) when ``robot`` is importable, so a new MuJoCo field needs no change here; every
+derived field defaults to ``None`` = "the MujocoConfig default". ``robot.config`` is plain
+dataclasses: deriving the schema imports neither mujoco nor pinocchio.
 """
 
 from __future__ import annotations
@@ -146,9 +147,9 @@ def _omegaconf_type(tp: Any) -> Any:
 
 
 def mujoco_config_class() -> type | None:
-    """``robot.world.MujocoConfig`` if the robot package is importable, else ``None``."""
+    """``robot.config.MujocoConfig`` if the robot package is importable, else ``None``."""
     try:
-        return importlib.import_module("robot.world").MujocoConfig
+        return importlib.import_module("robot.config").MujocoConfig
     except ImportError:
         return None
 

@@ -12,11 +12,11 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 
-import mujoco
 import numpy as np
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
+from .render import mujoco  # GL backend deferred to the first render: see robot.render
 from .scene import ROBOT, TABLE
 
 Pose = tuple[float, float, float]  # base x [m], y [m], yaw [rad]

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import time
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
@@ -19,6 +18,7 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 from .assets import BASE_JOINTS, GRIPPER_JOINT
 from .ik import ArmIK, IKConfig
 from .joints import GRASP_FRAME, JointMap, pin_model
+from .render import mujoco  # GL backend deferred to the first render: see robot.render
 from .scene import QUARTERS, weld_name
 
 GRIPPER_OPEN = 0.0  # [rad]

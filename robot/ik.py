@@ -8,14 +8,13 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import daqp
 import numpy as np
 import pinocchio as pin
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
+from .config import IKConfig  # noqa: F401 - re-exported (light: robot.config)
 from .joints import GRASP_FRAME, base_se3, ik_model
 
 # pink (and through it qpsolvers and scipy, half a second of imports) is imported only for
@@ -41,28 +40,6 @@ POSTURE = {
 
 
 READY = (0.35, -0.25, 0.95)  # [m] hand-down grasp point in the base frame at rest
-
-
-@dataclass(frozen=True)
-class IKConfig:
-    """Weights and limits of the differential IK."""
-
-    position_cost: float = 1.0  # [cost/m]
-    orientation_cost: float = 0.3  # [cost/rad]
-    posture_cost: float = 1e-3  # [cost/rad]
-    frame_gain: float = 0.6  # fraction of the task error corrected per IK step
-    lm_damping: float = 1e-4
-    damping: float = 1e-8
-    velocity_limit: float = 2.0  # [rad/s] per joint
-    solver: str = "daqp"
-    # the same QP as pink's, built with pinocchio and solved by daqp directly, with its
-    # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
-    # another solver than daqp always goes through pink)
-    lean: bool = True
-    # control ticks per IK solve; between solves the arm goes on at the last solve's rate.
-    # 1 (50 Hz): on partial_L, 2 (25 Hz) ends 0.19 mm from the spots instead of 0.70 mm but
-    # the hand settles slower (34.5 s -> 45 s simulated) and the IK time does not fall
-    every: int = 1
 
 
 class ArmIK:

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 import pinocchio as pin
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
 from .assets import ACTIVE_JOINTS, BASE_JOINTS, GRIPPER_JOINT, talos_urdf
+from .render import mujoco  # GL backend deferred to the first render: see robot.render
 
 GRIPPER_FRAME = "gripper_right_base_link"
 GRASP_FRAME = "grasp_right"

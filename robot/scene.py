@@ -23,15 +23,15 @@ Simplifications for speed and robustness (documented in the README):
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from domains.blocks.layout import Layout
 
 from .assets import ACTIVE_JOINTS, BASE_JOINTS, GRIPPER_JOINT, talos_urdf
+from .config import SceneConfig  # noqa: F401 - re-exported (light: robot.config)
 from .joints import GRASP_FRAME, grasp_site_placement, pin_model
+from .render import mujoco  # GL backend deferred to the first render: see robot.render
 
 BLOCK_MASS = 0.05  # [kg]
 BLOCK_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling
@@ -43,26 +43,6 @@ TABLE, BLOCK, ROBOT = 1, 2, 4
 FINGER_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling of the robot's hulls
 COLLISION_GROUP = 3  # geom group of the robot's collision hulls (hidden in renders)
 QUARTERS = 4  # weld frames per block, turned k * 90 degrees about the block's z (k < QUARTERS)
-
-
-@dataclass(frozen=True)
-class SceneConfig:
-    """Physics and actuator parameters of the scene."""
-
-    timestep: float = 0.002  # [s]
-    kp_base: float = 20000.0  # [N/m], [N m/rad] for yaw
-    kp_arm: float = 800.0  # [N m/rad]
-    kp_gripper: float = 20.0  # [N m/rad]
-    # the robot's collision hulls touch the table and the blocks (off: it passes through them;
-    # on, grasping a block from between face-touching neighbours pushes them: see docs/robot.md)
-    collisions: bool = False
-    hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
-    grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
-    dampratio: float = 1.0  # position actuator damping ratio
-    armature: float = 0.1  # [kg m^2] on the robot's active joints
-    start_x: float = 0.0  # [m] base start, −y side of the table facing +y
-    start_y: float = -0.75  # [m]
-    start_yaw: float = float(np.pi / 2)  # [rad]
 
 
 def build_spec(layout: Layout, cfg: SceneConfig) -> mujoco.MjSpec:

@@ -12,9 +12,7 @@ import math
 import sys
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from domains.blocks.layout import Layout
@@ -22,17 +20,18 @@ from icarus.env import Action, ActionStatus, Percept, Status
 from icarus.errors import IcarusError
 
 from . import actions
+from .config import GRASPS, IKConfig, MujocoConfig  # noqa: F401 - re-exported (light)
 from .control import GRIPPER_OPEN, Robot
 from .fingers import Jaws
-from .ik import IKConfig, IKError
+from .ik import IKError
 from .primitives import Primitive
+from .render import mujoco  # GL backend deferred to the first render: see robot.render
 from .scene import SceneConfig, compile_scene, home_qpos
 
 STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 # warnings after which MuJoCo resets the simulation: the physics has diverged
 UNSTABLE = [int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}")) for w in ("QPOS", "QVEL", "QACC")]
 STEP_TIMER = int(mujoco.mjtTimer.mjTIMER_STEP)
-GRASPS = ("weld", "friction")
 SETTLE_DRIFT = 0.01  # [m] a block further than this from its layout spot after settling
 WARNINGS: deque[str] = deque(maxlen=8)  # MuJoCo's latest warning texts (see _quiet_mujoco)
 
@@ -61,31 +60,6 @@ def _ik_failure(exc: BaseException) -> bool:
     pink_errors = sys.modules.get("pink.exceptions")
     return isinstance(exc, IKError) or (
         pink_errors is not None and isinstance(exc, pink_errors.PinkError))
-
-
-@dataclass(frozen=True)
-class MujocoConfig:
-    """Rates and limits of the MuJoCo world."""
-
-    timestep: float = 0.002  # [s] physics step (500 Hz)
-    control_decimation: int = 10  # physics steps per control tick (50 Hz IK)
-    ticks_per_cycle: int = 25  # control ticks per cognitive cycle (0.5 s)
-    max_action_time: float = 40.0  # [s] sim time; a longer action fails
-    settle_time: float = 0.3  # [s] simulated at construction so blocks rest on the table
-    scene: SceneConfig = field(default_factory=SceneConfig)  # its timestep is overridden
-    ik: IKConfig = field(default_factory=IKConfig)
-    # how a block is held: "weld" (an equality switched on once the fingers have closed on
-    # it) or "friction" (the fingers squeeze it; turns scene.collisions on)
-    grasp: str = "weld"
-
-    def __post_init__(self) -> None:
-        if self.grasp not in GRASPS:
-            raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, got {self.grasp!r}")
-
-    @property
-    def control_dt(self) -> float:
-        """[s] between control ticks."""
-        return self.timestep * self.control_decimation
 
 
 class MujocoWorld:

@@ -1,0 +1,83 @@
+"""The MuJoCo world's configuration as plain dataclasses: rates and limits
+(:class:`MujocoConfig`), the scene's physics and actuators (:class:`SceneConfig`), the arm
+IK's weights and limits (:class:`IKConfig`).
+
+Light on purpose: no mujoco, pinocchio or numpy, so the experiment schema
+(:mod:`experiments.schema`, which derives the ``sim`` config from these fields) and a
+kinematic sweep's workers read them without importing the simulator (about half a second a
+process). :mod:`robot.world`, :mod:`robot.scene` and :mod:`robot.ik` re-export them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+GRASPS = ("weld", "friction")
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Physics and actuator parameters of the scene."""
+
+    timestep: float = 0.002  # [s]
+    kp_base: float = 20000.0  # [N/m], [N m/rad] for yaw
+    kp_arm: float = 800.0  # [N m/rad]
+    kp_gripper: float = 20.0  # [N m/rad]
+    # the robot's collision hulls touch the table and the blocks (off: it passes through them;
+    # on, grasping a block from between face-touching neighbours pushes them: see docs/robot.md)
+    collisions: bool = False
+    hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
+    grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
+    dampratio: float = 1.0  # position actuator damping ratio
+    armature: float = 0.1  # [kg m^2] on the robot's active joints
+    start_x: float = 0.0  # [m] base start, −y side of the table facing +y
+    start_y: float = -0.75  # [m]
+    start_yaw: float = math.pi / 2  # [rad]
+
+
+@dataclass(frozen=True)
+class IKConfig:
+    """Weights and limits of the differential IK."""
+
+    position_cost: float = 1.0  # [cost/m]
+    orientation_cost: float = 0.3  # [cost/rad]
+    posture_cost: float = 1e-3  # [cost/rad]
+    frame_gain: float = 0.6  # fraction of the task error corrected per IK step
+    lm_damping: float = 1e-4
+    damping: float = 1e-8
+    velocity_limit: float = 2.0  # [rad/s] per joint
+    solver: str = "daqp"
+    # the same QP as pink's, built with pinocchio and solved by daqp directly, with its
+    # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
+    # another solver than daqp always goes through pink)
+    lean: bool = True
+    # control ticks per IK solve; between solves the arm goes on at the last solve's rate.
+    # 1 (50 Hz): on partial_L, 2 (25 Hz) ends 0.19 mm from the spots instead of 0.70 mm but
+    # the hand settles slower (34.5 s -> 45 s simulated) and the IK time does not fall
+    every: int = 1
+
+
+@dataclass(frozen=True)
+class MujocoConfig:
+    """Rates and limits of the MuJoCo world."""
+
+    timestep: float = 0.002  # [s] physics step (500 Hz)
+    control_decimation: int = 10  # physics steps per control tick (50 Hz IK)
+    ticks_per_cycle: int = 25  # control ticks per cognitive cycle (0.5 s)
+    max_action_time: float = 40.0  # [s] sim time; a longer action fails
+    settle_time: float = 0.3  # [s] simulated at construction so blocks rest on the table
+    scene: SceneConfig = field(default_factory=SceneConfig)  # its timestep is overridden
+    ik: IKConfig = field(default_factory=IKConfig)
+    # how a block is held: "weld" (an equality switched on once the fingers have closed on
+    # it) or "friction" (the fingers squeeze it; turns scene.collisions on)
+    grasp: str = "weld"
+
+    def __post_init__(self) -> None:
+        if self.grasp not in GRASPS:
+            raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, got {self.grasp!r}")
+
+    @property
+    def control_dt(self) -> float:
+        """[s] between control ticks."""
+        return self.timestep * self.control_decimation
