@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import enum
+import functools
 import math
 import re
 import types
@@ -33,7 +34,10 @@ def _unwrap(tp: Any) -> tuple[Any, bool]:
     return tp, False
 
 
+@functools.lru_cache(maxsize=256)
 def _hints(cls: type) -> dict[str, Any]:
+    """A schema class's field types (computed once per class: a sweep checks every job's
+    config; the dict is only read)."""
     try:
         return typing.get_type_hints(cls)
     except (NameError, TypeError):

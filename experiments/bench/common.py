@@ -10,12 +10,13 @@ import sys
 import time
 from pathlib import Path
 
-from domains.blocks.layout import BlockSpec, Layout
+from domains.blocks.layout import BlockSpec, Layout, Reach, Table
 from domains.blocks.world import KinematicWorld
 
 ROOT = Path(__file__).resolve().parents[2]
 K = [ROOT / "conf/knowledge" / f for f in ("blocks.lisp", "moves.lisp", "letters.lisp")]
 TOL = 0.005  # [m] the interpreter's default numeric tolerance
+SMALL_WORLD, SMALL_GRID = 100, (23, 11)  # up to 100 blocks: the grid (cells) of old
 LETTER_T = ("holding", "hand-empty", "next-on-x-axis", "next-on-y-axis", "letter-t")
 
 
@@ -67,13 +68,20 @@ def predict(curve: list[tuple[int, float]], n: int) -> float:
 
 
 def world(n: int, seed: int = 1, with_t: bool = True) -> KinematicWorld:
-    """n blocks: a partial T (the paper's L) plus seeded random blocks around it."""
+    """n blocks: a partial T (the paper's L) plus seeded random blocks around it, on a 5 cm
+    grid of 23 x 11 cells (1.1 m x 0.5 m) up to 100 blocks, beyond on one grown with n, and
+    the table with it (about 6 cells a block: 1,000 blocks on 78 x 39 cells)."""
     base = [(-0.05, 0.10), (0.0, 0.10), (0.0, 0.05), (0.0, 0.0)] if with_t else []
     specs = [BlockSpec(f"b{i + 1}", x, y) for i, (x, y) in enumerate(base)]
     rng = random.Random(seed)
-    cells = [(round(-0.55 + 0.05 * i + rng.uniform(-0.004, 0.004), 4),
-              round(-0.25 + 0.05 * j + rng.uniform(-0.004, 0.004), 4))
-             for i in range(23) for j in range(11)]
+    if n <= SMALL_WORLD:
+        nx, ny = SMALL_GRID
+    else:
+        nx = math.ceil(math.sqrt(6 * n))
+        ny = math.ceil(nx / 2)
+    cells = [(round(-0.025 * (nx - 1) + 0.05 * i + rng.uniform(-0.004, 0.004), 4),
+              round(-0.025 * (ny - 1) + 0.05 * j + rng.uniform(-0.004, 0.004), 4))
+             for i in range(nx) for j in range(ny)]
     rng.shuffle(cells)
     for x, y in cells:
         if len(specs) >= n:
@@ -82,7 +90,11 @@ def world(n: int, seed: int = 1, with_t: bool = True) -> KinematicWorld:
             specs.append(BlockSpec(f"b{len(specs) + 1}", x, y))
     if len(specs) < n:
         raise SystemExit(f"could not place {n} blocks")
-    return KinematicWorld(Layout(f"bench{n}", tuple(specs)))
+    if n <= SMALL_WORLD:  # the table these worlds always had
+        return KinematicWorld(Layout(f"bench{n}", tuple(specs)))
+    hx, hy = 0.025 * nx + 0.03, 0.025 * ny + 0.03  # [m] the grid with a margin
+    return KinematicWorld(Layout(f"bench{n}", tuple(specs), table=Table(-hx, hx, -hy, hy),
+                                 reach=Reach(-hx, hx, -hy, hy)))
 
 
 # -- formatting ----------------------------------------------------------------------------

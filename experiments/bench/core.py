@@ -14,8 +14,8 @@ from icarus.knowledge import load_knowledge
 from icarus.match import PerceptIndex
 
 # Sizes and budgets: (full, quick).
-INFERENCE_BLOCKS = ((7, 10, 15, 25, 35, 50, 70, 100), (7, 15, 30))
-BINDING_BLOCKS = ((15, 25, 35, 50, 70, 100), (20,))  # plus the letter's own size
+INFERENCE_BLOCKS = ((7, 10, 15, 25, 35, 50, 70, 100, 200, 500, 1000), (7, 15, 30))
+BINDING_BLOCKS = ((15, 25, 35, 50, 70, 100, 200, 500, 1000), (20,))  # plus the letter's size
 BINDING_LETTERS = (None, ("i", "t", "u"))  # None: every shipped letter
 BINDING_BUDGET_S = (2.0, 0.3)  # time per point; a point slower than it ends its curve
 

@@ -1,16 +1,22 @@
 """Benchmark section ``sweep``: what a Hydra multirun job costs beyond its episode, and the
 speed-up of two joblib workers over one.
 
-Per-job overhead: the slope of sweep wall time over job count (sweeps of n and 2n jobs, one
-worker: process start-up cancels out) minus the median episode time the jobs recorded
-(``wall_clock.episode_s``; ``recording=off``, so the episode is the agent and the world
-alone). Speed-up: the same sweep with ``hydra.launcher.n_jobs=1`` over ``n_jobs=2``, whole
-command wall time. The old path (Hydra composing every job itself:
-``ICARUS_FULL_COMPOSE=1``) is measured in the same run.
+Each simulator is swept over n and 2n seeds of partial_L (``recording=off``, so the episode is
+the agent and the world alone), with ``hydra.launcher.n_jobs=1`` (joblib runs the jobs in the
+sweep's own process) and ``n_jobs=2`` (two loky worker processes). Per-job overhead: the slope
+of the command's wall time over job count (start-up, worker spawning and the sweep's table
+cancel) minus the median episode time the jobs recorded (``wall_clock.episode_s``); in CPU
+time, the slope of the command's CPU time, its workers' included, minus the same episode's
+CPU time measured in this process. Speed-up: the 2n-job command's wall time with one worker
+over two, and the same for the per-job slopes (throughput, the fixed costs left out). The old
+path (``ICARUS_FULL_COMPOSE=1``: Hydra composes every job itself and a worker unpickles the
+launcher's state for every job) is measured in the same run for the kinematic sweeps. On a
+shared machine the wall figures depend on the load (recorded before each sweep).
 """
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import resource
@@ -23,8 +29,9 @@ from pathlib import Path
 
 from experiments.bench import common as cm
 
-# (sim, jobs n of the n/2n pair, jobs of the 1- vs 2-worker pair): full, quick
-PLAN = ((("kinematic", 6, 12), ("mujoco", 0, 6)), (("kinematic", 2, 4),))
+# (sim, n: sweeps of n and 2n jobs with 1 and 2 workers, old path too): full, quick
+PLAN = ((("kinematic", 6, True), ("mujoco", 3, False)), (("kinematic", 2, False),))
+OLD_LABEL = "Hydra's own path (ICARUS_FULL_COMPOSE=1: every job composed, state unpickled per job)"
 
 
 def _children_cpu() -> float:
@@ -34,7 +41,8 @@ def _children_cpu() -> float:
 
 def run_sweep(sim: str, jobs: int, workers: int, old: bool = False) -> dict:
     """One ``run.py -m`` sweep of ``jobs`` seeds on partial_L: wall and CPU time of the
-    command, and the median episode time its jobs recorded."""
+    command (its worker processes included), the load average before it, and the median
+    episode time its jobs recorded."""
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, str(cm.ROOT / "experiments/run.py"), "-m", f"sim={sim}",
                "recording=off", "layout=partial_L", f"seed=range({jobs})",
@@ -42,6 +50,7 @@ def run_sweep(sim: str, jobs: int, workers: int, old: bool = False) -> dict:
                f"output_root={tmp}"]
         env = dict(os.environ, ICARUS_FULL_COMPOSE="1") if old else \
             {k: v for k, v in os.environ.items() if k != "ICARUS_FULL_COMPOSE"}
+        load = os.getloadavg()[0]
         c0, t0 = _children_cpu(), time.perf_counter()
         r = subprocess.run(cmd, cwd=cm.ROOT, env=env, capture_output=True, text=True)
         wall, cpu = time.perf_counter() - t0, _children_cpu() - c0
@@ -52,19 +61,23 @@ def run_sweep(sim: str, jobs: int, workers: int, old: bool = False) -> dict:
     if len(eps) != jobs:
         raise RuntimeError(f"sweep {sim} x{jobs}: {len(eps)} summaries, expected {jobs}")
     return {"sim": sim, "jobs": jobs, "workers": workers, "old_path": old, "wall_s": wall,
-            "cpu_s": cpu, "episode_s": statistics.median(eps)}
+            "cpu_s": cpu, "episode_s": statistics.median(eps), "load_average_1min": load}
 
 
-def _overhead(sim: str, n: int, old: bool, runs: list) -> tuple[float, float]:
-    """Per-job overhead [s], one worker: (T(2n) - T(n)) / n minus the median episode, in wall
-    time, and the same in CPU time (the episode's CPU time measured in this process)."""
-    a, b = run_sweep(sim, n, 1, old), run_sweep(sim, 2 * n, 1, old)
+def _pair(sim: str, n: int, workers: int, old: bool, runs: list) -> dict:
+    """Sweeps of n and 2n jobs: the per-job slopes of wall and CPU time (start-up, worker
+    spawning and the sweep's table cancel), and the 2n-job sweep's whole-command wall."""
+    a, b = run_sweep(sim, n, workers, old), run_sweep(sim, 2 * n, workers, old)
     runs += [a, b]
-    wall = (b["wall_s"] - a["wall_s"]) / n - statistics.median([a["episode_s"], b["episode_s"]])
-    return wall, (b["cpu_s"] - a["cpu_s"]) / n - _episode_cpu(sim)
+    return {"per_job_s": (b["wall_s"] - a["wall_s"]) / n,
+            "per_job_cpu_s": (b["cpu_s"] - a["cpu_s"]) / n,
+            "command_s": b["wall_s"], "episode_s": statistics.median([a["episode_s"],
+                                                                       b["episode_s"]]),
+            "load": [a["load_average_1min"], b["load_average_1min"]]}
 
 
-def _episode_cpu(sim: str, repeats: int = 3) -> float:
+@functools.cache
+def _episode_cpu(sim: str) -> float:
     """Median CPU time [s] of the sweep's episode (seed 0, recording off) run in this
     process after a warm-up: what a job would cost with no overhead at all."""
     # deferred: Hydra (slow start-up), only for this section
@@ -79,7 +92,7 @@ def _episode_cpu(sim: str, repeats: int = 3) -> float:
                                            "seed=0"])
     s = spec.make_spec(cfg)
     out = []
-    for _ in range(repeats + 1):
+    for _ in range(1 + (3 if sim == "kinematic" else 1)):
         with tempfile.TemporaryDirectory() as tmp:
             c0 = time.process_time()
             pipeline.execute(s, tmp)
@@ -87,60 +100,99 @@ def _episode_cpu(sim: str, repeats: int = 3) -> float:
     return statistics.median(out[1:])
 
 
+def _row(sim: str, n: int, old: bool, runs: list) -> dict:
+    """One simulator: per-job overhead beyond the episode (one worker, in the sweep's own
+    process; two workers, in spawned ones) and the 2-worker speed-ups, by one path."""
+    episode_cpu = _episode_cpu(sim)
+    one, two = _pair(sim, n, 1, old, runs), _pair(sim, n, 2, old, runs)
+    return {"sim": sim, "jobs": 2 * n, "old_path": old, "episode_cpu_s": episode_cpu,
+            "episode_s": one["episode_s"],
+            "overhead_s": one["per_job_s"] - one["episode_s"],
+            "overhead_cpu_s": one["per_job_cpu_s"] - episode_cpu,
+            "worker_overhead_cpu_s": two["per_job_cpu_s"] - episode_cpu,
+            "one_worker_s": one["command_s"], "two_workers_s": two["command_s"],
+            "speedup": one["command_s"] / two["command_s"],
+            "one_worker_per_job_s": one["per_job_s"], "two_workers_per_job_s": two["per_job_s"],
+            "throughput_speedup": one["per_job_s"] / two["per_job_s"]
+            if two["per_job_s"] > 0 else None,
+            "load": one["load"] + two["load"]}
+
+
+SAME_RUN = (("overhead_cpu_s", "per-job overhead, CPU [ms]", 1e3),
+            ("overhead_s", "per-job overhead [ms]", 1e3),
+            ("worker_overhead_cpu_s", "per-job overhead in a worker, CPU [ms]", 1e3),
+            ("speedup", "2-worker speed-up", 1.0),
+            ("throughput_speedup", "2-worker speed-up per job", 1.0))
+
+
 def sweep(quick: bool, repeats: int | None) -> dict:
     runs: list[dict] = []
     rows, same_run = [], []
-    for sim, n, jobs in PLAN[quick]:
-        row: dict = {"sim": sim, "jobs": jobs}
-        if n:
-            row["overhead_s"], row["overhead_cpu_s"] = _overhead(sim, n, False, runs)
-            cm.progress("sweep", f"{sim}: {1e3 * row['overhead_s']:.0f} ms per job beyond "
-                        f"the episode ({1e3 * row['overhead_cpu_s']:.0f} ms CPU)")
-            if not quick:
-                row["old_overhead_s"], row["old_overhead_cpu_s"] = _overhead(sim, n, True, runs)
-                same_run.append({"figure": f"sweep {sim} per-job overhead, CPU [ms]",
-                                 "old": 1e3 * row["old_overhead_cpu_s"],
-                                 "new": 1e3 * row["overhead_cpu_s"],
-                                 "old_label": "Hydra composes every job (ICARUS_FULL_COMPOSE=1)"})
-                same_run.append({"figure": f"sweep {sim} per-job overhead [ms]",
-                                 "old": 1e3 * row["old_overhead_s"],
-                                 "new": 1e3 * row["overhead_s"],
-                                 "old_label": "Hydra composes every job (ICARUS_FULL_COMPOSE=1)"})
-        one, two = run_sweep(sim, jobs, 1), run_sweep(sim, jobs, 2)
-        runs += [one, two]
-        row.update(one_worker_s=one["wall_s"], two_workers_s=two["wall_s"],
-                   speedup=one["wall_s"] / two["wall_s"], episode_s=one["episode_s"])
-        cm.progress("sweep", f"{sim} x{jobs}: 1 worker {one['wall_s']:.2f} s, 2 workers "
-                    f"{two['wall_s']:.2f} s (x{row['speedup']:.2f})")
+    for sim, n, with_old in PLAN[quick]:
+        row = _row(sim, n, False, runs)
         rows.append(row)
+        cm.progress("sweep", _progress_text(row))
+        if with_old:
+            old = _row(sim, n, True, runs)
+            cm.progress("sweep", "old path: " + _progress_text(old))
+            row["old"] = old
+            same_run += [{"figure": f"sweep {sim} {label}", "old": scale * old[f],
+                          "new": scale * row[f], "old_label": OLD_LABEL}
+                         for f, label, scale in SAME_RUN
+                         if old.get(f) is not None and row.get(f) is not None]
     return {"layout": "partial_L", "rows": rows, "runs": runs, "same_run": same_run,
-            "note": "run.py -m ... recording=off hydra/launcher=joblib; overhead = slope of "
-                    "sweep wall over jobs (n and 2n jobs, 1 worker) minus the median "
-                    "episode_s; speedup = wall with n_jobs=1 / with n_jobs=2 (whole command)"}
+            "note": "run.py -m ... recording=off hydra/launcher=joblib; sweeps of n and 2n "
+                    "jobs with n_jobs=1 (jobs in the sweep's process) and n_jobs=2 (loky "
+                    "workers); overhead = per-job slope of wall (CPU: of the command's and "
+                    "its workers' CPU) minus the episode (median episode_s; CPU: the same "
+                    "episode timed in this process); speedup = 2n-job command wall with 1 "
+                    "worker / with 2; throughput_speedup = per-job slope with 1 worker / "
+                    "with 2 (start-up, worker spawning and the table cancel); load = 1-min "
+                    "load average before each sweep"}
+
+
+def _progress_text(r: dict) -> str:
+    return (f"{r['sim']}: {1e3 * r['overhead_s']:.0f} ms per job beyond the episode "
+            f"({1e3 * r['overhead_cpu_s']:.0f} ms CPU; in a worker "
+            f"{1e3 * r['worker_overhead_cpu_s']:.0f} ms CPU); {r['jobs']} jobs: 1 worker "
+            f"{r['one_worker_s']:.2f} s, 2 workers {r['two_workers_s']:.2f} s "
+            f"(x{r['speedup']:.2f}; per job x{_x(r['throughput_speedup'])}); load "
+            f"{min(r['load']):.1f}-{max(r['load']):.1f}")
+
+
+def _x(v: float | None) -> str:
+    return f"{v:.2f}" if v is not None else "n/a"
 
 
 def sweep_rows(d: dict) -> list[tuple[str, str, str]]:
     out = []
     for r in d["rows"]:
-        if "overhead_s" in r:
-            old = (f" (Hydra composing every job: {1e3 * r['old_overhead_s']:.0f} ms)"
-                   if "old_overhead_s" in r else "")
-            out.append((f"sweep, {r['sim']} partial_L", "per-job overhead beyond the episode",
-                        f"{1e3 * r['overhead_s']:.0f} ms wall, "
-                        f"{1e3 * r['overhead_cpu_s']:.0f} ms CPU{old}; episode "
-                        f"{1e3 * r['episode_s']:.0f} ms"))
+        old = r.get("old")
+        was = (f" (Hydra's own path: {1e3 * old['overhead_s']:.0f} ms wall, "
+               f"{1e3 * old['overhead_cpu_s']:.0f} ms CPU)" if old else "")
+        out.append((f"sweep, {r['sim']} partial_L", "per-job overhead beyond the episode",
+                    f"{1e3 * r['overhead_s']:.0f} ms wall, {1e3 * r['overhead_cpu_s']:.0f} ms "
+                    f"CPU, in a worker {1e3 * r['worker_overhead_cpu_s']:.0f} ms CPU{was}; "
+                    f"episode {1e3 * r['episode_s']:.0f} ms"))
+        was = (f" (Hydra's own path: x{old['speedup']:.2f}, per job "
+               f"x{_x(old['throughput_speedup'])})" if old else "")
         out.append((f"sweep, {r['sim']} partial_L", f"{r['jobs']} jobs, 1 vs 2 workers",
-                    f"x{r['speedup']:.2f} ({r['one_worker_s']:.2f} s -> "
-                    f"{r['two_workers_s']:.2f} s wall)"))
+                    f"x{r['speedup']:.2f} command ({r['one_worker_s']:.2f} s -> "
+                    f"{r['two_workers_s']:.2f} s wall), x{_x(r['throughput_speedup'])} per "
+                    f"job ({1e3 * r['one_worker_per_job_s']:.0f} -> "
+                    f"{1e3 * r['two_workers_per_job_s']:.0f} ms){was}; load average "
+                    f"{min(r['load']):.1f}-{max(r['load']):.1f}"))
     return out
 
 
 def sweep_figures(d: dict) -> dict[str, float]:
     out = {}
     for r in d["rows"]:
-        if "overhead_s" in r:
-            out[f"sweep {r['sim']} per-job overhead [ms]"] = 1e3 * r["overhead_s"]
-            if "overhead_cpu_s" in r:
-                out[f"sweep {r['sim']} per-job overhead, CPU [ms]"] = 1e3 * r["overhead_cpu_s"]
+        out[f"sweep {r['sim']} per-job overhead [ms]"] = 1e3 * r["overhead_s"]
+        out[f"sweep {r['sim']} per-job overhead, CPU [ms]"] = 1e3 * r["overhead_cpu_s"]
+        out[f"sweep {r['sim']} per-job overhead in a worker, CPU [ms]"] = \
+            1e3 * r["worker_overhead_cpu_s"]
         out[f"sweep {r['sim']} 2-worker speed-up"] = r["speedup"]
+        if r["throughput_speedup"] is not None:
+            out[f"sweep {r['sim']} 2-worker speed-up per job"] = r["throughput_speedup"]
     return out
