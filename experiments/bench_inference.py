@@ -43,7 +43,8 @@ CYCLES = (15, 3)  # timed cycles per case
 WARM = 3  # untimed cycles first
 CASES = ("nothing changed", "one block moved", "every block moved")
 T_GOAL = "(letter-t ?b1 ?b2 ?b3 ?b4 ?b5 ?b6 ?b7)"
-SOLVERS = (("extended", "none"), ("optimal", "none"))
+# the three solvers; original grounded by name (underspecified, it fails on partial_L)
+SOLVERS = (("extended", "none"), ("optimal", "none"), ("original", "name"))
 L_CELLS = ((-0.05, 0.10), (0.0, 0.10), (0.0, 0.05), (0.0, 0.0))  # the paper's partial T
 TOL = 0.005  # [m] the interpreter's default numeric tolerance
 
@@ -182,7 +183,7 @@ def scale(quick: bool, log=print) -> dict:
     return {"rows": rows, "unit": "ms CPU time", "slope": {f: cm.slope(
         [(r["blocks"], r[f]) for r in rows]) for f in fields},
         "note": "episode_*: one letter-T kinematic episode from the partial T among n blocks, "
-                "incremental inference off (full) and on"}
+                "incremental inference off (full) and on; episode_original: grounding=name"}
 
 
 def bench(quick: bool = False, log=print) -> dict:

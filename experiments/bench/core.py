@@ -18,6 +18,7 @@ INFERENCE_BLOCKS = ((7, 10, 15, 25, 35, 50, 70, 100, 200, 500, 1000), (7, 15, 30
 BINDING_BLOCKS = ((15, 25, 35, 50, 70, 100, 200, 500, 1000), (20,))  # plus the letter's size
 BINDING_LETTERS = (None, ("i", "t", "u"))  # None: every shipped letter
 BINDING_BUDGET_S = (2.0, 0.3)  # time per point; a point slower than it ends its curve
+BIG_REPEATS = 2  # timed repeats at most beyond 100 blocks (optimal: ~0.6 s a call at 1,000)
 
 
 def inference(quick: bool, repeats: int) -> dict:
@@ -82,7 +83,8 @@ def bindings(quick: bool, repeats: int) -> dict:
             pi, bi, free = worlds[n]
             for solver, select in list(active.items()):
                 times, wall, first = cm.times(
-                    lambda c=c, pi=pi, bi=bi, f=free, s=select: s(c, pi, bi, f), repeats, budget)
+                    lambda c=c, pi=pi, bi=bi, f=free, s=select: s(c, pi, bi, f),
+                    repeats if n <= cm.SMALL_WORLD else min(repeats, BIG_REPEATS), budget)
                 ms = cm.median_ms(times)
                 rows.append({"solver": solver, "letter": letter.upper(), "cells": cells,
                              "blocks": n, "ms": ms, "wall_ms": cm.median_ms(wall),

@@ -115,6 +115,10 @@ def _row(sim: str, n: int, old: bool, runs: list) -> dict:
             "one_worker_per_job_s": one["per_job_s"], "two_workers_per_job_s": two["per_job_s"],
             "throughput_speedup": one["per_job_s"] / two["per_job_s"]
             if two["per_job_s"] > 0 else None,
+            # what two free cores would give at most: each job's CPU time (the sweep's process
+            # and a worker together) spread over two
+            "cpu_bound_speedup": 2 * one["per_job_cpu_s"] / two["per_job_cpu_s"]
+            if two["per_job_cpu_s"] > 0 else None,
             "load": one["load"] + two["load"]}
 
 
@@ -122,7 +126,8 @@ SAME_RUN = (("overhead_cpu_s", "per-job overhead, CPU [ms]", 1e3),
             ("overhead_s", "per-job overhead [ms]", 1e3),
             ("worker_overhead_cpu_s", "per-job overhead in a worker, CPU [ms]", 1e3),
             ("speedup", "2-worker speed-up", 1.0),
-            ("throughput_speedup", "2-worker speed-up per job", 1.0))
+            ("throughput_speedup", "2-worker speed-up, per job", 1.0),
+            ("cpu_bound_speedup", "2-worker speed-up, CPU bound", 1.0))
 
 
 def sweep(quick: bool, repeats: int | None) -> dict:
@@ -147,8 +152,9 @@ def sweep(quick: bool, repeats: int | None) -> dict:
                     "its workers' CPU) minus the episode (median episode_s; CPU: the same "
                     "episode timed in this process); speedup = 2n-job command wall with 1 "
                     "worker / with 2; throughput_speedup = per-job slope with 1 worker / "
-                    "with 2 (start-up, worker spawning and the table cancel); load = 1-min "
-                    "load average before each sweep"}
+                    "with 2 (start-up, worker spawning and the table cancel); "
+                    "cpu_bound_speedup = 2 x per-job CPU slope with 1 worker / with 2 (two "
+                    "free cores at most); load = 1-min load average before each sweep"}
 
 
 def _progress_text(r: dict) -> str:
@@ -156,7 +162,8 @@ def _progress_text(r: dict) -> str:
             f"({1e3 * r['overhead_cpu_s']:.0f} ms CPU; in a worker "
             f"{1e3 * r['worker_overhead_cpu_s']:.0f} ms CPU); {r['jobs']} jobs: 1 worker "
             f"{r['one_worker_s']:.2f} s, 2 workers {r['two_workers_s']:.2f} s "
-            f"(x{r['speedup']:.2f}; per job x{_x(r['throughput_speedup'])}); load "
+            f"(x{r['speedup']:.2f}; per job x{_x(r['throughput_speedup'])}, CPU bound "
+            f"x{_x(r['cpu_bound_speedup'])}); load "
             f"{min(r['load']):.1f}-{max(r['load']):.1f}")
 
 
@@ -180,7 +187,8 @@ def sweep_rows(d: dict) -> list[tuple[str, str, str]]:
                     f"x{r['speedup']:.2f} command ({r['one_worker_s']:.2f} s -> "
                     f"{r['two_workers_s']:.2f} s wall), x{_x(r['throughput_speedup'])} per "
                     f"job ({1e3 * r['one_worker_per_job_s']:.0f} -> "
-                    f"{1e3 * r['two_workers_per_job_s']:.0f} ms){was}; load average "
+                    f"{1e3 * r['two_workers_per_job_s']:.0f} ms), at most "
+                    f"x{_x(r['cpu_bound_speedup'])} from CPU time{was}; load average "
                     f"{min(r['load']):.1f}-{max(r['load']):.1f}"))
     return out
 
@@ -193,6 +201,7 @@ def sweep_figures(d: dict) -> dict[str, float]:
         out[f"sweep {r['sim']} per-job overhead in a worker, CPU [ms]"] = \
             1e3 * r["worker_overhead_cpu_s"]
         out[f"sweep {r['sim']} 2-worker speed-up"] = r["speedup"]
-        if r["throughput_speedup"] is not None:
-            out[f"sweep {r['sim']} 2-worker speed-up per job"] = r["throughput_speedup"]
+        for f, name in (("throughput_speedup", "per job"), ("cpu_bound_speedup", "CPU bound")):
+            if r.get(f) is not None:
+                out[f"sweep {r['sim']} 2-worker speed-up, {name}"] = r[f]
     return out
