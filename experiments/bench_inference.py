@@ -213,32 +213,48 @@ def table_rows(d: dict, fmt=lambda v: f"{v:.3g}") -> list[tuple[str, str, str]]:
     return out
 
 
-def plot(data: dict, out: Path) -> list[str]:
+def _label(f: str) -> str:
+    """``episode_optimal_incremental_ms`` -> ``optimal, incremental inference``."""
+    parts = f.removesuffix("_ms").split("_")
+    if parts[0] == "select":
+        return parts[1]
+    mode = "incremental" if parts[-1] == "incremental" else "full"
+    return f"{parts[1]}{' (by name)' if parts[1] == 'original' else ''}, {mode} inference"
+
+
+def plot(data: dict, out: Path) -> str:
     """Log-log plots with slopes against blocks: per case, full and incremental ms per
-    cycle (inference_incremental.png); binding selection and episodes (scale.png)."""
+    cycle; binding selection for letter T; one letter-T episode per solver, with incremental
+    inference off and on (inference_incremental.png)."""
     plt = cm.pyplot()
 
     inf, sc = data["inference"], data["scale"]
-    fig, axes = plt.subplots(1, len(CASES) + 1, figsize=(4.2 * (len(CASES) + 1), 3.6))
-    panels = [(case, [(f, f"{case} {f}") for f in ("full_ms", "incremental_ms")],
+    panels = [(f"inference per cycle: {case}",
+               [(f, f"{case} {f}", f.removesuffix("_ms")) for f in ("full_ms", "incremental_ms")],
                [r for r in inf["rows"] if r["case"] == case], inf["slope"]) for case in CASES]
-    panels.append(("selection and episodes", [(f, f) for f in sc["slope"]], sc["rows"],
-                   sc["slope"]))
+    for title, prefix in (("binding selection, letter T", "select_"),
+                          ("one letter-T episode per solver", "episode_")):
+        panels.append((title, [(f, f, _label(f)) for f in sc["slope"] if f.startswith(prefix)],
+                       sc["rows"], sc["slope"]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.0))
     for ax, (title, fields, rows, slopes) in zip(axes, panels, strict=True):
-        for f, key in fields:
+        for f, key, label in fields:
             s = slopes.get(key)
             ax.plot([r["blocks"] for r in rows], [r[f] for r in rows], "o-",
-                    label=f"{f.removesuffix('_ms')} (slope {s:.2f})" if s is not None else f)
+                    label=f"{label} (slope {s:.2f})" if s is not None else label)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("blocks on the table")
-        ax.set_ylabel("ms CPU, median" if title in CASES else "ms CPU")
-        ax.set_title(title)
+        ax.set_ylabel("ms CPU, median" if title.startswith("inference") else "ms CPU")
+        ax.set_title(title, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        if title.startswith("one"):  # six curves: the legend beside the panel, not over them
+            ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.02, 0.5))
+        else:
+            ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     path = out / "inference_incremental.png"
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path.name
 

@@ -30,7 +30,7 @@ from pathlib import Path
 from experiments.bench import common as cm
 
 # (sim, n: sweeps of n and 2n jobs with 1 and 2 workers, old path too): full, quick
-PLAN = ((("kinematic", 6, True), ("mujoco", 3, False)), (("kinematic", 2, False),))
+PLAN = ((("kinematic", 12, True), ("mujoco", 3, False)), (("kinematic", 2, False),))
 OLD_LABEL = "Hydra's own path (ICARUS_FULL_COMPOSE=1: every job composed, state unpickled per job)"
 
 
