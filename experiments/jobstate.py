@@ -28,6 +28,8 @@ from collections import OrderedDict
 
 from hydra.core.config_store import ConfigStore
 
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
 from . import hydracompose
 
 KEPT = 2  # digests kept per worker (a sweep is one batch; a few sweeps in one process)
@@ -129,6 +131,8 @@ def install() -> bool:
     try:
         # deferred: the launcher plugin is optional
         from hydra_plugins.hydra_joblib_launcher import _core
+
+        # deferred: joblib comes with the launcher plugin (its own pickler)
         from joblib.externals.cloudpickle import dumps
     except ImportError:
         return False

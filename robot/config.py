@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
+
 GRASPS = ("weld", "friction")
 
 
