@@ -40,10 +40,10 @@ from .goals import as_goals, goals_text, ground
 from .infer import Inference
 from .learning import Learner
 from .match import BeliefIndex, PerceptIndex
-from .record import ActionReport, CycleRecord, PathStep
+from .record import ActionReport, BeliefTexts, CycleRecord, PathStep
 from .solver import Outcome, ProblemSolver
 from .terms import Knowledge, Literal, Skill, Var
-from .unparse import literal_text, skill_text, term_text
+from .unparse import literal_text, skill_text
 
 GROUNDINGS = ("none", "name", "random")
 MAX_REPEATS = 3  # starts of one skill instance in one world state before it is banned
@@ -126,6 +126,7 @@ class Agent:
         self._starts: dict = {}
         self._failures: dict = {}  # action key -> failures so far
         self._failed_in: dict = {}  # banned (index, bindings) -> the state it failed in
+        self._belief_texts = BeliefTexts()  # the record's, kept from cycle to cycle
 
     @property
     def learned_skills(self) -> tuple[Skill, ...]:
@@ -228,7 +229,7 @@ class Agent:
             cycle=self.cycle,
             sim_time=env.sim_time,
             percepts=tuple((p.type, p.name, p.attrs) for p in percepts),
-            beliefs=tuple(_belief_text(p, a) for p, a in bi.sorted_items()),
+            beliefs=self._belief_texts(bi),  # kept from cycle to cycle
             goal_stack=self.solver.goal_stack(),
             skill_path=tuple(self._path_steps(self._path)),
             impasse=impasse,
@@ -373,10 +374,6 @@ def _coarse(percepts) -> tuple:
         (p.type, p.name, tuple((k, round(v, 3) if isinstance(v, float) else v) for k, v in p.attrs))
         for p in percepts
     )
-
-
-def _belief_text(pred: str, args: tuple) -> str:
-    return "(" + " ".join([pred, *(term_text(a) for a in args)]) + ")"
 
 
 def _jsonable(x):
