@@ -9,7 +9,6 @@ are moved into that frame with the base pose (x [m], y [m], yaw [rad]).
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 
 import daqp
 import numpy as np
@@ -17,6 +16,7 @@ import pinocchio as pin
 
 import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 
+from .config import IKConfig  # noqa: F401 - re-exported (light: robot.config)
 from .joints import GRASP_FRAME, base_se3, ik_model
 
 # pink (and through it qpsolvers and scipy, half a second of imports) is imported only for
@@ -42,30 +42,6 @@ POSTURE = {
 
 
 READY = (0.35, -0.25, 0.95)  # [m] hand-down grasp point in the base frame at rest
-
-
-@dataclass(frozen=True)
-class IKConfig:
-    """Weights and limits of the differential IK."""
-
-    position_cost: float = 1.0  # [cost/m]
-    orientation_cost: float = 0.3  # [cost/rad]
-    posture_cost: float = 1e-3  # [cost/rad]
-    frame_gain: float = 0.6  # fraction of the task error corrected per IK step
-    lm_damping: float = 1e-4
-    damping: float = 1e-8
-    velocity_limit: float = 2.0  # [rad/s] per joint
-    solver: str = "daqp"
-    # the same QP as pink's, built with pinocchio and solved by daqp directly, with its
-    # constant parts (posture Hessian, limits) built once (False: through pink, the old path;
-    # another solver than daqp always goes through pink)
-    lean: bool = True
-    # control ticks per IK solve; between solves the arm goes on at the last solve's rate,
-    # and a solve corrects what that many solves would (gain 1 - (1 - frame_gain)^every).
-    # 1 (50 Hz): on partial_L 39.0 s simulated, 0.39 mm off the spots; 2 (25 Hz) 41.5 s,
-    # 0.38 mm; 5 (10 Hz) 52 s, 0.21 mm: the hand settles later, which costs more physics
-    # than the solves it saves (docs/benchmarks.md)
-    every: int = 1
 
 
 class ArmIK:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import mujoco
@@ -184,8 +185,8 @@ def test_every_shipped_action_is_registered():
 @pytest.mark.parametrize("q", [0.0, -0.2, -0.3])
 def test_finger_geometry_matches_the_model(q):
     """robot.fingers' jaw gap and fingertip footprint agree with the fingertips' collision
-    hulls in the compiled model (to 1.5 mm), so the yaw and release-height choices see the
-    fingers where MuJoCo has them."""
+    boxes in the compiled model (to 1.5 mm), so the yaw and release-height choices see the
+    fingers where MuJoCo has them; the boxes stay square to the grasp frame at any opening."""
     model, _ = compile_scene(LAYOUT, SceneConfig(collisions=True))
     data = mujoco.MjData(model)
     data.qpos[model.joint("gripper_right_joint").qposadr[0]] = q
@@ -198,9 +199,10 @@ def test_finger_geometry_matches_the_model(q):
         body = model.body(f"gripper_right_fingertip_{k}_link").id
         g = next(g for g in range(model.ngeom) if model.geom_bodyid[g] == body
                  and model.geom_contype[g])
-        mesh = model.geom_dataid[g]
-        v = model.mesh_vert[model.mesh_vertadr[mesh]:][:model.mesh_vertnum[mesh]]
+        assert model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX  # robot.scene._fingertip_boxes
+        v = np.array(list(itertools.product(*[(-h, h) for h in model.geom_size[g]])))
         local = (v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g] - site) @ rot
+        assert np.allclose(rot.T @ data.geom_xmat[g].reshape(3, 3), np.eye(3), atol=1e-6)
         boxes.append((local[:, 0].min(), local[:, 0].max(), local[:, 1].min(), local[:, 1].max()))
     expected = footprint(gap_of(q))
     for got, want in zip(sorted(boxes), sorted(expected), strict=True):
@@ -218,3 +220,38 @@ def test_finger_hits():
     assert hits(math.pi / 2, 0.0, 0.0, gap, [(0.0, 0.05)], w) == 0
     assert hits(0.0, 0.0, 0.0, gap, [(0.05, -0.05)], w) == 0  # diagonal, single-jaw side
     assert hits(0.0, 0.0, 0.0, gap, [(0.05, 0.05)], w) == 1  # diagonal, double-jaw side
+
+
+class _Base:
+    """The part of robot.control.Robot that Approach's waypoint phase uses."""
+
+    def __init__(self):
+        self.base_cmd, self.q_cmd = np.zeros(3), None
+        self.ik = type("IK", (), {"grasp_pose": staticmethod(lambda q, base: None)})()
+
+
+def _base_speeds(approach, dt=0.02, ticks=400):
+    """[m/s] of the base command, tick by tick, until the waypoints are done."""
+    robot, speeds = _Base(), []
+    while approach.waypoints and len(speeds) < ticks:
+        before = robot.base_cmd.copy()
+        approach.step(robot, dt)
+        speeds.append(float(np.linalg.norm(robot.base_cmd[:2] - before[:2])) / dt)
+    return robot, np.array(speeds)
+
+
+def test_approach_accel_ramps_the_base_speed():
+    """With ``accel`` the base command speeds up and slows down at most accel [m/s^2] (a block
+    held by friction was shaken out of the jaws by a start at full speed), reaching the
+    waypoint; without it the first tick is already at full speed."""
+    from robot.primitives import Approach
+
+    dt, accel = 0.02, 0.5
+    robot, speeds = _base_speeds(Approach([(1.0, 0.0, 0.5)], speed=0.5, yaw_rate=1.0,
+                                          accel=accel), dt)
+    assert robot.base_cmd == pytest.approx([1.0, 0.0, 0.5])
+    assert speeds.max() <= 0.5 + 1e-9 and speeds.max() > 0.45
+    # (the last tick covers what is left: the discrete stopping profile ends a little harder)
+    assert np.abs(np.diff(np.r_[0.0, speeds, 0.0])).max() <= accel * dt * 2
+    _, jerky = _base_speeds(Approach([(1.0, 0.0, 0.5)], speed=0.5, yaw_rate=1.0), dt)
+    assert jerky[0] == pytest.approx(0.5)
