@@ -92,8 +92,9 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
 
 def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
             width: float) -> float:
-    """Hand yaw [rad] for work on a block centred at (x, y, z): of the four right-angle
-    options, the one whose open fingertips (robot.fingers) touch the fewest blocks beside it."""
+    """Hand yaw [rad] for work on a block centred at (x, y, z): of the right-angle options
+    the arm reaches (robot.fingers.clear_yaw), the one whose open fingertips touch the fewest
+    blocks beside it."""
     others = _level(robot, ignore, z, width)
     return clear_yaw(hand_yaw(base_yaw), x, y, pregrasp_gap(width), others, width)
 
@@ -240,8 +241,11 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     """[m] above its resting height at which the block is let go: RELEASE_GAP, or, where the
     fingertips would come down on a neighbour (a cell between blocks on two sides: no hand
     yaw keeps the 25 mm deep fingertips out of them), high enough that they stay above the
-    neighbours' tops and the block drops into its cell."""
-    if not hits(yaw, x, y, pregrasp_gap(w), _level(robot, block, z, w), w):
+    neighbours' tops and the block drops into its cell (only where they can touch a
+    neighbour: a robot without collisions lowers the block all the way, as the kinematic
+    world places it, instead of dropping it a block's height into a cell it may bounce out
+    of by millimetres)."""
+    if not robot.solid or not hits(yaw, x, y, pregrasp_gap(w), _level(robot, block, z, w), w):
         return RELEASE_GAP
     return w / 2 + FINGER_BELOW + FINGER_CLEAR
 
