@@ -149,11 +149,17 @@ def _neg(st, nxt):
     return step
 
 
-def _lit(st, nxt, seeded: bool):
+def _relation(st) -> tuple:
+    """A relation step's predicate, mask, index-key function, the positions it binds and the
+    positions it compares with bound variables, and its arity (once, at compile time)."""
     _, pred, mask, keyspec, specs, arity = st
-    key = tuple_of(keyspec)
     binds = tuple((i, x) for i, (mode, x) in enumerate(specs) if mode == _BIND)
     sames = tuple((i, x) for i, (mode, x) in enumerate(specs) if mode == _SAME)
+    return pred, mask, tuple_of(keyspec), binds, sames, arity
+
+
+def _lit(st, nxt, seeded: bool):
+    pred, mask, key, binds, sames, arity = _relation(st)
     # _CONST and _BOUND positions are matched through the index key (or the seed)
 
     def step(s) -> None:
@@ -181,10 +187,7 @@ def _lit(st, nxt, seeded: bool):
 def _lit_then(st, pst, nxt, check: bool, mark: bool, seeded: bool):
     """A relation's step and the percept pattern after it, whose name is a constant or
     bound (its look-up is not charged: :func:`_by_name`)."""
-    _, pred, mask, keyspec, specs, arity = st
-    key = tuple_of(keyspec)
-    binds = tuple((i, x) for i, (mode, x) in enumerate(specs) if mode == _BIND)
-    sames = tuple((i, x) for i, (mode, x) in enumerate(specs) if mode == _SAME)
+    pred, mask, key, binds, sames, arity = _relation(st)
     _, ptype, (nmode, ns), attrs, _ = pst
     match, pslots = _attr_matcher(attrs)
     const_key = (ptype, ns) if nmode == _CONST else None
