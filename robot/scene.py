@@ -97,13 +97,13 @@ def _robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                 spec.delete(geom)
                 continue
             geom.name, n = f"hull{n}", n + 1
-            if geom.name in boxes and not geom.meshname.endswith(KEEP_MESH):
-                geom.type = mujoco.mjtGeom.mjGEOM_BOX
-                geom.pos, geom.size = boxes[geom.name]
             if geom.name in pads:  # a right fingertip: its box (see _fingertip_boxes)
                 geom.type = mujoco.mjtGeom.mjGEOM_BOX
                 geom.pos, geom.quat, geom.size = pads[geom.name]
                 geom.meshname = ""  # else the compiler fits the box to the mesh again
+            elif geom.name in boxes:
+                geom.type = mujoco.mjtGeom.mjGEOM_BOX
+                geom.pos, geom.size = boxes[geom.name]
             geom.contype, geom.conaffinity = ROBOT, 0  # touches table and blocks, not itself
             geom.group = COLLISION_GROUP
             geom.rgba = [0.8, 0.2, 0.2, 0.0]
@@ -156,9 +156,6 @@ FINGER_ARMATURE = 1e-3  # [kg m^2] on the passive finger hinges (stability at 50
 # [kg m^2] on the driven gripper joint once the fingers are articulated: the arm's 0.1 made the
 # jaws a flywheel that bounced open off the block they closed on, and dropped it
 GRIPPER_ARMATURE = 5e-3
-
-
-KEEP_MESH = ("fingertip_collision.STL",)  # hulls kept as meshes with ``hulls = "box"``
 
 
 @functools.cache
