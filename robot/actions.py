@@ -21,7 +21,7 @@ from icarus.env import Status, Value
 from icarus.errors import ActionError
 
 from .control import GRIPPER_OPEN, Robot
-from .fingers import FINGER_BELOW, angle_for, clear_yaw, hits
+from .fingers import MARGIN, REACHABLE_TURNS, angle_for, clear_yaw, hits
 from .primitives import (
     DONE,
     Approach,
@@ -51,14 +51,24 @@ CLEAR = 0.055  # [m] a block lifted this far has its bottom above its neighbours
 LIFT_SPEED = 0.05  # [m/s] of a grasped block while it is still beside its neighbours
 SLOW_ACCEL = 0.25  # [m/s^2] of moves beside neighbours (a jerk swings the block into them)
 RELEASE_GAP = 0.0015  # [m] the block is let go this far above its resting height
-FINGER_CLEAR = 0.003  # [m] above a neighbour's top for fingertips that let go above it
+DROP_CLEAR = 0.002  # [m] between a dropped block's bottom and its neighbours' tops when let go
 # [m] a target overlapping a neighbour by less is moved against it (a target computed from
 # percepts within the default 5 mm tolerance, e.g. noisy ones); more is an occupied target
 OCCUPIED_SLACK = 0.005
 CLEAR_SLACK = 0.001  # [m] overlap below this is touching faces
 STILL = 0.005  # [rad/s] the arm is at rest when it lets go (a moving hand throws the block)
 TOUCH_GAP = 1e-4  # [m] between a neighbour and a target moved out of it
+# [m] between a neighbour and the target of a block dropped into its cell: falling past a
+# neighbour's edge 0.2 mm away, a block brushed it and spun by degrees (3-7 deg, 2-5 mm off)
+DROP_GAP = 0.0004
 PREGRASP_CLEAR = 0.006  # [m] between an open jaw and the cube it closes on or lets go
+# [m] the openings tried, widest first, where the fingertips would touch a neighbour (the hand
+# is placed to 0.3 mm and the fingertips' footprint checked with a 2 mm margin)
+PREGRASP_CLEARS = (PREGRASP_CLEAR, 0.004, 0.0025)
+# [m] shifts of the hand across the jaw axis tried for a grasp beside a neighbour: the single
+# fingertip (32 mm wide) stays on a 50 mm cube's face up to 9 mm off-centre
+GRASP_SHIFTS = (0.0, 0.003, -0.003, 0.006, -0.006)
+GRIP_TOL = 0.004  # [m] block centre off the grasp point (beyond the shift) a weld accepts
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
 # the base's motion while the jaws hold a block by friction: slower, and speeding up and
 # slowing down gently (the full 0.8 m/s and 1.5 rad/s, started and stopped in a tick, shook a
@@ -92,11 +102,45 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
 
 def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
             width: float) -> float:
-    """Hand yaw [rad] for work on a block centred at (x, y, z): of the right-angle options
-    the arm reaches (robot.fingers.clear_yaw), the one whose open fingertips touch the fewest
-    blocks beside it."""
+    """Hand yaw [rad] for work on a block centred at (x, y, z) (:func:`jaw_plan`)."""
+    return jaw_plan(robot, x, y, z, base_yaw, ignore, width)[0]
+
+
+def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
+             width: float, shifts: tuple[float, ...] = (0.0,)) -> tuple[float, float, float]:
+    """(hand yaw [rad], jaw opening [m], shift [m]) for work on a block centred at
+    (x, y, z): the widest opening of PREGRASP_CLEARS, then the least of ``shifts`` (the hand
+    moved across the jaw axis, the block off-centre between the fingertips), at which one of
+    the yaws the arm reaches keeps the open fingertips off every block beside it (that yaw:
+    robot.fingers.clear_yaw), or, if none does, the yaw touching the fewest at the widest
+    opening, unshifted. A neighbour 27-33 mm off a gripped face leaves room for a 25 mm deep
+    fingertip only with the jaws barely open; one beside the 96 mm wide double jaw, only
+    with the hand shifted away from it. Without robot collisions the fingertips touch
+    nothing: the widest opening, unshifted."""
     others = _level(robot, ignore, z, width)
-    return clear_yaw(hand_yaw(base_yaw), x, y, pregrasp_gap(width), others, width)
+    first = hand_yaw(base_yaw)
+    options = [first + k * math.pi / 2 for k in REACHABLE_TURNS]
+    for clear in PREGRASP_CLEARS if robot.solid else ():
+        gap = width + 2 * clear
+        for shift in sorted(shifts, key=abs):
+            for yaw in options:
+                if not hits(yaw, x, y, gap, others, width, shift) and (
+                        not shift or _slides_clear(yaw, x, y, shift, others, width)):
+                    return yaw, gap, shift
+    gap = pregrasp_gap(width)
+    return clear_yaw(first, x, y, gap, others, width), gap, 0.0
+
+
+def _slides_clear(yaw: float, x: float, y: float, shift: float, others, width: float) -> bool:
+    """Whether a cube at (x, y) slides ``shift`` [m] along the hand's x (yaw [rad]) without
+    running into any of ``others`` ahead of it (within fingers.MARGIN): the weld draws a
+    block gripped off-centre onto the grasp point."""
+    sx, sy = shift * math.cos(yaw), shift * math.sin(yaw)
+    lo_x, hi_x = min(x, x + sx), max(x, x + sx)
+    lo_y, hi_y = min(y, y + sy), max(y, y + sy)
+    reach = width + MARGIN
+    return not any(lo_x - reach < ox < hi_x + reach and lo_y - reach < oy < hi_y + reach
+                   and (ox - x) * sx + (oy - y) * sy > 0 for ox, oy in others)
 
 
 def _level(robot: Robot, ignore: str, z: float, width: float) -> list[tuple[float, float]]:
@@ -168,19 +212,23 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
         return f"*grasp: {block} at {why}"
     stand = stand_pose(layout, x, y)
     w = layout.block_width
-    yaw = square_to(jaw_yaw(robot, x, y, z, stand[2], block, w), robot.block_yaw(block))
+    yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, GRASP_SHIFTS)
+    yaw = square_to(yaw, robot.block_yaw(block))
+    # the hand, shifted; the weld then draws the block onto the grasp point, a friction grasp
+    # holds it off-centre in the jaws (a release places the block by its measured offset)
+    hx, hy = x + shift * math.cos(yaw), y + shift * math.sin(yaw)
     top = _carry_height(robot, layout, z, block)
     return Chain("*grasp", [
         _lift_first(robot, top),
         lambda: Approach(route(layout, robot.base(), stand)),
-        lambda: MoveHand("reach", point(x, y, z + PRE), yaw),
-        lambda: SetGripper(angle_for(pregrasp_gap(w))),
-        lambda: MoveHand("descend", point(x, y, z + GRASP_SLOW), yaw, speed=0.2),
-        lambda: MoveHand("descend", point(x, y, z), yaw, speed=SLOW_SPEED, tol=5e-4),
-        lambda: Grip(block, close=True),
-        lambda: MoveHand("lift", point(x, y, z + CLEAR), yaw, speed=LIFT_SPEED, tol=1e-3,
+        lambda: MoveHand("reach", point(hx, hy, z + PRE), yaw),
+        lambda: SetGripper(angle_for(gap)),
+        lambda: MoveHand("descend", point(hx, hy, z + GRASP_SLOW), yaw, speed=0.2),
+        lambda: MoveHand("descend", point(hx, hy, z), yaw, speed=SLOW_SPEED, tol=5e-4),
+        lambda: Grip(block, close=True, tol=GRIP_TOL + abs(shift)),
+        lambda: MoveHand("lift", point(hx, hy, z + CLEAR), yaw, speed=LIFT_SPEED, tol=1e-3,
                          accel=SLOW_ACCEL),
-        lambda: MoveHand("lift", point(x, y, top), yaw, speed=0.25, tol=2e-3),
+        lambda: MoveHand("lift", point(hx, hy, top), yaw, speed=0.25, tol=2e-3),
     ])
 
 
@@ -205,6 +253,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         return f"*release: z {z:.3f} m is below the table top"
     w = layout.block_width
     other = _occupant(robot, block, x, y, z, w, OCCUPIED_SLACK)
+    asked = x, y
     if other is None:
         x, y = _beside(robot, block, x, y, z, w)
         other = _occupant(robot, block, x, y, z, w, CLEAR_SLACK)  # the corrected target
@@ -213,14 +262,19 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     why = _reachable(layout, x, y)  # the corrected target too
     if why:
         return f"*release: target {why}"
-    tx, ty = x, y  # the target the placement is checked against
     friction = robot.jaws is not None
     stand = stand_pose(layout, x, y)
-    yaw = jaw_yaw(robot, x, y, z, stand[2], block, w)
+    yaw, gap, _ = jaw_plan(robot, x, y, z, stand[2], block, w)
     top = _carry_height(robot, layout, z, block)
-    drop = _release_gap(robot, block, x, y, z, yaw, w)
+    drop = _release_gap(robot, block, x, y, z, yaw, w, gap)
+    if drop != RELEASE_GAP:  # dropped into its cell: kept off the neighbours' edges
+        x, y = _beside(robot, block, *asked, z, w, DROP_GAP, -DROP_GAP)
+        if _occupant(robot, block, x, y, z, w, CLEAR_SLACK) is not None or _reachable(
+                layout, x, y):
+            return f"*release: no room to drop {block} at ({x:.3f}, {y:.3f})"
+    tx, ty = x, y  # the target the placement is checked against
     # let go high: the jaws open wide above the neighbours, so none drags the falling block
-    opening = angle_for(pregrasp_gap(w)) if drop == RELEASE_GAP else GRIPPER_OPEN
+    opening = angle_for(gap) if drop == RELEASE_GAP else GRIPPER_OPEN
     return Chain("*release", [
         _lift_first(robot, top),
         lambda: Approach(route(layout, robot.base(), stand), **(CARRY_BASE if friction else {})),
@@ -237,17 +291,19 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
 
 
 def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: float,
-                 w: float) -> float:
+                 w: float, gap: float | None = None) -> float:
     """[m] above its resting height at which the block is let go: RELEASE_GAP, or, where the
     fingertips would come down on a neighbour (a cell between blocks on two sides: no hand
-    yaw keeps the 25 mm deep fingertips out of them), high enough that they stay above the
-    neighbours' tops and the block drops into its cell (only where they can touch a
-    neighbour: a robot without collisions lowers the block all the way, as the kinematic
-    world places it, instead of dropping it a block's height into a cell it may bounce out
-    of by millimetres)."""
-    if not robot.solid or not hits(yaw, x, y, pregrasp_gap(w), _level(robot, block, z, w), w):
+    yaw keeps the 25 mm deep fingertips out of them), a block's height and DROP_CLEAR: the
+    block hangs clear of its neighbours, touching none (a neighbour's face pressed on it
+    when let go spun it by degrees as it fell), and drops into its cell (the fingertips,
+    FINGER_BELOW under its centre, are then above the neighbours' tops too). Only where they
+    can touch a neighbour: a robot without collisions lowers the block all the way, as the
+    kinematic world places it, instead of dropping it a block's height into a cell."""
+    gap = pregrasp_gap(w) if gap is None else gap  # the jaws' opening to let go
+    if not robot.solid or not hits(yaw, x, y, gap, _level(robot, block, z, w), w):
         return RELEASE_GAP
-    return w / 2 + FINGER_BELOW + FINGER_CLEAR
+    return w + DROP_CLEAR
 
 
 def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,
@@ -261,22 +317,27 @@ def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,
     return None
 
 
-def _beside(robot: Robot, block: str, x: float, y: float, z: float,
-            w: float) -> tuple[float, float]:
+def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
+            gap: float = TOUCH_GAP, slack: float = TOUCH_GAP) -> tuple[float, float]:
     """(x, y) [m] moved out of any neighbour it overlaps (by less than OCCUPIED_SLACK: a
-    target computed from rounded or noisy percepts), along the axis of least overlap, to TOUCH_GAP
-    from it: a block lowered into a neighbour would shove it aside."""
+    target computed from rounded or noisy percepts, or a neighbour turned on the table, whose
+    corners stand out of its cell), along the axis of least overlap, to ``gap`` [m] from it: a
+    block lowered into a neighbour would shove it aside. An overlap up to ``slack`` [m] (if
+    negative: a gap narrower than -slack) is left as it is. A turned neighbour is taken as
+    the square that bounds it."""
     for other in robot.blocks:
         ox, oy, oz = (float(v) for v in robot.block(other))
         if other == block or abs(oz - z) >= w:
             continue
-        over_x, over_y = w - abs(x - ox), w - abs(y - oy)
-        if over_x <= TOUCH_GAP or over_y <= TOUCH_GAP:  # apart, or as good as touching
+        turn = robot.block_yaw(other)
+        reach = w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))  # both half widths
+        over_x, over_y = reach - abs(x - ox), reach - abs(y - oy)
+        if over_x <= slack or over_y <= slack:  # apart enough on one axis
             continue
         if over_x < over_y:
-            x += math.copysign(over_x + TOUCH_GAP, x - ox)
+            x += math.copysign(over_x + gap, x - ox)
         else:
-            y += math.copysign(over_y + TOUCH_GAP, y - oy)
+            y += math.copysign(over_y + gap, y - oy)
     return x, y
 
 

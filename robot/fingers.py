@@ -34,15 +34,17 @@ def footprint(gap: float) -> list[Rect]:
     return [*double, (-SINGLE_HALF, SINGLE_HALF, -h - FINGER_DEPTH, -h)]
 
 
-def hits(yaw: float, x: float, y: float, gap: float, others, width: float) -> int:
+def hits(yaw: float, x: float, y: float, gap: float, others, width: float,
+         shift: float = 0.0) -> int:
     """How many of ``others`` ((x, y) centres [m] of cubes of ``width`` [m]) the fingertips
     of a hand at (x, y) turned ``yaw`` [rad] (gripper y along (−sin yaw, cos yaw)) would
-    touch (within MARGIN; a cube is taken as the square that bounds it when turned)."""
+    touch (within MARGIN; a cube is taken as the square that bounds it when turned); with
+    ``shift`` [m], the hand ``shift`` along its x (across the jaw axis) from (x, y)."""
     c, s = math.cos(yaw), math.sin(yaw)
     n = 0
     for ox, oy in others:
         dx, dy = ox - x, oy - y
-        hx, hy = dx * c + dy * s, -dx * s + dy * c  # the neighbour's centre in the hand frame
+        hx, hy = dx * c + dy * s - shift, -dx * s + dy * c  # the neighbour in the hand frame
         half = width / 2 * (abs(c) + abs(s)) + MARGIN  # bounds a square turned by yaw
         n += any(hx + half > r[0] and hx - half < r[1] and hy + half > r[2] and hy - half < r[3]
                  for r in footprint(gap))

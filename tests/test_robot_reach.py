@@ -9,6 +9,7 @@ import math
 import random
 from types import SimpleNamespace
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -93,3 +94,66 @@ def test_letter_h_random6_reaches_the_kinematic_moves():
     episode = run("h", layout, "mujoco", k=k)
     assert episode.ok() and not episode.failed_actions, episode.failed_actions
     assert episode.moves == kinematic.moves
+
+
+def _robot(blocks, collisions=True):
+    layout = Layout("cell", tuple(BlockSpec(f"b{i + 1}", x, y) for i, (x, y) in enumerate(blocks)))
+    return MujocoWorld(layout, MujocoConfig(scene=SceneConfig(collisions=collisions))).robot, \
+        layout.block_z()
+
+
+def test_jaws_open_less_beside_a_neighbour_they_would_touch():
+    """b1 at the origin, a neighbour 30 mm off its +x face and one touching its +y face
+    (letter-t, random8: the grasp of b5 stopped 3.4 mm short, a fingertip on b4): opened
+    6 mm either side, every reachable yaw puts a fingertip on one of them; opened 2.5 mm,
+    the yaw with the jaws along x clears both. Without robot collisions the jaws open as
+    wide as ever."""
+    robot, z = _robot([(0.0, 0.0), (W + 0.030, 0.0), (0.0, W), (0.4, -0.2)])
+    others = [(W + 0.030, 0.0), (0.0, W), (0.4, -0.2)]
+    assert all(hits(k * math.pi / 2, 0.0, 0.0, GAP, others, W) for k in (0, 1, -1))
+    yaw, gap, shift = actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)
+    assert gap < GAP and shift == 0.0 and not hits(yaw, 0.0, 0.0, gap, others, W)
+    assert gap >= W + 2 * min(actions.PREGRASP_CLEARS)
+    loose, _ = _robot([(0.0, 0.0), (W + 0.030, 0.0), (0.0, W), (0.4, -0.2)], collisions=False)
+    assert actions.jaw_plan(loose, 0.0, 0.0, z, math.pi / 2, "b1", W)[1] == GAP
+
+
+def test_drop_target_keeps_off_a_turned_neighbour():
+    """A target touching a neighbour turned 3 degrees (whose corners stand 1.3 mm out of its
+    cell) is moved clear of the square bounding it; a dropped block's target to DROP_GAP."""
+    robot, z = _robot([(0.0, 0.0), (0.3, -0.2)])
+    m, d = robot.model, robot.data
+    adr = m.jnt_qposadr[m.body("b1").jntadr[0]]
+    turn = math.radians(3.0)
+    d.qpos[adr + 3:adr + 7] = (math.cos(turn / 2), 0.0, 0.0, math.sin(turn / 2))
+    mujoco.mj_forward(m, d)
+    reach = W / 2 * (1 + math.cos(turn) + math.sin(turn))
+    x, y = actions._beside(robot, "b2", W + 1e-4, 0.0, z, W)
+    assert x == pytest.approx(reach + actions.TOUCH_GAP) and y == 0.0
+    x, _ = actions._beside(robot, "b2", W + 1e-4, 0.0, z, W, actions.DROP_GAP,
+                           -actions.DROP_GAP)
+    assert x == pytest.approx(reach + actions.DROP_GAP)
+    # a block the turned neighbour's corners do not reach is left where it was asked
+    assert actions._beside(robot, "b2", reach + 0.002, 0.0, z, W) == (reach + 0.002, 0.0)
+
+
+def test_grasp_beside_the_double_jaw_shifts_the_hand():
+    """b1 70 mm from a column of blocks along y (letter-f, random6: the grasp of b7 beside
+    the F's stem pushed a stem block 3 mm): with the jaws along y the fingertips reach the
+    column, with the jaws along x the 96 mm wide double jaw's corners do, at any opening;
+    shifted 6 mm along the column the hand clears it, and the block slides onto the grasp
+    point into free space. A block ahead of the slide rules the shift out."""
+    others = [(0.0701, 0.0799), (0.0702, 0.0296), (0.07, -0.0207), (0.07, -0.0712)]
+    robot, z = _robot([(0.0, 0.0), *others])
+    for clear in actions.PREGRASP_CLEARS:
+        assert all(hits(k * math.pi / 2, 0.0, 0.0, W + 2 * clear, others, W)
+                   for k in (0, 1, -1))
+    yaw, gap, shift = actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W,
+                                       actions.GRASP_SHIFTS)
+    assert abs(shift) == max(actions.GRASP_SHIFTS) and gap == GAP
+    assert not hits(yaw, 0.0, 0.0, gap, others, W, shift)
+    assert actions._slides_clear(yaw, 0.0, 0.0, shift, others, W)
+    ahead = (shift * math.cos(yaw) / abs(shift) * (W + 1e-3),
+             shift * math.sin(yaw) / abs(shift) * (W + 1e-3))
+    assert not actions._slides_clear(yaw, 0.0, 0.0, shift, [ahead], W)
+    assert actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)[2] == 0.0
