@@ -21,7 +21,7 @@ from icarus.env import Status, Value
 from icarus.errors import ActionError
 
 from .control import GRIPPER_OPEN, Robot
-from .fingers import MARGIN, REACHABLE_TURNS, angle_for, clear_yaw, hits
+from .fingers import FINGER_BELOW, MARGIN, REACHABLE_TURNS, angle_for, clear_yaw, hits
 from .primitives import (
     DONE,
     Approach,
@@ -52,6 +52,7 @@ LIFT_SPEED = 0.05  # [m/s] of a grasped block while it is still beside its neigh
 SLOW_ACCEL = 0.25  # [m/s^2] of moves beside neighbours (a jerk swings the block into them)
 RELEASE_GAP = 0.0015  # [m] the block is let go this far above its resting height
 DROP_CLEAR = 0.002  # [m] between a dropped block's bottom and its neighbours' tops when let go
+FRICTION_CLEAR = 0.003  # [m] between the fingertips and the neighbours' tops (friction drop)
 # [m] a target overlapping a neighbour by less is moved against it (a target computed from
 # percepts within the default 5 mm tolerance, e.g. noisy ones); more is an occupied target
 OCCUPIED_SLACK = 0.005
@@ -116,11 +117,13 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     opening, unshifted. A neighbour 27-33 mm off a gripped face leaves room for a 25 mm deep
     fingertip only with the jaws barely open; one beside the 96 mm wide double jaw, only
     with the hand shifted away from it. Without robot collisions the fingertips touch
-    nothing: the widest opening, unshifted."""
+    nothing: the widest opening, unshifted; so with the friction grasp, measured worse with
+    either (a cube pinched off-centre pivots in the jaws under its weight; jaws opened 2.5 mm
+    stayed on a cube turned in them: 18 of 77 letters built, 47 without)."""
     others = _level(robot, ignore, z, width)
     first = hand_yaw(base_yaw)
     options = [first + k * math.pi / 2 for k in REACHABLE_TURNS]
-    for clear in PREGRASP_CLEARS if robot.solid else ():
+    for clear in PREGRASP_CLEARS if robot.solid and robot.jaws is None else ():
         gap = width + 2 * clear
         for shift in sorted(shifts, key=abs):
             for yaw in options:
@@ -267,7 +270,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     yaw, gap, _ = jaw_plan(robot, x, y, z, stand[2], block, w)
     top = _carry_height(robot, layout, z, block)
     drop = _release_gap(robot, block, x, y, z, yaw, w, gap)
-    if drop != RELEASE_GAP:  # dropped into its cell: kept off the neighbours' edges
+    if drop != RELEASE_GAP and not friction:  # dropped into its cell: off their edges
         x, y = _beside(robot, block, *asked, z, w, DROP_GAP, -DROP_GAP)
         if _occupant(robot, block, x, y, z, w, CLEAR_SLACK) is not None or _reachable(
                 layout, x, y):
@@ -297,12 +300,15 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     yaw keeps the 25 mm deep fingertips out of them), a block's height and DROP_CLEAR: the
     block hangs clear of its neighbours, touching none (a neighbour's face pressed on it
     when let go spun it by degrees as it fell), and drops into its cell (the fingertips,
-    FINGER_BELOW under its centre, are then above the neighbours' tops too). Only where they
+    FINGER_BELOW under its centre, are then above the neighbours' tops too; with the friction
+    grasp, the fingertips FRICTION_CLEAR above them, as measured best for it). Only where they
     can touch a neighbour: a robot without collisions lowers the block all the way, as the
     kinematic world places it, instead of dropping it a block's height into a cell."""
     gap = pregrasp_gap(w) if gap is None else gap  # the jaws' opening to let go
     if not robot.solid or not hits(yaw, x, y, gap, _level(robot, block, z, w), w):
         return RELEASE_GAP
+    if robot.jaws is not None:  # friction: the block slides out of the opening jaws, its
+        return w / 2 + FINGER_BELOW + FRICTION_CLEAR  # bottom beside the neighbours' tops
     return w + DROP_CLEAR
 
 
@@ -329,7 +335,7 @@ def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
         ox, oy, oz = (float(v) for v in robot.block(other))
         if other == block or abs(oz - z) >= w:
             continue
-        turn = robot.block_yaw(other)
+        turn = robot.block_yaw(other) if robot.jaws is None else 0.0  # (friction: as measured)
         reach = w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))  # both half widths
         over_x, over_y = reach - abs(x - ox), reach - abs(y - oy)
         if over_x <= slack or over_y <= slack:  # apart enough on one axis

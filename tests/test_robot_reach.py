@@ -1,7 +1,8 @@
 """Hand yaws and release heights the robot can carry out (held-out random layouts in MuJoCo
 with the default weld grasp once fell short of the kinematic world's move counts: a hand
 turned half around stalled on the arm's joint limits, a turn after walking around the table
-went the arm's long way, a block dropped a block's height into a cell rested 3.8 mm off)."""
+went the arm's long way, a block dropped a block's height into a cell rested 3.8 mm off),
+and how the jaws open and drop a block beside neighbours they would touch."""
 
 from __future__ import annotations
 
@@ -157,3 +158,19 @@ def test_grasp_beside_the_double_jaw_shifts_the_hand():
              shift * math.sin(yaw) / abs(shift) * (W + 1e-3))
     assert not actions._slides_clear(yaw, 0.0, 0.0, shift, [ahead], W)
     assert actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)[2] == 0.0
+
+
+@pytest.mark.slow
+def test_letter_f_random6_with_collisions_reaches_the_kinematic_moves():
+    """letter-f on random6 with robot collisions (weld): b4, dropped into its cell beside the
+    stem (every yaw put a fingertip on a neighbour), was let go with its bottom edge against
+    a neighbour, spun 7 degrees as it fell and rested 4.5 mm off (a failed release, the
+    letter 6.6 mm off); b7's grasp beside the stem pushed a stem block 3 mm."""
+    k = knowledge()
+    layout = random_layout(len(letter_concept(k, "f").head.args), 6)
+    kinematic = run("f", layout, "kinematic", k=k)
+    episode = run("f", layout, "mujoco", k=k,
+                  mujoco_config=MujocoConfig(scene=SceneConfig(collisions=True)))
+    assert episode.ok() and not episode.failed_actions, episode.failed_actions
+    assert episode.moves == kinematic.moves
+    assert episode.placement_error < 0.002 and episode.drift < 0.001
