@@ -69,7 +69,7 @@ PREGRASP_CLEARS = (PREGRASP_CLEAR, 0.004, 0.0025)
 # [m] shifts of the hand across the jaw axis tried for a grasp beside a neighbour: the single
 # fingertip (32 mm wide) stays on a 50 mm cube's face up to 9 mm off-centre
 GRASP_SHIFTS = (0.0, 0.003, -0.003, 0.006, -0.006)
-GRIP_TOL = 0.004  # [m] block centre off the grasp point (beyond the shift) a weld accepts
+GRIP_TOL = 0.004  # [m] block centre off where the grasp point is meant to be, for a weld
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
 # the base's motion while the jaws hold a block by friction: slower, and speeding up and
 # slowing down gently (the full 0.8 m/s and 1.5 rad/s, started and stopped in a tick, shook a
@@ -108,7 +108,8 @@ def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore:
 
 
 def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
-             width: float, shifts: tuple[float, ...] = (0.0,)) -> tuple[float, float, float]:
+             width: float, shifts: tuple[float, ...] = (0.0,),
+             turn: float = 0.0) -> tuple[float, float, float]:
     """(hand yaw [rad], jaw opening [m], shift [m]) for work on a block centred at
     (x, y, z): the widest opening of PREGRASP_CLEARS, then the least of ``shifts`` (the hand
     moved across the jaw axis, the block off-centre between the fingertips), at which one of
@@ -119,10 +120,11 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     with the hand shifted away from it. Without robot collisions the fingertips touch
     nothing: the widest opening, unshifted; so with the friction grasp, measured worse with
     either (a cube pinched off-centre pivots in the jaws under its weight; jaws opened 2.5 mm
-    stayed on a cube turned in them: 18 of 77 letters built, 47 without)."""
+    stayed on a cube turned in them: 18 of 77 letters built, 38 without). The yaws are
+    square to a block turned ``turn`` [rad] (:func:`square_to`), as the hand will be."""
     others = _level(robot, ignore, z, width)
     first = hand_yaw(base_yaw)
-    options = [first + k * math.pi / 2 for k in REACHABLE_TURNS]
+    options = [square_to(first + k * math.pi / 2, turn) for k in REACHABLE_TURNS]
     for clear in PREGRASP_CLEARS if robot.solid and robot.jaws is None else ():
         gap = width + 2 * clear
         for shift in sorted(shifts, key=abs):
@@ -215,7 +217,8 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
         return f"*grasp: {block} at {why}"
     stand = stand_pose(layout, x, y)
     w = layout.block_width
-    yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, GRASP_SHIFTS)
+    yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, GRASP_SHIFTS,
+                               robot.block_yaw(block))
     yaw = square_to(yaw, robot.block_yaw(block))
     # the hand, shifted; the weld then draws the block onto the grasp point, a friction grasp
     # holds it off-centre in the jaws (a release places the block by its measured offset)
@@ -228,7 +231,7 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
         lambda: SetGripper(angle_for(gap)),
         lambda: MoveHand("descend", point(hx, hy, z + GRASP_SLOW), yaw, speed=0.2),
         lambda: MoveHand("descend", point(hx, hy, z), yaw, speed=SLOW_SPEED, tol=5e-4),
-        lambda: Grip(block, close=True, tol=GRIP_TOL + abs(shift)),
+        lambda: Grip(block, close=True, tol=GRIP_TOL, offset=(hx - x, hy - y)),
         lambda: MoveHand("lift", point(hx, hy, z + CLEAR), yaw, speed=LIFT_SPEED, tol=1e-3,
                          accel=SLOW_ACCEL),
         lambda: MoveHand("lift", point(hx, hy, top), yaw, speed=0.25, tol=2e-3),
@@ -271,10 +274,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     top = _carry_height(robot, layout, z, block)
     drop = _release_gap(robot, block, x, y, z, yaw, w, gap)
     if drop != RELEASE_GAP and not friction:  # dropped into its cell: off their edges
-        x, y = _beside(robot, block, *asked, z, w, DROP_GAP, -DROP_GAP)
-        if _occupant(robot, block, x, y, z, w, CLEAR_SLACK) is not None or _reachable(
-                layout, x, y):
-            return f"*release: no room to drop {block} at ({x:.3f}, {y:.3f})"
+        x, y = _drop_target(robot, layout, block, asked, (x, y), z)
     tx, ty = x, y  # the target the placement is checked against
     # let go high: the jaws open wide above the neighbours, so none drags the falling block
     opening = angle_for(gap) if drop == RELEASE_GAP else GRIPPER_OPEN
@@ -328,9 +328,9 @@ def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
     """(x, y) [m] moved out of any neighbour it overlaps (by less than OCCUPIED_SLACK: a
     target computed from rounded or noisy percepts, or a neighbour turned on the table, whose
     corners stand out of its cell), along the axis of least overlap, to ``gap`` [m] from it: a
-    block lowered into a neighbour would shove it aside. An overlap up to ``slack`` [m] (if
-    negative: a gap narrower than -slack) is left as it is. A turned neighbour is taken as
-    the square that bounds it."""
+    block lowered into a neighbour would shove it aside. An overlap up to ``slack`` [m] is
+    left as it is (a negative slack: only a gap of at least -slack). A turned neighbour is
+    taken as the square that bounds it."""
     for other in robot.blocks:
         ox, oy, oz = (float(v) for v in robot.block(other))
         if other == block or abs(oz - z) >= w:
@@ -345,6 +345,33 @@ def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
         else:
             y += math.copysign(over_y + gap, y - oy)
     return x, y
+
+
+def _drop_target(robot: Robot, layout: Layout, block: str, asked: tuple[float, float],
+                 touching: tuple[float, float], z: float) -> tuple[float, float]:
+    """(x, y) [m] for a block dropped into its cell: the target ``asked`` kept DROP_GAP off
+    its neighbours, or, between neighbours on opposite sides with no room for the gap on
+    both (moved off one, it would overlap the other) or out of reach, the ``touching``
+    target (TOUCH_GAP off them)."""
+    w = layout.block_width
+    x, y = _beside(robot, block, *asked, z, w, DROP_GAP, -DROP_GAP)
+    if _overlaps(robot, block, x, y, z, w) or _reachable(layout, x, y):
+        return touching
+    return x, y
+
+
+def _overlaps(robot: Robot, block: str, x: float, y: float, z: float, w: float) -> bool:
+    """Whether a block at (x, y, z) would overlap another (a turned one: the square bounding
+    it) by more than TOUCH_GAP."""
+    for other in robot.blocks:
+        ox, oy, oz = (float(v) for v in robot.block(other))
+        if other == block or abs(oz - z) >= w:
+            continue
+        turn = robot.block_yaw(other)
+        reach = w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))
+        if reach - abs(x - ox) > TOUCH_GAP and reach - abs(y - oy) > TOUCH_GAP:
+            return True
+    return False
 
 
 def _above(robot: Robot, dz: float) -> tuple[float, float, float]:

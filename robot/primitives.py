@@ -173,9 +173,13 @@ class Grip(Primitive):
     any offset or turn it has to remove would shove the block into its neighbours."""
 
     def __init__(self, block: str, close: bool, duration: float = 0.4, tol: float = 0.004,
-                 twist: float = 0.03, open_to: float = GRIPPER_OPEN):
+                 twist: float = 0.03, open_to: float = GRIPPER_OPEN,
+                 offset: tuple[float, float] = (0.0, 0.0)):
         super().__init__()
         self.block, self.close, self.duration, self.tol = block, close, duration, tol
+        # [m] where the grasp point is meant to be from the block's centre (x, y): a hand
+        # shifted across the jaw axis (robot.actions.jaw_plan)
+        self.offset = np.array([offset[0], offset[1], 0.0])
         self.open_to = open_to  # [rad] opening of a release (just wider than the block)
         self.twist = twist
         self.name = "grasp" if close else "release"
@@ -192,7 +196,7 @@ class Grip(Primitive):
         if not self.close and robot.held() is not None:  # the jaws are off the block: the
             robot.weld(None)  # weld goes, and the block drops straight (no finger drags it)
         if self.close:
-            off = float(np.linalg.norm(robot.hand() - robot.block(self.block)))
+            off = float(np.linalg.norm(robot.hand() - robot.block(self.block) - self.offset))
             if off > self.tol:
                 return Status.FAILED, (
                     f"grasp: {self.block} not between the fingers ({off * 1000:.1f} mm off)")

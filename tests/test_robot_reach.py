@@ -113,8 +113,8 @@ def test_jaws_open_less_beside_a_neighbour_they_would_touch():
     others = [(W + 0.030, 0.0), (0.0, W), (0.4, -0.2)]
     assert all(hits(k * math.pi / 2, 0.0, 0.0, GAP, others, W) for k in (0, 1, -1))
     yaw, gap, shift = actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)
-    assert gap < GAP and shift == 0.0 and not hits(yaw, 0.0, 0.0, gap, others, W)
-    assert gap >= W + 2 * min(actions.PREGRASP_CLEARS)
+    assert gap == pytest.approx(W + 2 * actions.PREGRASP_CLEARS[-1]) and shift == 0.0
+    assert not hits(yaw, 0.0, 0.0, gap, others, W)
     loose, _ = _robot([(0.0, 0.0), (W + 0.030, 0.0), (0.0, W), (0.4, -0.2)], collisions=False)
     assert actions.jaw_plan(loose, 0.0, 0.0, z, math.pi / 2, "b1", W)[1] == GAP
 
@@ -174,3 +174,18 @@ def test_letter_f_random6_with_collisions_reaches_the_kinematic_moves():
     assert episode.ok() and not episode.failed_actions, episode.failed_actions
     assert episode.moves == kinematic.moves
     assert episode.placement_error < 0.002 and episode.drift < 0.001
+
+
+def test_drop_target_between_opposite_neighbours_overlaps_neither():
+    """A cell between neighbours exactly a width away on either side (a letter's grid): kept
+    DROP_GAP off the one, the target would overlap the other; it keeps the touching target.
+    With room to spare it is DROP_GAP off the one it was asked against."""
+    robot, z = _robot([(-W, 0.0), (W, 0.0), (0.3, -0.2)])
+    layout = Layout("cell", (BlockSpec("b1", -W, 0.0), BlockSpec("b2", W, 0.0),
+                             BlockSpec("b3", 0.3, -0.2)))
+    x, y = actions._drop_target(robot, layout, "b3", (0.0, 0.0), (0.0, 0.0), z)
+    assert (x, y) == (0.0, 0.0) and not actions._overlaps(robot, "b3", x, y, z, W)
+    assert actions._overlaps(robot, "b3", 0.0005, 0.0, z, W)
+    wide, z = _robot([(-W, 0.0), (W + 0.003, 0.0), (0.3, -0.2)])
+    x, _ = actions._drop_target(wide, layout, "b3", (0.0, 0.0), (0.0, 0.0), z)
+    assert x == pytest.approx(actions.DROP_GAP)
