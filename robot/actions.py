@@ -63,8 +63,8 @@ TOUCH_GAP = 1e-4  # [m] between a neighbour and a target moved out of it
 # neighbour's edge 0.2 mm away, a block brushed it and spun by degrees (3-7 deg, 2-5 mm off)
 DROP_GAP = 0.0004
 PREGRASP_CLEAR = 0.006  # [m] between an open jaw and the cube it closes on or lets go
-# [m] the openings tried, widest first, where the fingertips would touch a neighbour (the hand
-# is placed to 0.3 mm and the fingertips' footprint checked with a 2 mm margin)
+# [m] the openings tried, widest first, where the fingertips would touch a neighbour (the last
+# descent ends within 0.5 mm, and the fingertips' footprint is checked with a 2 mm margin)
 PREGRASP_CLEARS = (PREGRASP_CLEAR, 0.004, 0.0025)
 # [m] shifts of the hand across the jaw axis tried for a grasp beside a neighbour: the single
 # fingertip (32 mm wide) stays on a 50 mm cube's face up to 9 mm off-centre
