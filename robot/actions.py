@@ -329,17 +329,17 @@ def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
     target computed from rounded or noisy percepts, or a neighbour turned on the table, whose
     corners stand out of its cell), along the axis of least overlap, to ``gap`` [m] from it: a
     block lowered into a neighbour would shove it aside. An overlap up to ``slack`` [m] is
-    left as it is (a negative slack: only a gap of at least -slack). A turned neighbour is
-    taken as the square that bounds it."""
+    left as it is (a negative slack: only a gap of at least -slack); a turned neighbour
+    overlapping it is moved out of as the square that bounds it."""
     for other in robot.blocks:
         ox, oy, oz = (float(v) for v in robot.block(other))
         if other == block or abs(oz - z) >= w:
             continue
         turn = robot.block_yaw(other) if robot.jaws is None else 0.0  # (friction: as measured)
+        if _apart(x - ox, y - oy, turn, w, slack):
+            continue
         reach = w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))  # both half widths
         over_x, over_y = reach - abs(x - ox), reach - abs(y - oy)
-        if over_x <= slack or over_y <= slack:  # apart enough on one axis
-            continue
         if over_x < over_y:
             x += math.copysign(over_x + gap, x - ox)
         else:
@@ -367,9 +367,23 @@ def _overlaps(robot: Robot, block: str, x: float, y: float, z: float, w: float) 
         ox, oy, oz = (float(v) for v in robot.block(other))
         if other == block or abs(oz - z) >= w:
             continue
-        turn = robot.block_yaw(other)
-        reach = w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))
-        if reach - abs(x - ox) > TOUCH_GAP and reach - abs(y - oy) > TOUCH_GAP:
+        if not _apart(x - ox, y - oy, robot.block_yaw(other), w, TOUCH_GAP):
+            return True
+    return False
+
+
+def _apart(dx: float, dy: float, turn: float, w: float, slack: float) -> bool:
+    """Whether an upright cube of width ``w`` [m] and a neighbour (dx, dy) [m] from it turned
+    ``turn`` [rad] overlap by at most ``slack`` [m] (a negative slack: are at least -slack
+    apart) along one of their four face normals (separating axes of two squares): unturned,
+    the old test along x and y; turned, a neighbour diagonal to the cube is not taken for
+    one overlapping it because its bounding square is."""
+    c, s = math.cos(turn), math.sin(turn)
+    spread = w / 2 * (1 + abs(c) + abs(s))  # both half widths along x or y
+    if abs(dx) >= spread - slack or abs(dy) >= spread - slack:
+        return True
+    for ux, uy in ((c, s), (-s, c)):  # the neighbour's face normals
+        if abs(dx * ux + dy * uy) >= w / 2 * (1 + abs(ux) + abs(uy)) - slack:
             return True
     return False
 

@@ -134,8 +134,11 @@ def test_drop_target_keeps_off_a_turned_neighbour():
     x, _ = actions._beside(robot, "b2", W + 1e-4, 0.0, z, W, actions.DROP_GAP,
                            -actions.DROP_GAP)
     assert x == pytest.approx(reach + actions.DROP_GAP)
-    # a block the turned neighbour's corners do not reach is left where it was asked
+    # a block the turned neighbour's corners do not reach is left where it was asked, and
+    # so is one diagonal to it (its bounding square overlaps that cell by 1.3 mm, it does not)
     assert actions._beside(robot, "b2", reach + 0.002, 0.0, z, W) == (reach + 0.002, 0.0)
+    assert actions._beside(robot, "b2", W, W, z, W) == (W, W)
+    assert not actions._overlaps(robot, "b2", W, W, z, W)
 
 
 def test_grasp_beside_the_double_jaw_shifts_the_hand():

@@ -138,7 +138,9 @@ class KinematicWorld(StepWorld):
                     if min(over_x, over_y) > OCCUPIED_SLACK:
                         return f"({x:.3f}, {y:.3f}) is occupied by block {other}"
                     # a target a hair into a neighbour (from noisy percepts): the block comes
-                    # to rest against it, as in the MuJoCo world (robot/actions.py _beside)
+                    # to rest against it, as in the MuJoCo world (robot/actions.py _beside,
+                    # which also keeps clear of the corners of a neighbour turned on the
+                    # table; blocks here never turn)
                     if over_x < over_y:
                         x += math.copysign(over_x, x - ox)
                     else:
