@@ -21,7 +21,15 @@ from icarus.env import Status, Value
 from icarus.errors import ActionError
 
 from .control import GRIPPER_OPEN, Robot
-from .fingers import FINGER_BELOW, MARGIN, REACHABLE_TURNS, angle_for, clear_yaw, hits
+from .fingers import (
+    FINGER_BELOW,
+    FRICTION_TURNS,
+    MARGIN,
+    REACHABLE_TURNS,
+    angle_for,
+    clear_yaw,
+    hits,
+)
 from .primitives import (
     DONE,
     Approach,
@@ -133,7 +141,8 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
                         not shift or _slides_clear(yaw, x, y, shift, others, width)):
                     return yaw, gap, shift
     gap = pregrasp_gap(width)
-    return clear_yaw(first, x, y, gap, others, width), gap, 0.0
+    turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
+    return clear_yaw(first, x, y, gap, others, width, turns), gap, 0.0
 
 
 def _slides_clear(yaw: float, x: float, y: float, shift: float, others, width: float) -> bool:

@@ -55,13 +55,18 @@ def hits(yaw: float, x: float, y: float, gap: float, others, width: float,
 # turned half around, the shoulder, the forearm and the wrist sit on their joint limits (the
 # hand stalls centimetres short of the target or never comes to rest)
 REACHABLE_TURNS = (0, 1, -1)
+# the friction grasp's: the half turn too, as measured (letters from random layouts: without
+# it 0 of 4 episodes that had built were built again, with it all 4; the weld's stalls on the
+# joint limits were not seen with it)
+FRICTION_TURNS = (0, 1, -1, 2)
 
 
-def clear_yaw(first: float, x: float, y: float, gap: float, others, width: float) -> float:
-    """Of the hand yaws the arm reaches from its default ``first`` [rad] (REACHABLE_TURNS
-    quarter turns), the one whose fingertips touch the fewest neighbours (``first`` first,
-    then a quarter turn one way, then the other)."""
-    options = [first + k * math.pi / 2 for k in REACHABLE_TURNS]
+def clear_yaw(first: float, x: float, y: float, gap: float, others, width: float,
+              turns: tuple[int, ...] = REACHABLE_TURNS) -> float:
+    """Of the hand yaws the arm reaches from its default ``first`` [rad] (``turns`` quarter
+    turns), the one whose fingertips touch the fewest neighbours (``first`` first, then a
+    quarter turn one way, then the other)."""
+    options = [first + k * math.pi / 2 for k in turns]
     return min(options, key=lambda yaw: hits(yaw, x, y, gap, others, width))
 
 

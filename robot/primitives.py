@@ -297,6 +297,8 @@ def _turn(robot: Robot, yaw: float, goal: float) -> float:
     where the arm cannot follow (a base that walked around the table carries the arm's
     posture with it, so the shorter way in the world can be the long way for the arm)."""
     short = _wrap(goal - yaw)
+    if getattr(robot, "jaws", None) is not None:  # the friction grasp: the shorter way, as
+        return short  # measured with its half turns (robot.fingers.FRICTION_TURNS)
     ref = hand_yaw(float(robot.base_cmd[2]))
     arm = _wrap(goal - ref) - _wrap(yaw - ref)  # never through ref + pi
     return arm if abs(arm - short) > 1e-9 else short

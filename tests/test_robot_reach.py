@@ -192,3 +192,24 @@ def test_drop_target_between_opposite_neighbours_overlaps_neither():
     wide, z = _robot([(-W, 0.0), (W + 0.003, 0.0), (0.3, -0.2)])
     x, _ = actions._drop_target(wide, layout, "b3", (0.0, 0.0), (0.0, 0.0), z)
     assert x == pytest.approx(actions.DROP_GAP)
+
+
+def test_friction_grasp_keeps_the_half_turn_and_the_shorter_way():
+    """The friction grasp chooses among all four yaws and turns the shorter way (as measured:
+    with the weld's three yaws and the arm's way round, letters it had built from random
+    layouts were not built again); the weld keeps the three the arm reaches."""
+    b8 = (-0.2945, 0.0551)
+    h4 = [(x - b8[0], y - b8[1]) for x, y in (
+        (-0.4449, 0.135), (-0.4451, 0.0849), (-0.4447, 0.0348), (-0.3458, 0.0329),
+        (-0.3448, 0.0848), (-0.3951, 0.085), (-0.345, 0.1852), (-0.3449, 0.135))]
+    layout = Layout("h4", tuple(BlockSpec(f"b{i + 1}", x, y)
+                                for i, (x, y) in enumerate([(0.0, 0.0), *h4])))
+    z = layout.block_z()
+    friction = MujocoWorld(layout, MujocoConfig(grasp="friction")).robot
+    weld = MujocoWorld(layout, MujocoConfig(scene=SceneConfig(collisions=True))).robot
+    yaw = actions.jaw_plan(friction, 0.0, 0.0, z, math.pi / 2, "b1", W)[0]
+    assert abs(_wrap(yaw - math.pi)) < 1e-9  # the half turn touches the fewest
+    yaw = actions.jaw_plan(weld, 0.0, 0.0, z, math.pi / 2, "b1", W, actions.GRASP_SHIFTS)[0]
+    assert abs(_wrap(yaw)) <= math.pi / 2 + 1e-9
+    held = SimpleNamespace(base_cmd=np.array([0.0, 0.0, -math.pi / 2]), jaws=object())
+    assert _turn(held, -1.515, -3 * math.pi / 2) == pytest.approx(_wrap(-3 * math.pi / 2 + 1.515))
