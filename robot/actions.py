@@ -109,12 +109,6 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
     return [(xe, y0, start[2]), (xe, mid_y, turn), (xe, goal[1], goal[2]), goal]
 
 
-def jaw_yaw(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
-            width: float) -> float:
-    """Hand yaw [rad] for work on a block centred at (x, y, z) (:func:`jaw_plan`)."""
-    return jaw_plan(robot, x, y, z, base_yaw, ignore, width)[0]
-
-
 def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
              width: float, shifts: tuple[float, ...] = (0.0,),
              turn: float = 0.0) -> tuple[float, float, float]:
@@ -159,8 +153,16 @@ def _slides_clear(yaw: float, x: float, y: float, shift: float, others, width: f
 
 def _level(robot: Robot, ignore: str, z: float, width: float) -> list[tuple[float, float]]:
     """(x, y) [m] of the blocks other than ``ignore`` beside height ``z`` (within a width)."""
-    return [(float(p[0]), float(p[1])) for b in robot.blocks if b != ignore
-            for p in [robot.block(b)] if abs(float(p[2]) - z) < width]
+    return [(ox, oy) for ox, oy, _ in _neighbours(robot, ignore, z, width)]
+
+
+def _neighbours(robot: Robot, ignore: str, z: float, width: float):
+    """(x [m], y [m], yaw [rad]) of each block other than ``ignore`` beside height ``z``."""
+    for b in robot.blocks:
+        if b != ignore:
+            p = robot.block(b)
+            if abs(float(p[2]) - z) < width:
+                yield float(p[0]), float(p[1]), robot.block_yaw(b)
 
 
 def pregrasp_gap(width: float) -> float:
@@ -340,14 +342,12 @@ def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
     block lowered into a neighbour would shove it aside. An overlap up to ``slack`` [m] is
     left as it is (a negative slack: only a gap of at least -slack); a turned neighbour
     overlapping it is moved out of as the square that bounds it."""
-    for other in robot.blocks:
-        ox, oy, oz = (float(v) for v in robot.block(other))
-        if other == block or abs(oz - z) >= w:
-            continue
-        turn = robot.block_yaw(other) if robot.jaws is None else 0.0  # (friction: as measured)
+    for ox, oy, turn in _neighbours(robot, block, z, w):
+        if robot.jaws is not None:
+            turn = 0.0  # the friction grasp: as measured
         if _apart(x - ox, y - oy, turn, w, slack):
             continue
-        reach = w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))  # both half widths
+        reach = _spread(turn, w)
         over_x, over_y = reach - abs(x - ox), reach - abs(y - oy)
         if over_x < over_y:
             x += math.copysign(over_x + gap, x - ox)
@@ -372,13 +372,8 @@ def _drop_target(robot: Robot, layout: Layout, block: str, asked: tuple[float, f
 def _overlaps(robot: Robot, block: str, x: float, y: float, z: float, w: float) -> bool:
     """Whether a block at (x, y, z) would overlap another (a turned one: the square bounding
     it) by more than TOUCH_GAP."""
-    for other in robot.blocks:
-        ox, oy, oz = (float(v) for v in robot.block(other))
-        if other == block or abs(oz - z) >= w:
-            continue
-        if not _apart(x - ox, y - oy, robot.block_yaw(other), w, TOUCH_GAP):
-            return True
-    return False
+    return any(not _apart(x - ox, y - oy, turn, w, TOUCH_GAP)
+               for ox, oy, turn in _neighbours(robot, block, z, w))
 
 
 def _apart(dx: float, dy: float, turn: float, w: float, slack: float) -> bool:
@@ -388,13 +383,19 @@ def _apart(dx: float, dy: float, turn: float, w: float, slack: float) -> bool:
     the old test along x and y; turned, a neighbour diagonal to the cube is not taken for
     one overlapping it because its bounding square is."""
     c, s = math.cos(turn), math.sin(turn)
-    spread = w / 2 * (1 + abs(c) + abs(s))  # both half widths along x or y
+    spread = _spread(turn, w)
     if abs(dx) >= spread - slack or abs(dy) >= spread - slack:
         return True
     for ux, uy in ((c, s), (-s, c)):  # the neighbour's face normals
         if abs(dx * ux + dy * uy) >= w / 2 * (1 + abs(ux) + abs(uy)) - slack:
             return True
     return False
+
+
+def _spread(turn: float, w: float) -> float:
+    """[m] the half widths of an upright cube and of one turned ``turn`` [rad], added, along x
+    or y (the turned one's: of the square that bounds it)."""
+    return w / 2 * (1 + abs(math.cos(turn)) + abs(math.sin(turn)))
 
 
 def _above(robot: Robot, dz: float) -> tuple[float, float, float]:

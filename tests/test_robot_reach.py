@@ -73,7 +73,7 @@ def _gap(config: MujocoConfig) -> float:
                              BlockSpec("b5", -0.05, -0.05)))
     robot = MujocoWorld(layout, config).robot
     z = layout.block_z()
-    yaw = actions.jaw_yaw(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)
+    yaw = actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)[0]
     return actions._release_gap(robot, "b1", 0.0, 0.0, z, yaw, W)
 
 
