@@ -3,11 +3,12 @@
 ``grasp`` is ``sim.grasp`` (weld or friction; friction turns robot collisions on).
 A trial: on a seeded random layout (domains.blocks.layout.random_layout), a random block is
 grasped and released at a random free spot in reach (no other block within 1.5 widths), the
-robot in the default MujocoConfig or with ``collisions`` on. Measured per trial: success of
-both actions, a slip (the block leaving the hand during the carry: held() turning empty before
-the release), the placement error [m] (x, y) of the released block, the largest displacement
-[m] of any other block, wall time [s], contacts per physics step (mean) and contacts between
-the table and the robot's non-hand links. ``trials_per_layout`` trials share one world.
+robot's collision hulls touching table and blocks (``collisions``, the default) or not.
+Measured per trial: success of both actions, a slip (the block leaving the hand during the
+carry: held() turning empty before the release), the placement error [m] (x, y) of the
+released block, the largest displacement [m] of any other block, wall time [s], contacts per
+physics step (mean) and contacts between the table and the robot's non-hand links.
+``trials_per_layout`` trials share one world.
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ def _counter(world: MujocoWorld, ncon: list[int], hits: list[int], collisions: b
     return tick
 
 
-def bench(trials: int = 200, seed: int = 0, collisions: bool = False, grasp: str = "weld",
+def bench(trials: int = 200, seed: int = 0, collisions: bool = True, grasp: str = "weld",
           trials_per_layout: int = 10) -> dict:
     """``trials`` seeded pick-and-place trials; a dict of the figures and every trial."""
     rng = random.Random(seed)
@@ -128,11 +129,11 @@ def bench(trials: int = 200, seed: int = 0, collisions: bool = False, grasp: str
 
 
 def section(quick: bool, repeats: int) -> dict:
-    """The benchmark runner's ``grasp`` section: the default config (weld, no robot
-    collisions), the weld with collisions, and the friction grasp."""
+    """The benchmark runner's ``grasp`` section: the default config (weld, robot
+    collisions on), the weld without robot collisions, and the friction grasp."""
     if quick:  # one trial of the default (tests/test_robot_contact.py runs friction trials)
         return {"weld": bench(1)}
-    return {"weld": bench(200), "weld_collisions": bench(200, collisions=True),
+    return {"weld": bench(200), "weld_no_collisions": bench(200, collisions=False),
             "friction": bench(200, grasp="friction")}
 
 

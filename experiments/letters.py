@@ -1,7 +1,7 @@
 """Agent-driven letter episodes in MuJoCo, measured against the kinematic world.
 
     python -m experiments.letters [LETTER ...]        # default: every shipped letter
-    python -m experiments.letters --random 10 --jobs 2 [--grasp friction] [--collisions]
+    python -m experiments.letters --random 10 --jobs 2 [--grasp friction] [--no-collisions]
     python -m experiments.letters --times --compare   # partial_L: weld, +collisions, friction
 
 For each letter and layout (``scattered`` with as many blocks as the letter needs, unless
@@ -136,7 +136,7 @@ def episode_table(runs) -> str:
     return "\n".join(lines)
 
 
-def mujoco_config(grasp: str = "weld", collisions: bool = False) -> MujocoConfig:
+def mujoco_config(grasp: str = "weld", collisions: bool = True) -> MujocoConfig:
     """The default MuJoCo world with this grasp and robot collisions on or off."""
     base = MujocoConfig()
     return dataclasses.replace(base, grasp=grasp,
@@ -250,8 +250,9 @@ def cli(argv: list[str] | None = None) -> int:
                     help="each letter from N random layouts too (seeds 0..N-1)")
     ap.add_argument("--grasp", choices=GRASPS, default=MujocoConfig.grasp,
                     help="how MuJoCo holds a block (friction turns robot collisions on)")
-    ap.add_argument("--collisions", action="store_true",
-                    help="the robot's collision hulls touch table and blocks (sim.scene.collisions)")
+    ap.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
+                    help="the robot's collision hulls touch table and blocks "
+                         "(sim.scene.collisions; default: yes)")
     ap.add_argument("--jobs", type=int, default=1, metavar="J",
                     help="episodes in J processes at once (default 1)")
     ap.add_argument("--times", action="store_true",

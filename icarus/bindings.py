@@ -42,6 +42,9 @@ class BindingSet:
     # the variables in the order their objects must be put in place (() when any order
     # works): the solver works on the subgoals in that order
     order: tuple[Var, ...] = ()
+    # False: ``order`` is only the domain's preference (any order works): the solver tries
+    # the subgoals in it first, and goes on to another when one cannot be worked on
+    strict: bool = True
 
     def as_dict(self) -> dict[Var, object]:
         return dict(self.bindings)
@@ -278,32 +281,38 @@ def bind_placement(
     b.update(dict(p.movers))
     anchors = sorted(o for _, o in p.in_place)
     types = clause_objects(concept)
-    full = _fill(concept, b, types, pi, free_order)
+    first = getattr(p, "first", ())
+    if first:  # the placement's preferred objects first, the others in the domain's order
+        free_order = [o for o in first if o in free_order] + \
+            [o for o in free_order if o not in first]
+    full = _fill(concept, b, types, pi, free_order, order=tuple(p.fill))
     if full is None:
         return None
     subgoals = subgoals_of(concept)
     stay = set(anchors)
     if sat is None:
         sat = tuple(i for i, r in enumerate(subgoals) if all(full[a] in stay for a in r.vars()))
-    return _binding_set(concept, full, sat, len(subgoals), anchors, tuple(p.fill))
+    return _binding_set(concept, full, sat, len(subgoals), anchors, tuple(p.fill),
+                        getattr(p, "ordered", True))
 
 
-def _binding_set(concept, full, sat, n, anchors, order=()) -> BindingSet:
+def _binding_set(concept, full, sat, n, anchors, order=(), strict=True) -> BindingSet:
     vars_ = sorted(set(clause_objects(concept)) | set(concept.head.vars()), key=lambda v: v.name)
     left = tuple(i for i in range(n) if i not in sat)
     return BindingSet(tuple((v, full[v]) for v in vars_ if v in full), tuple(sat), left,
-                      tuple(anchors), order)
+                      tuple(anchors), order, strict)
 
 
 def _fill(concept, b: dict, types, pi: PerceptIndex | None, free_order: Sequence[str],
-          reserved: frozenset = frozenset()) -> dict | None:
+          reserved: frozenset = frozenset(), order: Sequence[Var] = ()) -> dict | None:
     """Bind the remaining object variables to free objects of their type: the domain's
     interchangeable objects in ``free_order``, objects of other types by name; the
-    ``reserved`` ones (serving another goal) after all the others."""
+    ``reserved`` ones (serving another goal) after all the others. The variables in ``order``
+    (the order the solver fills them in) get theirs first, then the rest in clause order."""
     full = dict(b)
     used = set(full.values())
     pools: dict[str, list[str]] = {}
-    for v in _var_order(concept):
+    for v in [*order, *(u for u in _var_order(concept) if u not in order)]:
         if v in full or v not in types:
             continue
         t = types[v]

@@ -223,7 +223,8 @@ def _outward(agenda: Agenda, unsat: list) -> list:
 def _in_fill_order(d: Decomposition | None, unsat: list) -> list:
     """Where the binding set says in which order its objects must be put in place (a
     placement whose strays must move one after the other), only the subgoals that come
-    first: a subgoal's place is that of its variable filled last."""
+    first: a subgoal's place is that of its variable filled last. Where the order is only
+    preferred (``BindingSet.strict`` false), every subgoal, in that order."""
     order = d.binding.order if d is not None and d.binding is not None else ()
     if not order:
         return unsat
@@ -234,6 +235,8 @@ def _in_fill_order(d: Decomposition | None, unsat: list) -> list:
         return max((rank.get(v, -1) for v in rels[i].vars()), default=-1) \
             if i < len(rels) else len(order)
 
+    if not d.binding.strict:
+        return sorted(unsat, key=lambda p: place(p[0]))
     best = min(place(i) for i, _ in unsat)
     return [(i, sg) for i, sg in unsat if place(i) == best]
 

@@ -40,6 +40,13 @@ class Placement(Protocol):
     in_place: tuple[tuple[Var, str], ...]
     movers: tuple[tuple[Var, str], ...]
     fill: tuple[Var, ...]  # the empty cells' variables in the order they must be filled, or ()
+    # optional (getattr, default True): False when ``fill`` is only the order the domain
+    # prefers and any other works too (the solver then tries it first, not only it)
+    ordered: bool
+    # optional (read with getattr, default ()): free objects to give the goal's variables
+    # before the others, e.g. ones standing where the work on its empty places will box
+    # them in; they go to the variables the solver works on first
+    first: tuple[str, ...]
 
 
 class Placer(Protocol):

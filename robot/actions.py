@@ -24,7 +24,6 @@ from .control import GRIPPER_OPEN, Robot
 from .fingers import (
     FINGER_BELOW,
     FRICTION_TURNS,
-    MARGIN,
     REACHABLE_TURNS,
     angle_for,
     clear_yaw,
@@ -74,9 +73,13 @@ PREGRASP_CLEAR = 0.006  # [m] between an open jaw and the cube it closes on or l
 # [m] the openings tried, widest first, where the fingertips would touch a neighbour (the last
 # descent ends within 0.5 mm, and the fingertips' footprint is checked with a 2 mm margin)
 PREGRASP_CLEARS = (PREGRASP_CLEAR, 0.004, 0.0025)
-# [m] shifts of the hand across the jaw axis tried for a grasp beside a neighbour: the single
-# fingertip (32 mm wide) stays on a 50 mm cube's face up to 9 mm off-centre
-GRASP_SHIFTS = (0.0, 0.003, -0.003, 0.006, -0.006)
+# [m] shifts of the hand across the jaw axis tried for a grasp beside a neighbour, least first:
+# the single fingertip (32 mm wide) stays on a 50 mm cube's face up to 9 mm off-centre, and
+# half on it at 20 mm; the 96 mm wide double jaw clears a neighbour 10 mm off the cube's side
+# only 15 mm off-centre. The weld holds the block where the jaws closed on it
+# (robot.control.Robot.weld), so the block does not slide onto the grasp point.
+SMALL_SHIFT = 0.006  # [m] shifts up to this are tried at each opening before larger ones
+GRASP_SHIFTS = (0.0, 0.003, -0.003, 0.006, -0.006, 0.01, -0.01, 0.015, -0.015, 0.02, -0.02)
 GRIP_TOL = 0.004  # [m] block centre off where the grasp point is meant to be, for a weld
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
 # the base's motion while the jaws hold a block by friction: slower, and speeding up and
@@ -114,7 +117,8 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
              turn: float = 0.0) -> tuple[float, float, float]:
     """(hand yaw [rad], jaw opening [m], shift [m]) for work on a block centred at
     (x, y, z): the widest opening of PREGRASP_CLEARS, then the least of ``shifts`` (the hand
-    moved across the jaw axis, the block off-centre between the fingertips), at which one of
+    moved across the jaw axis, the block off-centre between the fingertips; shifts over
+    SMALL_SHIFT only after every opening: :func:`_jaw_options`), at which one of
     the yaws the arm reaches keeps the open fingertips off every block beside it (that yaw:
     robot.fingers.clear_yaw), or, if none does, the yaw touching the fewest at the widest
     opening, unshifted. A neighbour 27-33 mm off a gripped face leaves room for a 25 mm deep
@@ -127,28 +131,24 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     others = _level(robot, ignore, z, width)
     first = hand_yaw(base_yaw)
     options = [square_to(first + k * math.pi / 2, turn) for k in REACHABLE_TURNS]
-    for clear in PREGRASP_CLEARS if robot.solid and robot.jaws is None else ():
-        gap = width + 2 * clear
-        for shift in sorted(shifts, key=abs):
+    if robot.solid and robot.jaws is None:
+        for clear, shift in _jaw_options(shifts):
+            gap = width + 2 * clear
             for yaw in options:
-                if not hits(yaw, x, y, gap, others, width, shift) and (
-                        not shift or _slides_clear(yaw, x, y, shift, others, width)):
+                if not hits(yaw, x, y, gap, others, width, shift):
                     return yaw, gap, shift
     gap = pregrasp_gap(width)
     turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
     return clear_yaw(first, x, y, gap, others, width, turns), gap, 0.0
 
 
-def _slides_clear(yaw: float, x: float, y: float, shift: float, others, width: float) -> bool:
-    """Whether a cube at (x, y) slides ``shift`` [m] along the hand's x (yaw [rad]) without
-    running into any of ``others`` ahead of it (within fingers.MARGIN): the weld draws a
-    block gripped off-centre onto the grasp point."""
-    sx, sy = shift * math.cos(yaw), shift * math.sin(yaw)
-    lo_x, hi_x = min(x, x + sx), max(x, x + sx)
-    lo_y, hi_y = min(y, y + sy), max(y, y + sy)
-    reach = width + MARGIN
-    return not any(lo_x - reach < ox < hi_x + reach and lo_y - reach < oy < hi_y + reach
-                   and (ox - x) * sx + (oy - y) * sy > 0 for ox, oy in others)
+def _jaw_options(shifts: tuple[float, ...]) -> list[tuple[float, float]]:
+    """(jaw clearance, shift) pairs in the order jaw_plan tries them: the shifts up to
+    SMALL_SHIFT at each opening, widest first, least shift first; then the larger shifts, the
+    same way (a hand far off-centre is the last resort, after the narrowest opening)."""
+    pairs = [(clear, shift) for clear in PREGRASP_CLEARS for shift in shifts]
+    return sorted(pairs, key=lambda p: (abs(p[1]) > SMALL_SHIFT + 1e-9,
+                                        PREGRASP_CLEARS.index(p[0]), abs(p[1])))
 
 
 def _level(robot: Robot, ignore: str, z: float, width: float) -> list[tuple[float, float]]:

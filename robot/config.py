@@ -26,9 +26,9 @@ class SceneConfig:
     kp_base: float = 20000.0  # [N/m], [N m/rad] for yaw
     kp_arm: float = 800.0  # [N m/rad]
     kp_gripper: float = 20.0  # [N m/rad]
-    # the robot's collision hulls touch the table and the blocks (off: it passes through them;
-    # on, grasping a block from between face-touching neighbours pushes them: see docs/robot.md)
-    collisions: bool = False
+    # the robot's collision hulls touch the table and the blocks (off: it passes through them,
+    # faster; on, a block between face-touching neighbours cannot be picked up: docs/robot.md)
+    collisions: bool = True
     hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
     grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
     # ratio of the frictional to the normal contact impedance (elliptic cones) with collisions

@@ -159,9 +159,25 @@ class Robot:
         weld does not turn the block (a 90 degree snap would swing its corners into
         neighbours)."""
         quarter = self.grip_twist(block)[0] if block is not None else -1
+        if block is not None:
+            self._hold_as_is(self.welds[block][quarter])
         for b, eqs in self.welds.items():
             for k, eq in enumerate(eqs):
                 self.data.eq_active[eq] = 1 if b == block and k == quarter else 0
+
+    def _hold_as_is(self, eq: int) -> None:
+        """Move weld ``eq``'s block site onto the grasp point as they are now, so the weld
+        holds the block where the jaws closed on it instead of drawing it onto the grasp
+        point: a pull of a few millimetres jerked the cube between the fingertips and threw
+        the force-limited jaws open (from 50 to 85 mm), into the neighbours. The site keeps its
+        quarter-turn orientation: the weld still squares the block to the hand (at most
+        ``Grip.twist``, 0.03 rad), so a block dropped between two neighbours fits (turned, it
+        landed on their edges, 3.2 mm off)."""
+        site = int(self.model.eq_obj2id[eq])
+        body = int(self.model.site_bodyid[site])
+        rot = self.data.xmat[body].reshape(3, 3)
+        self.model.site_sameframe[site] = 0  # else MuJoCo puts it at the body's frame
+        self.model.site_pos[site] = rot.T @ (self.data.site_xpos[self.site] - self.data.xpos[body])
 
     def apply(self) -> None:
         """Write the commanded targets to ``data.ctrl``.

@@ -233,7 +233,8 @@ class MujocoWorld:
         """Switch the grasp weld off: the held block falls where it is (a slip; domains.blocks.faults;
         ``x``, ``y`` are ignored, physics decides where it lands, so None is returned)."""
         self.robot.weld(None)
-        if self.robot.jaws is not None:  # friction grasp: the jaws spring open
+        if self.robot.jaws is not None or self.robot.solid:  # the jaws spring open (else,
+            # robot collisions on, the closed jaws would go on holding the block by friction)
             self.robot.gripper_cmd = GRIPPER_OPEN
             self.robot.apply()
         mujoco.mj_forward(self.model, self.data)

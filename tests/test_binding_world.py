@@ -155,7 +155,7 @@ def test_optimal_with_strays_needs_the_fewest_moves(seed):
     assert got and got[0].moves == best
     agent, _, _ = episode(lay, small_goal(letter), variant="optimal", extra=SMALL, learning=False)
     assert agent.success and agent.moves == best
-    assert bool(got[0].fill) == got[0].ordered
+    assert got[0].ordered or len(got[0].fill) in (0, got[0].moves)
     if got[0].ordered:  # every empty cell, the strays' in their order
         assert len(got[0].fill) == got[0].moves
         assert [v for v in got[0].fill if v in dict(got[0].movers)] == [

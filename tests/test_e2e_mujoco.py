@@ -11,6 +11,7 @@ from experiments import letters
 from experiments.letters import TOL, partial_l, run, scattered
 from icarus.agent import SolverConfig
 from icarus.env import Action
+from robot.config import MujocoConfig, SceneConfig
 
 pytestmark = pytest.mark.slow
 
@@ -73,6 +74,14 @@ def watch_knocks(world, agent, knocked: dict[str, float]) -> None:
     world.on_tick = on_tick
 
 
+# The original solver unstacks the L: its corner block b2 has b1 touching it on -x and b3 on
+# -y, so every hand yaw puts a fingertip between face-touching cubes, which no gripper of
+# this shape fits. The regression tests below are of the arm and the weld (the weld turning
+# a block, the lift swinging it), so they run with the robot passing through blocks;
+# test_original_solver_partial_l_with_collisions_ends_with_a_reason runs it solid.
+NO_COLLISIONS = MujocoConfig(scene=SceneConfig(collisions=False))
+
+
 @pytest.fixture(scope="module")
 def original_partial_t(knowledge):
     """The original solver, grounding by name, on the partial L: a long chain of moves along
@@ -80,7 +89,8 @@ def original_partial_t(knowledge):
     solver = SolverConfig("original", "name")
     knocked: dict[str, float] = {}
     mj = run("t", partial_l(), "mujoco", k=knowledge, solver=solver, max_cycles=400,
-             on_world=lambda world, agent: watch_knocks(world, agent, knocked))
+             on_world=lambda world, agent: watch_knocks(world, agent, knocked),
+             mujoco_config=NO_COLLISIONS)
     kin = run("t", partial_l(), "kinematic", k=knowledge, solver=solver, max_cycles=400)
     return mj, kin, knocked
 
@@ -104,6 +114,18 @@ def test_original_solver_partial_l_nothing_knocked(original_partial_t):
     assert mj.drift < TOL, f"{mj.drift * 1000:.2f} mm"
     worst = max(knocked, key=knocked.get)
     assert knocked[worst] < KNOCK_TOL, f"{worst} knocked {knocked[worst] * 1000:.2f} mm"
+
+
+def test_original_solver_partial_l_with_collisions_ends_with_a_reason(knowledge):
+    """With the robot solid, the original solver's grasp of the corner block b2 stops on its
+    neighbours: the run ends built or with a stated reason, the failure perceived (a FAILED
+    status naming the action), no block off the table."""
+    solver = SolverConfig("original", "name")
+    mj = run("t", partial_l(), "mujoco", k=knowledge, solver=solver, max_cycles=400,
+             mujoco_config=MujocoConfig(scene=SceneConfig(collisions=True)))
+    assert mj.success or mj.failure_reason
+    assert mj.success or any("*grasp" in f for f in mj.failed_actions), mj.failed_actions
+    assert mj.off_table == ()
 
 
 def test_ideal_offsets_of_t(knowledge):

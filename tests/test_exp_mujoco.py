@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from experiments import mcapio, pipeline, replay
+from robot.scene import FINGER_MIMIC
 from tests.exp_helpers import execute, run_cli
 from tests.test_exp_record import _doctor, rerun_cli_accepts
 
@@ -128,7 +129,9 @@ def test_rrd_robot_and_blocks_every_tick(mujoco_runs, mujoco_rec, tmp_path):
     robot = [e for e in static if e.startswith("/world/talos/visual_geometries/")]
     assert len(robot) > 10
     joints = [e for e in rows if e.startswith("/world/talos/joints/")]
-    assert len(joints) == 13 and all(rows[e] == ticks for e in joints)
+    # the 13 moving joints of the URDF and the six finger hinges of the articulated gripper
+    # (robot collisions are on by default)
+    assert len(joints) == 13 + len(FINGER_MIMIC) and all(rows[e] == ticks for e in joints)
     for b in ("b1", "b6", "b7"):
         assert f"/world/blocks/{b}" in static and rows[f"/world/blocks/{b}"] == ticks
     assert {"/mind/goal_stack", "/mind/beliefs", "/log/problem_solving",

@@ -19,6 +19,7 @@ from rerun.chunk import RrdReader
 
 from experiments import pipeline, spec
 from experiments.live import LiveView
+from robot.scene import FINGER_MIMIC
 from tests.exp_helpers import PY, ROOT, cli_env, compose_cfg
 
 REAL_RERUN = Path(PY).with_name("rerun")
@@ -132,7 +133,8 @@ def test_live_mujoco_robot_every_tick(tmp_path):
 
     ticks = len(mcapio.read(tmp_path / "run" / "run.mcap").topic("/mujoco/state"))
     joints = [e for e in rows if e.startswith("/world/talos/joints/")]
-    assert len(joints) == 13 and all(poses[e] == ticks for e in joints), (ticks, poses)
+    assert len(joints) == 13 + len(FINGER_MIMIC)  # the URDF's moving joints and the fingers
+    assert all(poses[e] == ticks for e in joints), (ticks, poses)
     assert poses["/world/blocks/b7"] == ticks
     assert any(e.startswith("/world/talos/visual_geometries/") for e in rows)
     assert rows["/metrics/moves"] == summary["cycles"]

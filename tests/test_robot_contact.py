@@ -104,3 +104,26 @@ def test_friction_grip_holds_the_block_still_in_the_jaws():
         world.advance()  # 2 s, the commands held
     assert world.robot.held() == "b5"
     assert np.linalg.norm(_in_hand(world, "b5") - lifted) < 1.2e-3
+
+
+def test_the_weld_holds_a_block_where_it_is():
+    """The weld attaches a block as it is to the grasp frame: switched on with the block
+    30 cm from the hand, neither moves (before: the weld drew the block onto the grasp point;
+    a snap of 3-6 mm between closed jaws threw the force-limited jaws open, from 50 to 85 mm,
+    into the neighbours). Released and welded again elsewhere, it holds there too."""
+    from robot.benchmark import DEFAULT_LAYOUT, load_layout
+
+    world = MujocoWorld(load_layout(DEFAULT_LAYOUT), CFG)
+    robot = world.robot
+    for block in ("b1", "b5"):
+        before, hand = robot.block(block).copy(), robot.hand().copy()
+        assert np.linalg.norm(before - hand) > 0.3
+        robot.weld(block)
+        for _ in range(50):
+            world._tick()
+        assert robot.held() == block
+        assert np.linalg.norm(robot.block(block) - before) < 1e-4
+        assert np.linalg.norm(robot.hand() - hand) < 1e-3
+        robot.weld(None)
+        for _ in range(10):
+            world._tick()

@@ -58,10 +58,12 @@ def test_actuators_keep_joint_limits(scene):
 
 def test_contact_groups(scene):
     """With collisions on, the robot's collision hulls touch the table and the blocks but not
-    each other; blocks touch the table, each other and the robot; the floor blocks only. Off
-    (the default), the robot has no collision geoms."""
+    each other; blocks touch the table, each other and the robot; the floor blocks only. Off,
+    the robot has no collision geoms. On is the default."""
     default, _ = scene
-    assert not any(default.geom_contype[g] & ROBOT for g in range(default.ngeom))
+    assert any(default.geom_contype[g] & ROBOT for g in range(default.ngeom))
+    off, _ = compile_scene(LAYOUT, SceneConfig(collisions=False))
+    assert not any(off.geom_contype[g] & ROBOT for g in range(off.ngeom))
     model, _ = compile_scene(LAYOUT, SceneConfig(collisions=True))
 
     def touch(a: int, b: int) -> bool:

@@ -78,11 +78,10 @@ def _gap(config: MujocoConfig) -> float:
 
 
 def test_release_height_follows_the_robot_collisions():
-    """Fingertips that touch blocks let go above the neighbours' tops; a robot without
-    collisions (the default weld grasp) lowers the block into the cell as far as any other."""
-    assert _gap(MujocoConfig()) == actions.RELEASE_GAP
-    high = _gap(MujocoConfig(scene=SceneConfig(collisions=True)))
-    assert high > W / 2
+    """Fingertips that touch blocks (the default) let go above the neighbours' tops; a robot
+    without collisions lowers the block into the cell as far as any other."""
+    assert _gap(MujocoConfig(scene=SceneConfig(collisions=False))) == actions.RELEASE_GAP
+    assert _gap(MujocoConfig()) == _gap(MujocoConfig(scene=SceneConfig(collisions=True))) > W / 2
 
 
 @pytest.mark.slow
@@ -145,8 +144,7 @@ def test_grasp_beside_the_double_jaw_shifts_the_hand():
     """b1 70 mm from a column of blocks along y (letter-f, random6: the grasp of b7 beside
     the F's stem pushed a stem block 3 mm): with the jaws along y the fingertips reach the
     column, with the jaws along x the 96 mm wide double jaw's corners do, at any opening;
-    shifted 6 mm along the column the hand clears it, and the block slides onto the grasp
-    point into free space. A block ahead of the slide rules the shift out."""
+    shifted 6 mm along the column the hand clears it."""
     others = [(0.0701, 0.0799), (0.0702, 0.0296), (0.07, -0.0207), (0.07, -0.0712)]
     robot, z = _robot([(0.0, 0.0), *others])
     for clear in actions.PREGRASP_CLEARS:
@@ -154,12 +152,25 @@ def test_grasp_beside_the_double_jaw_shifts_the_hand():
                    for k in (0, 1, -1))
     yaw, gap, shift = actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W,
                                        actions.GRASP_SHIFTS)
-    assert abs(shift) == max(actions.GRASP_SHIFTS) and gap == GAP
+    assert abs(shift) == actions.SMALL_SHIFT and gap == GAP
     assert not hits(yaw, 0.0, 0.0, gap, others, W, shift)
-    assert actions._slides_clear(yaw, 0.0, 0.0, shift, others, W)
-    ahead = (shift * math.cos(yaw) / abs(shift) * (W + 1e-3),
-             shift * math.sin(yaw) / abs(shift) * (W + 1e-3))
-    assert not actions._slides_clear(yaw, 0.0, 0.0, shift, [ahead], W)
+
+
+def test_grasp_beside_a_neighbour_off_a_side_shifts_the_hand_far():
+    """h/u random5: b4's neighbour 10 mm off its side and 30 mm along it. The jaws across it
+    leave 10 mm; along it, the 96 mm wide double jaw's corner overlaps it at every opening
+    and small shift, and the half turn that would put the single fingertip there is out of
+    the arm's reach: only the hand 15 mm off-centre, away from it, clears it (the block held
+    by the weld where the jaws closed on it). Small shifts come first at every opening."""
+    others = [(-0.06, -0.03)]
+    robot, z = _robot([(0.0, 0.0), *others])
+    yaw, gap, shift = actions.jaw_plan(robot, 0.0, 0.0, z, -math.pi / 2, "b1", W,
+                                       actions.GRASP_SHIFTS)
+    assert abs(shift) == 0.015 and not hits(yaw, 0.0, 0.0, gap, others, W, shift)
+    assert gap == GAP
+    order = actions._jaw_options(actions.GRASP_SHIFTS)
+    small = [p for p in order if abs(p[1]) <= actions.SMALL_SHIFT]
+    assert order[:len(small)] == small and order[0] == (actions.PREGRASP_CLEAR, 0.0)
     assert actions.jaw_plan(robot, 0.0, 0.0, z, math.pi / 2, "b1", W)[2] == 0.0
 
 

@@ -58,7 +58,9 @@ def kin_run(tmp_path_factory) -> Path:
 
 # -- the robot, from the URDF and the recorded states ----------------------------------------
 def test_qpos_layout_is_mujocos():
-    """The joint order derived from the URDF alone is the compiled scene's qpos order."""
+    """The joint order derived from the URDF alone is the compiled scene's qpos order, for a
+    scene without robot collisions (whose fingers are fixed, as in the URDF; with them,
+    tests/test_rrd_scene_joints.py)."""
 
     from domains.blocks.layout import from_mapping
     from robot.assets import talos_urdf
@@ -66,7 +68,7 @@ def test_qpos_layout_is_mujocos():
 
     layout = from_mapping({"name": "t", "blocks": [
         {"name": n, "x": x, "y": 0.0} for n, x in (("zz", 0.2), ("a1", -0.2), ("m", 0.0))]})
-    model = build_spec(layout, SceneConfig()).compile()
+    model = build_spec(layout, SceneConfig(collisions=False)).compile()
     view = RobotView(talos_urdf(), ["zz", "a1", "m"])
     assert view.joints == MOVING and view.nq == model.nq and view.nv == model.nv
     for i, name in enumerate(view.joints):

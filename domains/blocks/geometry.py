@@ -11,6 +11,7 @@ anyway, so it is moved into one of the empty cells (:func:`stray_order`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -23,6 +24,11 @@ from .layout import Reach, Table, off_table, out_of_reach
 # relation -> (dx, dy) of its first argument from its second, in block widths
 OFFSETS: Mapping[str, tuple[int, int]] = {"next-on-x-axis": (1, 0), "next-on-y-axis": (0, 1)}
 MAX_ORDER_STEPS = 2000  # search steps for an order of moving strays (stray_order)
+# [m] the room a hand needs beside a block's faces to pick it up: the MuJoCo gripper's
+# fingertips reach 25 mm beyond a gripped face with the jaws opened up to 6 mm, and its
+# double jaw 23 mm beyond the sides (robot/fingers.py); a free block this close to an empty
+# cell of a placement is moved first, before the cell's block boxes it in (Placement.first)
+HAND_CLEARANCE = 0.032
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,6 +41,10 @@ class Placement:
     ordered: bool = False  # the strays must be moved in the order of ``movers``
     # ordered: every empty cell's variable in the order the cells must be filled
     fill: tuple[Var, ...] = ()
+    # blocks to put in place before the other free ones, nearest first: a free block within
+    # HAND_CLEARANCE of an empty cell (each must move anyway; filled first, the cell next
+    # to it would leave a hand no room to pick it up)
+    first: tuple[str, ...] = ()
 
 
 def shape(concept: Concept, offsets: Mapping[str, tuple[int, int]] = OFFSETS):
@@ -107,13 +117,16 @@ class Scene:
         self, cells: Mapping[Var, tuple[int, int]], ox: float, oy: float,
         fixed: Mapping[Var, object] | None = None,
         strays: Mapping[Var, set[Var]] | None = None, budget: Budget | None = None,
+        linked: Mapping[Var, set[Var]] | None = None,
     ) -> Placement | None:
         """The placement with origin (ox, oy) [m], or None if infeasible. ``fixed`` binds
         some variables to blocks: another block may not sit in their cells. A block covering
         part of a cell without sitting in it (a *stray*) makes the placement infeasible,
         unless ``strays`` (the shape's :func:`links`) is given: then each stray is bound to an
         empty cell it is moved into (:func:`stray_order`, its steps charged to ``budget``), if
-        there is an order that works."""
+        there is an order that works. Where no block covers part of a cell, the placement's
+        ``fill`` is :func:`outward_order` over ``strays`` or ``linked`` (the shape's links), a
+        preference (``ordered`` false)."""
         fixed = fixed or {}
         in_place: dict[Var, str] = {}
         covers: dict[Var, set[str]] = {}
@@ -151,10 +164,39 @@ class Scene:
                     return None
                 movers = _movers(steps, covers)
                 fill = tuple(v for v, _ in steps)
+        empty = [(x, y) for v, x, y in targets if v not in in_place]
+        ordered = bool(fill)
+        linked = strays if strays is not None else linked
+        if not fill and linked is not None:  # any order works: one that leaves no slot
+            fill = outward_order(cells, set(in_place), linked)  # (strays: the solver's)
         return Placement(
             len(cells) - len(in_place), tuple(targets),
-            tuple(sorted(in_place.items(), key=lambda kv: kv[0].name)), movers, bool(fill), fill,
+            tuple(sorted(in_place.items(), key=lambda kv: kv[0].name)), movers, ordered, fill,
+            self._crowding(empty, set(in_place.values()) | {o for _, o in movers}),
         )
+
+    def _crowding(self, empty: list[tuple[float, float]], placed: set[str]) -> tuple[str, ...]:
+        """The blocks other than ``placed`` within HAND_CLEARANCE of one of the ``empty``
+        cells (centres [m]), nearest first (then by name)."""
+        reach = self.w + HAND_CLEARANCE
+        near: dict[str, float] = {}
+        for x, y in empty:
+            for n in self.near_within(x, y, reach):
+                if n not in placed:
+                    bx, by = self.pos[n]
+                    gap = max(abs(bx - x), abs(by - y)) - self.w
+                    if gap < HAND_CLEARANCE:
+                        near[n] = min(gap, near.get(n, gap))
+        return tuple(sorted(near, key=lambda n: (near[n], n)))
+
+    def near_within(self, x: float, y: float, reach: float):
+        """The blocks whose grid cell lies within ``reach`` [m] of (x, y) (a superset of
+        those whose centre does)."""
+        k = math.ceil(reach / self.w)
+        gx, gy = round(x / self.w), round(y / self.w)
+        for i in range(-k, k + 1):
+            for j in range(-k, k + 1):
+                yield from self.grid.get((gx + i, gy + j), ())
 
     def _cell(self, x: float, y: float) -> tuple[str | None, set[str]]:
         """The block sitting in the cell centred at (x, y) (within the tolerance), and the
@@ -181,6 +223,58 @@ def links(concept: Concept, offsets: Mapping[str, tuple[int, int]] = OFFSETS) ->
             out.setdefault(a, set()).add(b)
             out.setdefault(b, set()).add(a)
     return out
+
+
+def outward_order(cells: Mapping[Var, tuple[int, int]], filled: set[Var],
+                  linked: Mapping[Var, set[Var]]) -> tuple[Var, ...]:
+    """The empty cells' variables in an order to fill them (``()`` if the shape is not
+    connected to ``filled``): each next to a filled cell it is ``linked`` to, a cell with a
+    filled cell on one side and, on the other, an empty cell of the shape that could be filled
+    now first, a cell between two filled cells (a slot exactly one block wide) only when no
+    other is left, nor one that shuts a run of empty cells in between two filled ones (the
+    run's last cell would be a slot), and otherwise in the order of ``cells`` (the
+    clause's). Greedy: a slot it cannot foresee is left to the robot. Any
+    order costs the same moves; in MuJoCo a block dropped into a slot as wide as itself
+    wedged on its neighbours' edges (H from random layout 6: its middle bar, after both
+    columns), and one filled before the cells either side of it needs no such drop."""
+    at = {c: v for v, c in cells.items()}
+    rank = {v: k for k, v in enumerate(cells)}
+    done, out = set(filled), []
+    empty = [v for v in cells if v not in done]
+    axes = ((1, 0), (0, 1))
+
+    def sides(v: Var):
+        i, j = cells[v]
+        for di, dj in axes:
+            yield at.get((i + di, j + dj)), at.get((i - di, j - dj))
+
+    def slot(v: Var) -> bool:
+        return any(a in done and b in done for a, b in sides(v))
+
+    def closes(v: Var) -> int:
+        """Runs of empty cells of the shape that filling ``v`` would shut in between two
+        filled ones (the last of such a run to be filled is a slot, in any order)."""
+        i, j = cells[v]
+        n = 0
+        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            k = 1
+            while (u := at.get((i + k * di, j + k * dj))) is not None and u not in done:
+                k += 1
+            n += k > 1 and u is not None
+        return n
+
+    def threatened(v: Var, ready: set[Var]) -> bool:
+        return any((a in done and b in ready) or (b in done and a in ready)
+                   for a, b in sides(v))
+
+    while len(out) < len(empty):
+        ready = {v for v in empty if v not in done and linked.get(v, set()) & done}
+        if not ready:
+            return ()
+        v = min(ready, key=lambda u: (slot(u), closes(u), not threatened(u, ready), rank[u]))
+        out.append(v)
+        done.add(v)
+    return tuple(out)
 
 
 def stray_order(
