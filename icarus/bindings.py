@@ -39,8 +39,8 @@ class BindingSet:
     satisfied: tuple[int, ...]  # subgoals that hold under these bindings
     left_out: tuple[int, ...]
     anchors: tuple[str, ...] = ()  # objects that stay where they are
-    # the variables in the order their objects must be put in place (() when any order
-    # works): the solver works on the subgoals in that order
+    # the variables in the order their objects are to be put in place (() when the domain
+    # gives none): the solver works on the subgoals in that order
     order: tuple[Var, ...] = ()
     # False: ``order`` is only the domain's preference (any order works): the solver tries
     # the subgoals in it first, and goes on to another when one cannot be worked on

@@ -35,11 +35,12 @@ class Placement(Protocol):
     """A feasible placement of a goal's shape: the variables whose cells an object already
     fills (those objects stay where they are), those whose cells an object is moved into
     (one in the way, which must move anyway), and the order the empty cells must be filled
-    in when only one order works (() when any does)."""
+    in when only one order works, or the one the domain prefers when any does (``ordered``
+    false), or () when it has none."""
 
     in_place: tuple[tuple[Var, str], ...]
     movers: tuple[tuple[Var, str], ...]
-    fill: tuple[Var, ...]  # the empty cells' variables in the order they must be filled, or ()
+    fill: tuple[Var, ...]  # the empty cells' variables in the order to fill them, or ()
     # optional (getattr, default True): False when ``fill`` is only the order the domain
     # prefers and any other works too (the solver then tries it first, not only it)
     ordered: bool

@@ -114,7 +114,7 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
 
 def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
              width: float, shifts: tuple[float, ...] = (0.0,),
-             turn: float = 0.0) -> tuple[float, float, float]:
+             turn: float = 0.0, held: float | None = None) -> tuple[float, float, float]:
     """(hand yaw [rad], jaw opening [m], shift [m]) for work on a block centred at
     (x, y, z): the widest opening of PREGRASP_CLEARS, then the least of ``shifts`` (the hand
     moved across the jaw axis, the block off-centre between the fingertips; shifts over
@@ -127,7 +127,12 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     nothing: the widest opening, unshifted; so with the friction grasp, measured worse with
     either (a cube pinched off-centre pivots in the jaws under its weight; jaws opened 2.5 mm
     stayed on a cube turned in them: 18 of 77 letters built, 38 without). The yaws are
-    square to a block turned ``turn`` [rad] (:func:`square_to`), as the hand will be."""
+    square to a block turned ``turn`` [rad] (:func:`square_to`), as the hand will be.
+    ``held`` [m]: the shift is not a choice but the block's offset in the hand (a release:
+    the weld holds a block where the jaws closed on it, up to GRASP_SHIFTS off-centre), and
+    the fallback's yaw is chosen with it too."""
+    if held is not None:
+        shifts = (held,)
     others = _level(robot, ignore, z, width)
     first = hand_yaw(base_yaw)
     options = [square_to(first + k * math.pi / 2, turn) for k in REACHABLE_TURNS]
@@ -139,7 +144,8 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
                     return yaw, gap, shift
     gap = pregrasp_gap(width)
     turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
-    return clear_yaw(first, x, y, gap, others, width, turns), gap, 0.0
+    shift = 0.0 if held is None else held
+    return clear_yaw(first, x, y, gap, others, width, turns, shift), gap, shift
 
 
 def _jaw_options(shifts: tuple[float, ...]) -> list[tuple[float, float]]:
@@ -231,8 +237,8 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
     yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, GRASP_SHIFTS,
                                robot.block_yaw(block))
     yaw = square_to(yaw, robot.block_yaw(block))
-    # the hand, shifted; the weld then draws the block onto the grasp point, a friction grasp
-    # holds it off-centre in the jaws (a release places the block by its measured offset)
+    # the hand, shifted; the weld and a friction grasp hold the block off-centre in the jaws
+    # (a release places the block by its measured offset: primitives.placing, _held_shift)
     hx, hy = x + shift * math.cos(yaw), y + shift * math.sin(yaw)
     top = _carry_height(robot, layout, z, block)
     return Chain("*grasp", [
@@ -281,9 +287,10 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         return f"*release: target {why}"
     friction = robot.jaws is not None
     stand = stand_pose(layout, x, y)
-    yaw, gap, _ = jaw_plan(robot, x, y, z, stand[2], block, w)
+    held = _held_shift(robot, block) if robot.solid and not friction else None
+    yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, held=held)
     top = _carry_height(robot, layout, z, block)
-    drop = _release_gap(robot, block, x, y, z, yaw, w, gap)
+    drop = _release_gap(robot, block, x, y, z, yaw, w, gap, shift)
     if drop != RELEASE_GAP and not friction:  # dropped into its cell: off their edges
         x, y = _drop_target(robot, layout, block, asked, (x, y), z)
     tx, ty = x, y  # the target the placement is checked against
@@ -304,8 +311,16 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     ])
 
 
+def _held_shift(robot: Robot, block: str) -> float:
+    """[m] of the hand off the held block's centre along the hand's x (across the jaw axis):
+    the weld keeps the shift of its grasp (jaw_plan), whatever the hand's yaw."""
+    off = robot.hand() - robot.block(block)
+    yaw = robot.hand_yaw()
+    return float(off[0] * math.cos(yaw) + off[1] * math.sin(yaw))
+
+
 def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: float,
-                 w: float, gap: float | None = None) -> float:
+                 w: float, gap: float | None = None, shift: float = 0.0) -> float:
     """[m] above its resting height at which the block is let go: RELEASE_GAP, or, where the
     fingertips would come down on a neighbour (a cell between blocks on two sides: no hand
     yaw keeps the 25 mm deep fingertips out of them), a block's height and DROP_CLEAR: the
@@ -316,7 +331,7 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     can touch a neighbour: a robot without collisions lowers the block all the way, as the
     kinematic world places it, instead of dropping it a block's height into a cell."""
     gap = pregrasp_gap(w) if gap is None else gap  # the jaws' opening to let go
-    if not robot.solid or not hits(yaw, x, y, gap, _level(robot, block, z, w), w):
+    if not robot.solid or not hits(yaw, x, y, gap, _level(robot, block, z, w), w, shift):
         return RELEASE_GAP
     if robot.jaws is not None:  # friction: the block slides out of the opening jaws, its
         return w / 2 + FINGER_BELOW + FRICTION_CLEAR  # bottom beside the neighbours' tops

@@ -62,12 +62,12 @@ FRICTION_TURNS = (0, 1, -1, 2)
 
 
 def clear_yaw(first: float, x: float, y: float, gap: float, others, width: float,
-              turns: tuple[int, ...] = REACHABLE_TURNS) -> float:
+              turns: tuple[int, ...] = REACHABLE_TURNS, shift: float = 0.0) -> float:
     """Of the hand yaws the arm reaches from its default ``first`` [rad] (``turns`` quarter
     turns), the one whose fingertips touch the fewest neighbours (``first`` first, then a
-    quarter turn one way, then the other)."""
+    quarter turn one way, then the other), the hand ``shift`` [m] along its x (hits)."""
     options = [first + k * math.pi / 2 for k in turns]
-    return min(options, key=lambda yaw: hits(yaw, x, y, gap, others, width))
+    return min(options, key=lambda yaw: hits(yaw, x, y, gap, others, width, shift))
 
 
 # the jaw's four-bar: fingertip joint LINK [m] from the inner link's hinge, at PHASE [rad] from

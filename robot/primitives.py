@@ -169,7 +169,8 @@ class Grip(Primitive):
 
     The weld is switched on only when the fingers have closed with the block centred between
     them (grasp site within ``tol`` [m] of the block centre) and square to its faces (hand yaw
-    within ``twist`` [rad] of a face-aligned yaw): the weld snaps the block onto the hand, so
+    within ``twist`` [rad] of a face-aligned yaw): the weld squares the block to the hand (it
+    holds it where it is otherwise: robot.control.Robot.weld), so
     any offset or turn it has to remove would shove the block into its neighbours."""
 
     def __init__(self, block: str, close: bool, duration: float = 0.4, tol: float = 0.004,

@@ -6,7 +6,7 @@ planar base joints, position actuators on the active joints, lights and cameras.
 
 Simplifications for speed and robustness (documented in the README):
 
-- robot collisions are optional (``SceneConfig.collisions``, default off): on, the URDF's
+- robot collisions can be switched off (``SceneConfig.collisions``, default on): on, the URDF's
   collision meshes (MuJoCo uses their convex hulls) of torso, arms, legs, hand and fingers touch
   the table and the blocks (contact bits :data:`TABLE`, :data:`BLOCK`, :data:`ROBOT`; no
   self-collision); off, they are removed and the robot passes through everything;

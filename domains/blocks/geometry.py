@@ -39,11 +39,12 @@ class Placement:
     # variable -> stray block moved into its cell, in an order that keeps each cell clear
     movers: tuple[tuple[Var, str], ...] = ()
     ordered: bool = False  # the strays must be moved in the order of ``movers``
-    # ordered: every empty cell's variable in the order the cells must be filled
+    # every empty cell's variable in the order to fill them: the only order that works
+    # (ordered), or the one preferred (outward_order), or () when there is none
     fill: tuple[Var, ...] = ()
     # blocks to put in place before the other free ones, nearest first: a free block within
-    # HAND_CLEARANCE of an empty cell (each must move anyway; filled first, the cell next
-    # to it would leave a hand no room to pick it up)
+    # HAND_CLEARANCE of an empty cell (filled later, the cell next to it would leave a hand no
+    # room to pick it up)
     first: tuple[str, ...] = ()
 
 
@@ -124,9 +125,9 @@ class Scene:
         part of a cell without sitting in it (a *stray*) makes the placement infeasible,
         unless ``strays`` (the shape's :func:`links`) is given: then each stray is bound to an
         empty cell it is moved into (:func:`stray_order`, its steps charged to ``budget``), if
-        there is an order that works. Where no block covers part of a cell, the placement's
-        ``fill`` is :func:`outward_order` over ``strays`` or ``linked`` (the shape's links), a
-        preference (``ordered`` false)."""
+        there is an order that works. Where no order is forced, the placement's ``fill`` is
+        :func:`outward_order` over ``strays`` or ``linked`` (the shape's links), a preference
+        (``ordered`` false)."""
         fixed = fixed or {}
         in_place: dict[Var, str] = {}
         covers: dict[Var, set[str]] = {}
@@ -193,6 +194,10 @@ class Scene:
         """The blocks whose grid cell lies within ``reach`` [m] of (x, y) (a superset of
         those whose centre does)."""
         k = math.ceil(reach / self.w)
+        if (2 * k + 1) ** 2 > len(self.pos):  # tiny blocks: fewer blocks than grid cells
+            yield from (n for n, (bx, by) in self.pos.items()
+                        if abs(bx - x) <= reach + self.w and abs(by - y) <= reach + self.w)
+            return
         gx, gy = round(x / self.w), round(y / self.w)
         for i in range(-k, k + 1):
             for j in range(-k, k + 1):
