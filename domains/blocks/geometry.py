@@ -101,10 +101,11 @@ class Scene:
         for n, (x, y) in sorted(self.pos.items()):
             self.grid.setdefault((round(x / w), round(y / w)), []).append(n)
 
-    def near(self, x: float, y: float):
+    def near(self, x: float, y: float, k: int = 1):
+        """The blocks in the (2k+1)² grid cells around (x, y)'s."""
         gx, gy = round(x / self.w), round(y / self.w)
-        for i in (-1, 0, 1):
-            for j in (-1, 0, 1):
+        for i in range(-k, k + 1):
+            for j in range(-k, k + 1):
                 yield from self.grid.get((gx + i, gy + j), ())
 
     def inside(self, x: float, y: float) -> bool:
@@ -197,11 +198,8 @@ class Scene:
         if (2 * k + 1) ** 2 > len(self.pos):  # tiny blocks: fewer blocks than grid cells
             yield from (n for n, (bx, by) in self.pos.items()
                         if abs(bx - x) <= reach + self.w and abs(by - y) <= reach + self.w)
-            return
-        gx, gy = round(x / self.w), round(y / self.w)
-        for i in range(-k, k + 1):
-            for j in range(-k, k + 1):
-                yield from self.grid.get((gx + i, gy + j), ())
+        else:
+            yield from self.near(x, y, k)
 
     def _cell(self, x: float, y: float) -> tuple[str | None, set[str]]:
         """The block sitting in the cell centred at (x, y) (within the tolerance), and the
