@@ -170,12 +170,14 @@ def random_layout(n: int, seed: int) -> Layout:
 
 def setup_label(world: str, config: MujocoConfig | None = None) -> str:
     """``kinematic``, or the MuJoCo grasp with ``+collisions`` when the robot's hulls touch
-    the table and blocks without the friction grasp (which always turns them on)."""
+    the table and blocks without the friction grasp (which always turns them on), and
+    ``, no sleep`` when MuJoCo's sleeping is off."""
     if world != "mujoco":
         return world
     config = config or MujocoConfig()
     coll = config.scene.collisions and config.grasp != "friction"
-    return config.grasp + ("+collisions" if coll else "")
+    return (config.grasp + ("+collisions" if coll else "")
+            + ("" if config.scene.sleep else ", no sleep"))
 
 
 class Contacts:

@@ -2,6 +2,7 @@
 
     python -m experiments.letters [LETTER ...]        # default: every shipped letter
     python -m experiments.letters --random 10 --jobs 2 [--grasp friction] [--no-collisions]
+                                                      # [--no-sleep]
     python -m experiments.letters --times --compare   # partial_L: weld, +collisions, friction
 
 For each letter and layout (``scattered`` with as many blocks as the letter needs, unless
@@ -15,8 +16,9 @@ Progress goes to stderr. Exit 1 if any MuJoCo episode fails a check of :meth:`Ep
 makes another number of moves than the kinematic world.
 
 ``--times``: ``--runs`` episodes of one letter on ``--layout`` (default partial_L) and the split
-of their wall time; ``--compare`` interleaves the three setups (weld, weld with robot
-collisions, friction grasp) in each round, so their ratios are measured under the same load.
+of their wall time; ``--compare`` interleaves five setups in each round (weld, weld with robot
+collisions, friction grasp; the last two again without MuJoCo's sleeping), so their ratios are
+measured under the same load.
 """
 
 from __future__ import annotations
@@ -136,26 +138,29 @@ def episode_table(runs) -> str:
     return "\n".join(lines)
 
 
-def mujoco_config(grasp: str = "weld", collisions: bool = True) -> MujocoConfig:
-    """The default MuJoCo world with this grasp and robot collisions on or off."""
+def mujoco_config(grasp: str = "weld", collisions: bool = True,
+                  sleep: bool = True) -> MujocoConfig:
+    """The default MuJoCo world with this grasp, robot collisions on or off and MuJoCo's
+    sleeping on or off."""
     base = MujocoConfig()
-    return dataclasses.replace(base, grasp=grasp,
-                               scene=dataclasses.replace(base.scene, collisions=collisions))
+    return dataclasses.replace(base, grasp=grasp, scene=dataclasses.replace(
+        base.scene, collisions=collisions, sleep=sleep))
 
 
-SETUPS = (("weld", False), ("weld", True), ("friction", True))  # --compare
+SETUPS = (("weld", False, True), ("weld", True, True), ("friction", True, True),  # --compare
+          ("weld", True, False), ("friction", True, False))
 
 
 def compare_table(rounds: list[list[Episode]]) -> str:
     """``--compare``: per setup, the median RTF (by wall and by CPU time), physics per step
     and contacts per tick, the most contacts."""
-    head = (f"{'setup':20} {'RTF':>6} {'CPU RTF':>8} {'phys us/step':>13} {'contacts/tick':>14} "
+    head = (f"{'setup':26} {'RTF':>6} {'CPU RTF':>8} {'phys us/step':>13} {'contacts/tick':>14} "
             f"{'max':>4}")
     lines = [head, "-" * len(head)]
     for k in range(len(rounds[0])):
         runs = [r[k] for r in rounds]
         lines.append(
-            f"{runs[0].setup:20} {statistics.median(e.rtf for e in runs):6.1f} "
+            f"{runs[0].setup:26} {statistics.median(e.rtf for e in runs):6.1f} "
             f"{statistics.median(e.cpu_rtf for e in runs):8.1f} "
             f"{1e6 * statistics.median(e.physics_per_step for e in runs):13.1f} "
             f"{statistics.median(e.contacts_mean for e in runs):14.1f} "
@@ -253,6 +258,9 @@ def cli(argv: list[str] | None = None) -> int:
     ap.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                     help="the robot's collision hulls touch table and blocks "
                          "(sim.scene.collisions; default: yes)")
+    ap.add_argument("--sleep", action=argparse.BooleanOptionalAction, default=True,
+                    help="MuJoCo's sleeping: blocks at rest are not simulated until woken "
+                         "(sim.scene.sleep; default: yes)")
     ap.add_argument("--jobs", type=int, default=1, metavar="J",
                     help="episodes in J processes at once (default 1)")
     ap.add_argument("--times", action="store_true",
@@ -269,9 +277,9 @@ def cli(argv: list[str] | None = None) -> int:
         ap.error(f"no letter {', '.join(unknown)}; shipped: {', '.join(shipped)}")
     if a.random < 0 or a.jobs < 1 or a.runs < 1:
         ap.error("--random must be >= 0, --jobs and --runs >= 1")
-    config = mujoco_config(a.grasp, a.collisions)
+    config = mujoco_config(a.grasp, a.collisions, a.sleep)
     if a.times:
-        configs = [mujoco_config(g, c) for g, c in SETUPS] if a.compare else [config]
+        configs = [mujoco_config(*s) for s in SETUPS] if a.compare else [config]
         return main_times(load_layout(a.layout), a.runs, (a.letters or ["t"])[0], configs)
     return main(a.letters or list(shipped), a.scattered, a.random, config, a.jobs)
 

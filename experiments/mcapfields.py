@@ -22,7 +22,9 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 #    /robot/joint_states.
 # 6: icarus.config's MujocoConfig has grasp (weld|friction) and scene.collisions, and the
 #    grasp has pre-grasp and release phases: a v5 recording would not re-execute to its bytes.
-SCHEMA_VERSION = 6
+# 7: MujocoConfig's scene has sleep (MuJoCo's sleeping, on by default) and its collisions
+#    default is on: a v6 recording's config would re-execute differently.
+SCHEMA_VERSION = 7
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = range(1, 8)

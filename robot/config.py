@@ -29,6 +29,11 @@ class SceneConfig:
     # the robot's collision hulls touch the table and the blocks (off: it passes through them,
     # faster; on, a block between face-touching neighbours cannot be picked up: docs/robot.md)
     collisions: bool = True
+    # MuJoCo's sleeping (mjENBL_SLEEP): a block at rest (every speed under 1 mm/s) stops being
+    # simulated until something touches it, a weld takes it or its qpos is written; the robot
+    # (actuated) never sleeps. On partial_L it halves the physics time with collisions on, the
+    # move counts and letters unchanged (docs/robot.md, "Speed")
+    sleep: bool = True
     hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
     grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
     # ratio of the frictional to the normal contact impedance (elliptic cones) with collisions

@@ -34,6 +34,21 @@ def span(indices) -> slice | np.ndarray:
     return idx
 
 
+def wake(model, data, body: int) -> None:
+    """Wake the tree of ``body`` if MuJoCo's sleeping has put it to sleep (SceneConfig.sleep):
+    its sleep policy "never" for one ``mj_forward``, which wakes it, then as it was. A weld
+    switched on to a sleeping block 30 cm from the hand diverged within 30 steps (NaN
+    accelerations; MuJoCo wakes a tree an active weld ties to an awake one, but that was not
+    enough: tests/test_robot_contact.py, the weld test)."""
+    tree = int(model.body_treeid[body])
+    if tree < 0 or data.tree_asleep[tree] < 0:
+        return
+    policy = int(model.tree_sleep_policy[tree])
+    model.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_NEVER)
+    mujoco.mj_forward(model, data)
+    model.tree_sleep_policy[tree] = policy
+
+
 class Robot:
     """Sensing and commanding the humanoid inside one MuJoCo model/data pair."""
 
@@ -160,6 +175,7 @@ class Robot:
         neighbours)."""
         quarter = self.grip_twist(block)[0] if block is not None else -1
         if block is not None:
+            wake(self.model, self.data, self.model.body(block).id)
             self._hold_as_is(self.welds[block][quarter])
         for b, eqs in self.welds.items():
             for k, eq in enumerate(eqs):

@@ -55,6 +55,8 @@ def build_spec(layout: Layout, cfg: SceneConfig) -> mujoco.MjSpec:
     spec.option.noslip_iterations = 0  # measured: slower, and no better than impratio
     if cfg.collisions:
         spec.option.impratio = cfg.impratio
+    if cfg.sleep:  # blocks at rest sleep (SceneConfig.sleep); MuJoCo wakes them on contact,
+        spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)  # weld or qpos write
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 960
     _robot(spec, cfg)

@@ -91,6 +91,9 @@ class MujocoWorld:
         self._warnings = self.data.warning.number
         self._state_size = mujoco.mj_stateSize(self.model, STATE)  # state(): every tick, recorded
         self._dt = config.control_dt
+        self._sleep_policy = self.model.tree_sleep_policy.copy()  # as compiled (_keep_awake)
+        self._block_tree = {b: int(self.model.body_treeid[self.model.body(b).id])
+                            for b in self.robot.blocks}
         self._block_xyz = np.array([[self.robot.jmap.block_qpos[b] + i for i in range(3)]
                                     for b in self.robot.blocks], dtype=int).reshape(-1, 3)
         for _ in range(round(config.settle_time / config.control_dt)):
@@ -143,6 +146,7 @@ class MujocoWorld:
         """Begin an action (unknown name: :class:`icarus.errors.ActionError`)."""
         made = actions.make(action.name, self.robot, self.layout, tuple(action.args))
         self._action_start = self.sim_time
+        self._keep_awake(str(action.args[0]) if action.args else None)
         if isinstance(made, str):
             self._controller = None
             self._status = ActionStatus(action, Status.FAILED, made)
@@ -152,6 +156,21 @@ class MujocoWorld:
 
     def status(self) -> ActionStatus:
         return self._status
+
+    def _keep_awake(self, block: str | None) -> None:
+        """MuJoCo may not put ``block`` (the one an action names) to sleep until the next
+        action starts; every other block may sleep again (``SceneConfig.sleep``).
+
+        Else a block held still for 20 ms (``mjMINAWAKE`` steps under MuJoCo's sleep
+        tolerance) fell asleep the very step the weld let it go, or the jaws did, a few mm
+        above the table, and stayed there, floating (measured: 20 of the first 48 letter
+        episodes unbuilt). Held, released and settling, it stays awake, and so does any
+        neighbour it touches (an island sleeps as one)."""
+        policy = self.model.tree_sleep_policy
+        policy[:] = self._sleep_policy
+        tree = self._block_tree.get(block) if block is not None else None
+        if tree is not None:
+            policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_NEVER)
 
     def advance(self) -> None:
         """Run ``ticks_per_cycle`` control ticks."""
@@ -215,7 +234,10 @@ class MujocoWorld:
     def restore_state(self, state: np.ndarray) -> None:
         """Set the integration state and recompute derived quantities (``mj_forward``).
 
-        Controller and command state are not part of it: the robot holds still afterwards."""
+        Controller and command state are not part of it: the robot holds still afterwards.
+        Nor is MuJoCo's sleep state: a block asleep here whose position the state changes is
+        woken by ``mj_forward`` (and by the next step, if it is given a velocity); one the state
+        leaves where it is may stay asleep, at the same position."""
         mujoco.mj_setState(self.model, self.data, np.asarray(state, dtype=float), STATE)
         mujoco.mj_forward(self.model, self.data)
         self._controller = None

@@ -36,8 +36,9 @@ def test_setups():
     friction = letters.mujoco_config("friction")
     assert letters.setup_label("mujoco", friction) == "friction"
     assert friction.scene_config().collisions
-    assert [letters.setup_label("mujoco", letters.mujoco_config(g, c))
-            for g, c in letters.SETUPS] == ["weld", "weld+collisions", "friction"]
+    assert [letters.setup_label("mujoco", letters.mujoco_config(*s))
+            for s in letters.SETUPS] == ["weld", "weld+collisions", "friction",
+                                         "weld+collisions, no sleep", "friction, no sleep"]
 
 
 def test_table_and_summary_figures():
@@ -75,10 +76,16 @@ def test_usage_errors(capsys):
 @pytest.mark.slow
 def test_a_mujoco_episode_counts_steps_and_contacts():
     """A short MuJoCo episode (cut off by the cycle limit): its physics steps, their time by
-    MuJoCo's step timer and the contacts of the blocks on the table at every tick."""
+    MuJoCo's step timer and the contacts at every tick: without sleeping, those of every block
+    on the table; with it (the default), the resting blocks' are not computed, only those of
+    the block the hand is taking."""
     e = letters.run("i", letters.scattered(5), "mujoco", max_cycles=4,
-                    mujoco_config=letters.mujoco_config("weld", True))
+                    mujoco_config=letters.mujoco_config("weld", True, sleep=False))
     dt = letters.mujoco_config().timestep
-    assert e.setup == "weld+collisions" and e.steps == round(e.sim_time / dt)
+    assert e.setup == "weld+collisions, no sleep" and e.steps == round(e.sim_time / dt)
     assert 0 < e.physics_per_step < e.wall / e.steps
     assert e.contacts_max >= e.contacts_mean >= 5 * 4  # five cubes flat on the table
+    asleep = letters.run("i", letters.scattered(5), "mujoco", max_cycles=4,
+                         mujoco_config=letters.mujoco_config("weld", True))
+    assert asleep.setup == "weld+collisions" and asleep.steps == e.steps
+    assert 0 < asleep.contacts_mean <= 2 * 4  # at most the grasped cube and a neighbour

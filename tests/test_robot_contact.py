@@ -75,7 +75,7 @@ def test_grasp_benchmark_trial_figures():
     r = bench(2, seed=3, grasp="friction")
     assert r["trials"] == 2 and r["collisions"] and r["grasp"] == "friction"
     assert r["success_rate"] == 1.0 and r["slips"] == 0, r["failures"]
-    assert 0 <= r["error_p95_mm"] < 3 and r["contacts_per_tick"] > 7 * 4
+    assert 0 <= r["error_p95_mm"] < 3 and r["contacts_per_tick"] > 4  # the held block's
     assert r["base_table_contact_ticks"] == 0
 
 

@@ -3,5 +3,7 @@
 #   sim.grasp=friction            hold blocks by the fingers' friction (default: weld)
 #   sim.scene.collisions=false    the robot passes through table and blocks (default: its
 #                                 collision hulls touch them)
+#   sim.scene.sleep=false         simulate blocks at rest too (default: MuJoCo's sleeping;
+#                                 the same moves, half the physics time)
 # (docs/robot.md: figures for each).
 kind: mujoco

@@ -113,13 +113,16 @@ def _mujoco_episode(config, label: str) -> dict:
              acc["advance"] - acc["physics"] - acc["ik"])
     return dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles,
                 placement_error_mm=1e3 * e.placement_error,
+                physics_us_per_step=1e6 * e.physics / max(1, e.steps),
+                contacts_per_tick=e.contacts_mean,
                 **dict(zip(CPU_SPLIT, split, strict=True)))
 
 
 def mujoco(quick: bool, repeats: int) -> dict:
     """The MuJoCo partial_L episode, ``repeats`` times, each beside one with the old IK path
-    (pink builds and solves the QP every control tick: ``sim.ik.lean=false``), interleaved so
-    their ratio is measured under the same load."""
+    (pink builds and solves the QP every control tick: ``sim.ik.lean=false``), one without
+    MuJoCo's sleeping (``sim.scene.sleep=false``) and one with the friction grasp, interleaved
+    so their ratios are measured under the same load."""
     # deferred: pulls in robot/ (mujoco, heavy), only for this section
     from experiments.letters import EPISODE_FIELDS
 
@@ -127,9 +130,11 @@ def mujoco(quick: bool, repeats: int) -> dict:
     from robot.ik import IKConfig
 
     # deferred: robot/ (mujoco, pinocchio: heavy), only on the MuJoCo path
-    from robot.world import MujocoConfig
+    from robot.world import MujocoConfig, SceneConfig
 
-    variants = {"new": MujocoConfig(), "pink_ik": MujocoConfig(ik=IKConfig(lean=False))}
+    variants = {"new": MujocoConfig(), "pink_ik": MujocoConfig(ik=IKConfig(lean=False)),
+                "no_sleep": MujocoConfig(scene=SceneConfig(sleep=False)),
+                "friction": MujocoConfig(grasp="friction")}
     runs: dict[str, list[dict]] = {v: [] for v in variants}
     for i in range(repeats):
         for v, config in variants.items():
@@ -137,8 +142,11 @@ def mujoco(quick: bool, repeats: int) -> dict:
         r = runs["new"][-1]
         cm.progress("mujoco", f"episode {i + 1}/{repeats}: wall {r['wall_s']:.2f} s, sim "
                     f"{r['sim_s']:.1f} s, RTF {r['rtf']:.1f} (pink IK: wall "
-                    f"{runs['pink_ik'][-1]['wall_s']:.2f} s)")
-    fields = (*EPISODE_FIELDS, "cpu_s", "placement_error_mm", *CPU_SPLIT)
+                    f"{runs['pink_ik'][-1]['wall_s']:.2f} s; no sleep: RTF "
+                    f"{runs['no_sleep'][-1]['rtf']:.1f}; friction: RTF "
+                    f"{runs['friction'][-1]['rtf']:.1f})")
+    fields = (*EPISODE_FIELDS, "cpu_s", "placement_error_mm", "physics_us_per_step",
+              "contacts_per_tick", *CPU_SPLIT)
     med = {v: {f: statistics.median(r[f] for r in rs) for f in fields} for v, rs in runs.items()}
     median, old = med["new"], med["pink_ik"]
     share = {f: median[f] / median["wall_s"] for f in SPLIT}
@@ -150,8 +158,14 @@ def mujoco(quick: bool, repeats: int) -> dict:
                      "old": _over_physics(old), "new": _over_physics(median)})
     same_run.append({"figure": "mujoco non-physics / physics, CPU time", "old_label": label,
                      "old": _cpu_over_physics(old), "new": _cpu_over_physics(median)})
+    awake = med["no_sleep"]
+    same_run += [{"figure": f"mujoco {name}", "old": awake[f], "new": median[f],
+                  "old_label": "no sleeping (sim.scene.sleep=false)"}
+                 for f, name in (("rtf", "RTF"), ("physics_us_per_step", "physics [us/step]"),
+                                 ("contacts_per_tick", "contacts per tick"))]
     return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs["new"],
             "pink_ik_runs": runs["pink_ik"], "median": median, "pink_ik_median": old,
+            "no_sleep_median": awake, "friction_median": med["friction"],
             "share_of_wall": share,
             "of_physics": {f: median[f] / median["physics_s"] for f in SPLIT[1:]},
             "cpu_of_physics": {f: median[f] / median["cpu_physics_s"] for f in CPU_SPLIT[1:]},
@@ -160,7 +174,8 @@ def mujoco(quick: bool, repeats: int) -> dict:
                     "timer); cpu_s = CPU time of the whole call, world construction included; "
                     "cpu_*_s = the split in CPU time (wrapped mj_step, ArmIK.advance, "
                     "MujocoWorld.advance, Agent.step; other = advance - physics - IK); "
-                    "pink_ik = the same episode with the old IK path, run alternately"}
+                    "pink_ik = the same episode with the old IK path, no_sleep without MuJoCo's "
+                    "sleeping, friction with the friction grasp, run alternately"}
 
 
 def _over_physics(m: dict) -> float:
@@ -265,6 +280,14 @@ def mujoco_rows(d: dict) -> list[tuple[str, str, str]]:
                     f"{100 * sum(p.values()):.0f} % of {c:.2f} s physics (IK "
                     f"{100 * p['cpu_ik_s']:.0f} %, cognition {100 * p['cpu_cognition_s']:.0f} "
                     f"%, other {100 * p['cpu_other_s']:.0f} %)"))
+    for key, label in (("no_sleep_median", "without sleeping"), ("friction_median", "friction grasp")):
+        if key in d:
+            o = d[key]
+            out.append(("MuJoCo episode, partial_L", label,
+                        f"RTF {o['rtf']:.1f} (default {m['rtf']:.1f}), physics "
+                        f"{o['physics_us_per_step']:.1f} us/step (default "
+                        f"{m['physics_us_per_step']:.1f}), {o['contacts_per_tick']:.1f} contacts "
+                        f"per tick (default {m['contacts_per_tick']:.1f})"))
     return out
 
 
@@ -322,6 +345,11 @@ def mujoco_figures(d: dict) -> dict[str, float]:
         out["mujoco CPU non-physics / physics"] = _cpu_over_physics(m)
     if "placement_error_mm" in m:
         out["mujoco placement error [mm]"] = m["placement_error_mm"]
+    if "physics_us_per_step" in m:
+        out["mujoco physics [us/step]"] = m["physics_us_per_step"]
+    if "friction_median" in d:
+        out["mujoco friction RTF"] = d["friction_median"]["rtf"]
+        out["mujoco friction physics [us/step]"] = d["friction_median"]["physics_us_per_step"]
     return out
 
 
