@@ -3,7 +3,8 @@
     python -m experiments.letters [LETTER ...]        # default: every shipped letter
     python -m experiments.letters --random 10 --jobs 2 [--grasp friction] [--no-collisions]
                                                       # [--no-sleep]
-    python -m experiments.letters --times --compare   # partial_L: weld, +collisions, friction
+    python -m experiments.letters --times --compare   # partial_L: weld, +collisions, friction,
+                                                      # the last two again without sleeping
 
 For each letter and layout (``scattered`` with as many blocks as the letter needs, unless
 ``--no-scattered``, and ``--random N`` layouts of the ``random`` generator, seeds 0..N-1, as
@@ -267,7 +268,8 @@ def cli(argv: list[str] | None = None) -> int:
                     help="time --runs MuJoCo episodes of the first letter (default t) on "
                     "--layout: physics, IK, the cognitive cycle and the rest")
     ap.add_argument("--compare", action="store_true",
-                    help="--times: weld, weld with collisions and friction, interleaved")
+                    help="--times: weld, weld with collisions and friction, the last two "
+                         "again without sleeping, interleaved")
     ap.add_argument("--runs", type=int, default=3, help="--times: episodes to take the median of")
     ap.add_argument("--layout", default=str(DEFAULT_LAYOUT), help="--times: layout YAML")
     a = ap.parse_args(argv)

@@ -118,6 +118,9 @@ def value_errors(path: str, value: Any, tp: Any = None) -> list[str]:
 
 
 def _scalar_errors(path: str, value: Any, tp: Any) -> list[str]:
+    if tp is bool:  # a switch (sim.scene.collisions, sim.scene.sleep): 2 or "no" is not one
+        return [] if isinstance(value, bool) else [
+            f"{path}: expected true or false, got {value!r:.80}"]
     if isinstance(value, str):
         if "${" in value:
             return [f"{path}: interpolation ('${{...}}') is not allowed in values, got "

@@ -31,8 +31,9 @@ class SceneConfig:
     collisions: bool = True
     # MuJoCo's sleeping (mjENBL_SLEEP): a block at rest (every speed under 1 mm/s) stops being
     # simulated until something touches it, a weld takes it or its qpos is written; the robot
-    # (actuated) never sleeps. On partial_L it halves the physics time with collisions on, the
-    # move counts and letters unchanged (docs/robot.md, "Speed")
+    # (actuated) never sleeps. On partial_L it takes the physics time per step with collisions
+    # on to about 0.6-0.85 of what it was (either grasp), the move counts and letters unchanged
+    # (docs/robot.md, "Sleeping")
     sleep: bool = True
     hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
     grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)

@@ -45,8 +45,10 @@ def wake(model, data, body: int) -> None:
         return
     policy = int(model.tree_sleep_policy[tree])
     model.tree_sleep_policy[tree] = int(mujoco.mjtSleepPolicy.mjSLEEP_NEVER)
-    mujoco.mj_forward(model, data)
-    model.tree_sleep_policy[tree] = policy
+    try:
+        mujoco.mj_forward(model, data)
+    finally:
+        model.tree_sleep_policy[tree] = policy
 
 
 class Robot:
@@ -176,12 +178,16 @@ class Robot:
         quarter = self.grip_twist(block)[0] if block is not None else -1
         if block is not None:
             wake(self.model, self.data, self.model.body(block).id)
-            self._hold_as_is(self.welds[block][quarter])
+            self.hold_as_is(self.welds[block][quarter])
         for b, eqs in self.welds.items():
             for k, eq in enumerate(eqs):
                 self.data.eq_active[eq] = 1 if b == block and k == quarter else 0
 
-    def _hold_as_is(self, eq: int) -> None:
+    def active_welds(self) -> np.ndarray:
+        """The ids of the weld equalities switched on (at most one: :meth:`weld`)."""
+        return self._weld_eqs[self.data.eq_active[self._weld_eqs] != 0]
+
+    def hold_as_is(self, eq: int) -> None:
         """Move weld ``eq``'s block site onto the grasp point as they are now, so the weld
         holds the block where the jaws closed on it instead of drawing it onto the grasp
         point: a pull of a few millimetres jerked the cube between the fingertips and threw

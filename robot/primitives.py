@@ -305,6 +305,9 @@ def _turn(robot: Robot, yaw: float, goal: float) -> float:
     return arm if abs(arm - short) > 1e-9 else short
 
 
+FOLLOW_MAX = 0.01  # [m] a placement goal follows the held block's offset this far (placing)
+
+
 def point(x: float, y: float, z: float) -> Callable[[Robot], np.ndarray]:
     """A fixed goal [m]."""
     goal = np.array([x, y, z])
@@ -316,7 +319,12 @@ def placing(block: str, x: float, y: float, z: float,
     """Goal for the site such that the held block's centre goes to (x, y, z) [m]: the block's
     offset in the hand measured every call, or (``frozen``) once, at the first call. A block
     held by friction creeps in the jaws and, once it rests on the table, slides up in them as
-    the hand rises: a goal following it would lift the hand after it for ever."""
+    the hand rises: a goal following it would lift the hand after it for ever. Nor is a block
+    followed once its offset is FOLLOW_MAX from the first measured: one slipping out of the
+    jaws lagged behind the hand, the goal ran ahead of the hand after it, and the arm ended
+    with the hand 0.8 m up, beside its joint limits, for every action after (the friction
+    grasp, T random1); the hand goes where the block would have been with its first offset,
+    and the release's check then reports where the block is."""
     goal = np.array([x, y, z])
     offset: list[np.ndarray] = []
 
@@ -324,9 +332,11 @@ def placing(block: str, x: float, y: float, z: float,
         if frozen and offset:
             return goal + offset[0]
         now = robot.hand() - robot.block(block)
-        if frozen:
+        if not offset:
             offset.append(now)
-        return goal + now
+        elif _norm(now - offset[0]) > FOLLOW_MAX:
+            return goal + offset[0]
+        return goal + (offset[0] if frozen else now)
 
     return fn
 

@@ -235,11 +235,19 @@ class MujocoWorld:
         """Set the integration state and recompute derived quantities (``mj_forward``).
 
         Controller and command state are not part of it: the robot holds still afterwards.
-        Nor is MuJoCo's sleep state: a block asleep here whose position the state changes is
-        woken by ``mj_forward`` (and by the next step, if it is given a velocity); one the state
-        leaves where it is may stay asleep, at the same position."""
+        Nor is MuJoCo's sleep state: a block asleep here whose position or velocity the state
+        changes is woken by ``mj_forward``; one the state leaves where it is, at rest, may stay
+        asleep, at the same position. A weld active in the state
+        holds its block where the state has it in the hand (``Robot.weld`` moved the block's
+        weld site onto the grasp point when it switched on; this world's site is where the
+        model or its own last weld put it, so it is moved again, from the restored poses)."""
         mujoco.mj_setState(self.model, self.data, np.asarray(state, dtype=float), STATE)
         mujoco.mj_forward(self.model, self.data)
+        active = [int(eq) for eq in self.robot.active_welds()]
+        for eq in active:
+            self.robot.hold_as_is(eq)
+        if active:
+            mujoco.mj_forward(self.model, self.data)
         self._controller = None
         self.robot.sync_commands()
 
@@ -254,6 +262,8 @@ class MujocoWorld:
     def drop_held(self, x: float | None = None, y: float | None = None) -> None:
         """Switch the grasp weld off: the held block falls where it is (a slip; domains.blocks.faults;
         ``x``, ``y`` are ignored, physics decides where it lands, so None is returned)."""
+        held = self.robot.held()
+        self._keep_awake(held)  # falling, it must not sleep (a fault needs no action to run)
         self.robot.weld(None)
         if self.robot.jaws is not None or self.robot.solid:  # the jaws spring open (else,
             # robot collisions on, the closed jaws would go on holding the block by friction)

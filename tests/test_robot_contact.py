@@ -127,3 +127,24 @@ def test_the_weld_holds_a_block_where_it_is():
         robot.weld(None)
         for _ in range(10):
             world._tick()
+
+
+def test_a_restored_state_keeps_the_weld_holding_the_block_where_it_was():
+    """A state recorded with a weld on, restored into a fresh world (replay's ``--render``, or
+    a script simulating on from it): the weld holds the block where the state has it, 30 cm
+    from the hand here, instead of drawing it onto the grasp point (the fresh world's weld
+    site is the model's, at the block's centre)."""
+    from robot.benchmark import DEFAULT_LAYOUT, load_layout
+
+    a = MujocoWorld(load_layout(DEFAULT_LAYOUT), CFG)
+    a.robot.weld("b1")
+    for _ in range(10):
+        a._tick()
+    state, block, hand = a.state(), a.robot.block("b1").copy(), a.robot.hand().copy()
+    b = MujocoWorld(load_layout(DEFAULT_LAYOUT), CFG)
+    b.restore_state(state)
+    assert b.robot.held() == "b1" and len(b.robot.active_welds()) == 1
+    for _ in range(50):
+        b._tick()
+    assert np.linalg.norm(b.robot.block("b1") - block) < 1e-3
+    assert np.linalg.norm(b.robot.hand() - hand) < 5e-3

@@ -108,13 +108,59 @@ def test_a_restored_state_puts_every_block_where_it_was_recorded():
         assert np.allclose(b.data.xpos[i], a.data.xpos[i], atol=1e-9)
 
 
+def _resting(world, block):
+    """[m] how far ``block`` is above (or below) its height resting flat on the table."""
+    return float(world.robot.block(block)[2]) - world.layout.block_z()
+
+
+def test_a_released_block_rests_on_the_table_not_asleep_in_the_air():
+    """Held still in the jaws before it is let go, a block has counted down to sleep; the step
+    the weld lets it go it must fall, not sleep where it is (``MujocoWorld._keep_awake``)."""
+    world = MujocoWorld(load_layout(DEFAULT_LAYOUT))
+    z = world.layout.block_z()
+    for action in (Action("*grasp", ("b5", "g-right", "cube")),
+                   Action("*release", ("b5", 0.2, -0.2, z, "table"))):
+        status = run_action(world, action)
+        assert status.status.name == "SUCCEEDED", status.reason
+    assert abs(_resting(world, "b5")) < 5e-4, _resting(world, "b5")
+    world.advance()
+    assert _asleep(world, "b5") is False  # the release named it: awake until the next action
+    world.start(Action("*grasp", ("b6", "g-right", "cube")))
+    for _ in range(2):
+        world.advance()
+    assert _asleep(world, "b5") and abs(_resting(world, "b5")) < 5e-4
+
+
+def test_a_weld_on_a_sleeping_block_holds_it_where_it_is():
+    """``Robot.weld`` on a block asleep 30 cm from the hand (no action named it): it is woken
+    first (``robot.control.wake``); else the step diverged (NaN accelerations)."""
+    world = MujocoWorld(load_layout(DEFAULT_LAYOUT))
+    assert _asleep(world, "b1")
+    before = world.robot.block("b1").copy()
+    world.robot.weld("b1")
+    assert not _asleep(world, "b1")
+    for _ in range(50):
+        world._tick()
+    assert world.robot.held() == "b1"
+    assert np.linalg.norm(world.robot.block("b1") - before) < 1e-4
+
+
 def test_sleep_changes_neither_the_moves_nor_the_letter():
-    """partial_L with and without sleeping: the same moves, both built within 1 mm of the
-    same spots (sleep stops a block's sub-mm/s creep; it must not change what happens)."""
-    runs = {}
+    """partial_L with and without sleeping: the same moves, both built within 2 mm of the
+    same spots, and every block at the end resting on the table (sleep stops a block's
+    sub-mm/s creep; it must not change what happens, nor leave a block asleep in the air)."""
+    runs, worlds = {}, {}
     for sleep in (True, False):
         cfg = MujocoConfig(scene=SceneConfig(sleep=sleep))
-        runs[sleep] = le.run("t", le.partial_l(), "mujoco", k=le.knowledge(), mujoco_config=cfg)
+
+        def keep(env, agent, sleep=sleep):
+            worlds[sleep] = env
+
+        runs[sleep] = le.run("t", le.partial_l(), "mujoco", k=le.knowledge(), on_world=keep,
+                             mujoco_config=cfg)
+    for world in worlds.values():
+        for b in world.robot.blocks:
+            assert abs(_resting(world, b)) < 5e-4, (b, _resting(world, b))
     on, off = runs[True], runs[False]
     assert on.success and off.success, (on.failure_reason, off.failure_reason)
     assert on.moves == off.moves == 3 and on.binding == off.binding

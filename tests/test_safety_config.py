@@ -362,6 +362,8 @@ def test_refusals_are_one_line_and_nothing_is_written(tmp_path):
         "goal=(free 5)": "argument 1 must be a symbol or a ?variable",
         "goal=${oc.env:HOME}": "interpolation",
         "sim.settle_time=1e12": "sim.settle_time: expected a number >= 0 and <= 60",
+        "sim.scene.sleep=maybe": "sim.scene.sleep: expected true or false, got 'maybe'",
+        "sim.scene.collisions=2": "sim.scene.collisions: expected true or false, got 2",
         f"layout={lay}": f"layout file {lay}: '# @package'",
         f"layout={tmp_path}": f"layout file {tmp_path}: is a directory",
         f"layout={big}": "limited to 200 bytes (ICARUS_MAX_CONFIG_BYTES)",
@@ -395,3 +397,13 @@ def test_hydra_composition_errors_are_one_line(arg, needle, tmp_path):
     assert r.returncode == 1 and len(lines) == 1, r.stderr
     assert lines[0].startswith("error: ") and needle in lines[0], lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_a_switch_from_a_recording_must_be_a_boolean():
+    """A recorded config is data: ``"false"`` (a string, truthy) for a switch is an error
+    naming the field, not the switch turned on."""
+    from experiments import spec as spec_mod
+
+    with pytest.raises(spec_mod.ConfigError, match=r"sim.scene.sleep: expected true or false"):
+        spec_mod.mujoco_config({"scene": {"sleep": "false"}})
+    assert spec_mod.mujoco_config({"scene": {"sleep": False}}).scene.sleep is False

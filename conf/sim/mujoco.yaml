@@ -4,6 +4,6 @@
 #   sim.scene.collisions=false    the robot passes through table and blocks (default: its
 #                                 collision hulls touch them)
 #   sim.scene.sleep=false         simulate blocks at rest too (default: MuJoCo's sleeping;
-#                                 the same moves, half the physics time)
+#                                 the same moves, a third less physics time)
 # (docs/robot.md: figures for each).
 kind: mujoco
