@@ -113,7 +113,7 @@ def _mujoco_episode(config, label: str) -> dict:
              acc["advance"] - acc["physics"] - acc["ik"])
     return dict(episode_row(e), cpu_s=cpu, moves=e.moves, cycles=e.cycles,
                 placement_error_mm=1e3 * e.placement_error,
-                physics_us_per_step=1e6 * e.physics / max(1, e.steps),
+                physics_us_per_step=1e6 * e.physics_per_step,
                 contacts_per_tick=e.contacts_mean,
                 **dict(zip(CPU_SPLIT, split, strict=True)))
 
