@@ -24,7 +24,10 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 #    grasp has pre-grasp and release phases: a v5 recording would not re-execute to its bytes.
 # 7: MujocoConfig's scene has sleep (MuJoCo's sleeping, on by default) and its collisions
 #    default is on: a v6 recording's config would re-execute differently.
-SCHEMA_VERSION = 7
+# 8: MujocoConfig's scene has pad_timeconst (the fingertip pads' contact time constant), and
+#    the friction grasp holds a block 6 mm below the grasp point: a v7 recording would
+#    re-execute differently.
+SCHEMA_VERSION = 8
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = range(1, 8)

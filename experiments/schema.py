@@ -256,6 +256,7 @@ RANGES: dict[str, tuple[float | None, float, bool]] = {
     "sim.scene.armature": (0, 100.0, False),
     "sim.scene.impratio": (0, 1000.0, True),  # frictional / normal contact impedance
     "sim.scene.grip_torque": (0, 1.0, True),  # [N m] up to the URDF's effort limit
+    "sim.scene.pad_timeconst": (0, 1.0, True),  # [s] MuJoCo holds it to 2 timesteps or more
     "sim.scene.start_x": (-3.0, 3.0, False),
     "sim.scene.start_y": (-3.0, 3.0, False),
     "sim.scene.start_yaw": (-7.0, 7.0, False),

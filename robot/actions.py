@@ -60,6 +60,13 @@ SLOW_ACCEL = 0.25  # [m/s^2] of moves beside neighbours (a jerk swings the block
 RELEASE_GAP = 0.0015  # [m] the block is let go this far above its resting height
 DROP_CLEAR = 0.002  # [m] between a dropped block's bottom and its neighbours' tops when let go
 FRICTION_CLEAR = 0.003  # [m] between the fingertips and the neighbours' tops (friction drop)
+# [m] the friction grasp's grasp point above the block's centre: closing on the centre, the
+# jaws' inner links came down on the cube's top edges (0.9-1.2 N each, four times the
+# fingertips' own force: tests/test_robot_grasp_contacts.py), so the block was held by its
+# edges, crept up to 11 mm in the jaws on a walk round the table, leaned 0.8 degrees and was
+# kicked as they opened (dropped into a cell between neighbours: 2.3 mm off, median); 4 mm
+# up, the links still pressed on it; 6 mm up, only the fingertips touch it
+FRICTION_RAISE = 0.006
 # [m] a target overlapping a neighbour by less is moved against it (a target computed from
 # percepts within the default 5 mm tolerance, e.g. noisy ones); more is an occupied target
 OCCUPIED_SLACK = 0.005
@@ -240,14 +247,15 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
     # the hand, shifted; the weld and a friction grasp hold the block off-centre in the jaws
     # (a release places the block by its measured offset: primitives.placing, _held_shift)
     hx, hy = x + shift * math.cos(yaw), y + shift * math.sin(yaw)
+    hz = z + (FRICTION_RAISE if robot.jaws is not None else 0.0)  # the grasp point's height
     top = _carry_height(robot, layout, z, block)
     return Chain("*grasp", [
         _lift_first(robot, top),
         lambda: Approach(route(layout, robot.base(), stand)),
         lambda: MoveHand("reach", point(hx, hy, z + PRE), yaw),
         lambda: SetGripper(angle_for(gap)),
-        lambda: MoveHand("descend", point(hx, hy, z + GRASP_SLOW), yaw, speed=0.2),
-        lambda: MoveHand("descend", point(hx, hy, z), yaw, speed=SLOW_SPEED, tol=5e-4),
+        lambda: MoveHand("descend", point(hx, hy, hz + GRASP_SLOW), yaw, speed=0.2),
+        lambda: MoveHand("descend", point(hx, hy, hz), yaw, speed=SLOW_SPEED, tol=5e-4),
         lambda: Grip(block, close=True, tol=GRIP_TOL, offset=(hx - x, hy - y)),
         lambda: MoveHand("lift", point(hx, hy, z + CLEAR), yaw, speed=LIFT_SPEED, tol=1e-3,
                          accel=SLOW_ACCEL),
@@ -291,7 +299,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, held=held)
     top = _carry_height(robot, layout, z, block)
     drop = _release_gap(robot, block, x, y, z, yaw, w, gap, shift)
-    if drop != RELEASE_GAP and not friction:  # dropped into its cell: off their edges
+    if drop != RELEASE_GAP:  # dropped into its cell: off their edges
         x, y = _drop_target(robot, layout, block, asked, (x, y), z)
     tx, ty = x, y  # the target the placement is checked against
     # let go high: the jaws open wide above the neighbours, so none drags the falling block
@@ -327,14 +335,19 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     block hangs clear of its neighbours, touching none (a neighbour's face pressed on it
     when let go spun it by degrees as it fell), and drops into its cell (the fingertips,
     FINGER_BELOW under its centre, are then above the neighbours' tops too; with the friction
-    grasp, the fingertips FRICTION_CLEAR above them, as measured best for it). Only where they
+    grasp, the fingertips FRICTION_CLEAR above them, as measured best for it, from the height
+    the jaws hold the block at now). Either grasp drops it DROP_GAP off its neighbours
+    (_drop_target): the friction grasp's drops into corner cells, aimed touching them, landed
+    2.3 mm off (median of 30), 0.6 mm with the gap (and FRICTION_RAISE). Only where they
     can touch a neighbour: a robot without collisions lowers the block all the way, as the
     kinematic world places it, instead of dropping it a block's height into a cell."""
     gap = pregrasp_gap(w) if gap is None else gap  # the jaws' opening to let go
     if not robot.solid or not hits(yaw, x, y, gap, _level(robot, block, z, w), w, shift):
         return RELEASE_GAP
-    if robot.jaws is not None:  # friction: the block slides out of the opening jaws, its
-        return w / 2 + FINGER_BELOW + FRICTION_CLEAR  # bottom beside the neighbours' tops
+    if robot.jaws is not None:  # friction: the block slides out of the opening jaws, from
+        # the fingertips' height as held now (FRICTION_RAISE, and any sag in the jaws since)
+        held = float(robot.hand()[2] - robot.block(block)[2])
+        return w / 2 + FINGER_BELOW + FRICTION_CLEAR - held
     return w + DROP_CLEAR
 
 

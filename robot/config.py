@@ -37,6 +37,11 @@ class SceneConfig:
     sleep: bool = True
     hulls: str = "mesh"  # robot collision geometry: "mesh" (convex hulls) or "box" (fitted)
     grip_torque: float = 0.3  # [N m] most torque of the gripper motor (URDF effort limit: 1)
+    # [s] time constant of the fingertip pads' contacts (MuJoCo's solref; its default 0.02 for
+    # every other contact): a cube held by friction crept up to 10 mm along the pads on a walk
+    # round the table at 0.02, 4 mm at 0.008; at 0.004-0.006 it crept less, but the pads
+    # chattered and let blocks fall in the jaws (letters: docs/robot.md, "Friction, round 3")
+    pad_timeconst: float = 0.008
     # ratio of the frictional to the normal contact impedance (elliptic cones) with collisions
     # on: at MuJoCo's default 1 a cube squeezed by the jaws crept down through them at about
     # 1 mm/s (soft friction) and turned in them on a long carry; off, MuJoCo's 1 is kept

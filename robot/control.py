@@ -90,6 +90,10 @@ class Robot:
         self.body_dofs = span([d for i, d in enumerate(self.jmap.mj_dof) if i != grip])
         self._still = np.zeros(len(self.ik_act))  # the arm rate of a tick without an IK step
         self.sync_commands()
+        # [rad] the hand's yaw off its ready yaw for the base, as the arm has turned it (not
+        # wrapped: robot.primitives._twist), kept by the friction grasp's hand turns; None:
+        # taken from the hand's yaw, wrapped, at the next turn (so, after a restored state)
+        self.twist: float | None = None
 
     # -- sensing -------------------------------------------------------------------------
     def base(self) -> tuple[float, float, float]:

@@ -130,7 +130,9 @@ class MoveHand(Primitive):
         if self.point is None:
             self.point = robot.hand_cmd.translation.copy()
             r = robot.hand_cmd.rotation
-            self.point_yaw = self.yaw - _turn(robot, math.atan2(r[1, 0], r[0, 0]), self.yaw)
+            now = math.atan2(r[1, 0], r[0, 0])
+            self.point_yaw = self.yaw - _turn(robot, now, self.yaw)
+            self._twist0, self._yaw0 = _twist(robot, now), self.point_yaw
         # integral action on the measured tracking error (actuator sag, weld compliance): the
         # hand measured now answers the point commanded last tick
         hand = robot.hand()
@@ -146,6 +148,8 @@ class MoveHand(Primitive):
             self.point = self.point + delta * (self.point_speed * dt / dist)
         turn = self.yaw - self.point_yaw
         self.point_yaw += max(-self.yaw_rate * dt, min(turn, self.yaw_rate * dt))
+        if getattr(robot, "jaws", None) is not None:  # the arm's twist, as turned (_twist)
+            robot.twist = self._twist0 + self.point_yaw - self._yaw0
         rotation = yaw_rotation(self.point_yaw)  # hand down (down_pose), shared by both poses
         robot.hand_cmd = pin.SE3(rotation, self.point)
         robot.ik_step(pin.SE3(rotation, self.point + robot.hand_bias), dt)
@@ -296,13 +300,36 @@ def _turn(robot: Robot, yaw: float, goal: float) -> float:
     """The turn [rad] of the hand from ``yaw`` to ``goal`` about world z: the shorter way,
     unless that way passes behind the hand's default yaw for the base (:func:`hand_yaw`),
     where the arm cannot follow (a base that walked around the table carries the arm's
-    posture with it, so the shorter way in the world can be the long way for the arm)."""
+    posture with it, so the shorter way in the world can be the long way for the arm). The
+    friction grasp, whose hand also turns half round: :func:`_untwisting`."""
     short = _wrap(goal - yaw)
-    if getattr(robot, "jaws", None) is not None:  # the friction grasp: the shorter way, as
-        return short  # measured with its half turns (robot.fingers.FRICTION_TURNS)
+    if getattr(robot, "jaws", None) is not None:  # the friction grasp, with its half turns
+        return _untwisting(robot, yaw, goal)  # (robot.fingers.FRICTION_TURNS)
     ref = hand_yaw(float(robot.base_cmd[2]))
     arm = _wrap(goal - ref) - _wrap(yaw - ref)  # never through ref + pi
     return arm if abs(arm - short) > 1e-9 else short
+
+
+def _twist(robot: Robot, yaw: float) -> float:
+    """[rad] the hand's yaw ``yaw`` off its yaw at the ready posture for the base, as far
+    as the arm has turned it: not wrapped (a half turn one way is not one the other way for
+    the arm), taken nearest the twist the hand's last turn left (``robot.twist``)."""
+    now = getattr(robot, "twist", None)
+    off = yaw - (float(robot.base_cmd[2]) - math.pi / 2)
+    return _wrap(off) if now is None else now + _wrap(off - now)
+
+
+def _untwisting(robot: Robot, yaw: float, goal: float) -> float:
+    """The turn [rad] of the hand from ``yaw`` to ``goal`` that leaves the arm least
+    twisted (:func:`_twist`), a half turn the way nearer the arm's twist now. A half-turned
+    hand sent back to its default yaw by the shorter way in the world (the two ways 180
+    degrees each, the yaw read -179.99 or 180) turned on, and the shoulder, the elbow and the
+    wrist ended on their joint limits, the hand 6 cm from every target after (E random8)."""
+    now = _twist(robot, yaw)
+    to = _wrap(goal - (float(robot.base_cmd[2]) - math.pi / 2))
+    best = min((to - 2 * math.pi, to, to + 2 * math.pi),
+               key=lambda t: (round(abs(t), 9), abs(t - now)))
+    return best - now
 
 
 FOLLOW_MAX = 0.01  # [m] a placement goal follows the held block's offset this far (placing)

@@ -42,6 +42,9 @@ TABLE_THICKNESS = 0.04  # [m]
 TABLE, BLOCK, ROBOT = 1, 2, 4
 FINGER_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling of the robot's hulls
 COLLISION_GROUP = 3  # geom group of the robot's collision hulls (hidden in renders)
+# weight of a fingertip pad's solref against the other geom's in their contact (MuJoCo mixes
+# the two by solmix): the pad's own, SceneConfig.pad_timeconst, to within 1 %
+PAD_SOLMIX = 100.0
 QUARTERS = 4  # weld frames per block, turned k * 90 degrees about the block's z (k < QUARTERS)
 
 
@@ -103,6 +106,8 @@ def _robot(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
                 geom.type = mujoco.mjtGeom.mjGEOM_BOX
                 geom.pos, geom.quat, geom.size = pads[geom.name]
                 geom.meshname = ""  # else the compiler fits the box to the mesh again
+                geom.solref = [cfg.pad_timeconst, 1.0]  # SceneConfig.pad_timeconst
+                geom.solmix = PAD_SOLMIX
             elif geom.name in boxes:
                 geom.type = mujoco.mjtGeom.mjGEOM_BOX
                 geom.pos, geom.size = boxes[geom.name]

@@ -250,6 +250,7 @@ class MujocoWorld:
             mujoco.mj_forward(self.model, self.data)
         self._controller = None
         self.robot.sync_commands()
+        self.robot.twist = None  # the arm's twist as restored: from the hand's yaw
 
     def displace_block(self, name: str, x: float, y: float) -> None:
         """Move block ``name`` to (x, y) at its height, at rest (a push; domains.blocks.faults)."""

@@ -16,6 +16,7 @@ import pytest
 from domains.blocks.layout import BlockSpec, Layout
 from experiments import letters
 from icarus.env import Action
+from robot import actions
 from robot.benchmark import run_action
 from robot.scene import SceneConfig
 from robot.world import MujocoConfig, MujocoWorld
@@ -87,9 +88,11 @@ def _in_hand(world, block):
 
 
 def test_friction_grip_holds_the_block_still_in_the_jaws():
-    """Held by friction, a cube stays where the jaws took it: within 2.5 mm of the grasp
-    point after the lift (measured 1.5 mm), and it creeps less than 1.2 mm in the jaws in
-    2 s of holding still (measured 0.8 mm). Before: the fingertips' hulls touched it on a 6 mm
+    """Held by friction, a cube stays where the jaws took it, its centre FRICTION_RAISE under
+    the grasp point: within 2.5 mm of that after the lift (measured 0.5 mm; 1.5 mm when the
+    jaws closed on its centre and their inner links held its top edges), and it creeps less
+    than 1.2 mm in the jaws in 2 s of holding still (0.08 mm; 0.8 mm on the inner links).
+    Before that: the fingertips' hulls touched it on a 6 mm
     band near its top, the gripper bounced open as it closed, and soft friction let it creep
     down at about 1 mm/s: 5-6 mm by the end of the lift, 1.9 mm in the 2 s, and on a long
     carry out of the jaws."""
@@ -99,7 +102,7 @@ def test_friction_grip_holds_the_block_still_in_the_jaws():
     status = run_action(world, Action("*grasp", ("b5", "g-right", "cube")))
     assert status.status.name == "SUCCEEDED", status.reason
     lifted = _in_hand(world, "b5")
-    assert np.linalg.norm(lifted) < 2.5e-3, lifted
+    assert np.linalg.norm(lifted - (0.0, 0.0, -actions.FRICTION_RAISE)) < 2.5e-3, lifted
     for _ in range(4):
         world.advance()  # 2 s, the commands held
     assert world.robot.held() == "b5"

@@ -16,9 +16,10 @@ import pytest
 
 from domains.blocks.layout import BlockSpec, Layout
 from experiments.letter_episode import knowledge, letter_concept, random_layout, run
+from icarus.env import Status
 from robot import actions
 from robot.fingers import clear_yaw, hits
-from robot.primitives import _turn, _wrap, hand_yaw
+from robot.primitives import MoveHand, _turn, _wrap, hand_yaw, point
 from robot.scene import SceneConfig
 from robot.world import MujocoConfig, MujocoWorld
 
@@ -205,10 +206,13 @@ def test_drop_target_between_opposite_neighbours_overlaps_neither():
     assert x == pytest.approx(actions.DROP_GAP)
 
 
-def test_friction_grasp_keeps_the_half_turn_and_the_shorter_way():
-    """The friction grasp chooses among all four yaws and turns the shorter way (as measured:
-    with the weld's three yaws and the arm's way round, letters it had built from random
-    layouts were not built again); the weld keeps the three the arm reaches."""
+def test_friction_grasp_keeps_the_half_turn_and_turns_the_arm_back():
+    """The friction grasp chooses among all four yaws (as measured: with the weld's three,
+    letters it had built from random layouts were not built again) and turns the way that
+    leaves the arm least twisted (robot.primitives._untwisting); the weld keeps the three
+    yaws the arm reaches. Here, on the +y side with the hand turned a quarter past its
+    default, a goal a quarter the other side is turned back through the default (the shorter
+    way in the world, taken before, would have twisted the arm three quarters)."""
     b8 = (-0.2945, 0.0551)
     h4 = [(x - b8[0], y - b8[1]) for x, y in (
         (-0.4449, 0.135), (-0.4451, 0.0849), (-0.4447, 0.0348), (-0.3458, 0.0329),
@@ -222,5 +226,43 @@ def test_friction_grasp_keeps_the_half_turn_and_the_shorter_way():
     assert abs(_wrap(yaw - math.pi)) < 1e-9  # the half turn touches the fewest
     yaw = actions.jaw_plan(weld, 0.0, 0.0, z, math.pi / 2, "b1", W, actions.GRASP_SHIFTS)[0]
     assert abs(_wrap(yaw)) <= math.pi / 2 + 1e-9
-    held = SimpleNamespace(base_cmd=np.array([0.0, 0.0, -math.pi / 2]), jaws=object())
-    assert _turn(held, -1.515, -3 * math.pi / 2) == pytest.approx(_wrap(-3 * math.pi / 2 + 1.515))
+    held = SimpleNamespace(base_cmd=np.array([0.0, 0.0, -math.pi / 2]), jaws=object(),
+                           twist=None)
+    assert _turn(held, -1.515, -3 * math.pi / 2) == pytest.approx(-math.pi / 2 - (math.pi - 1.515))
+
+
+@pytest.mark.parametrize("twist", [math.pi, -math.pi])
+def test_a_half_turned_hand_turns_back_the_way_it_came(twist):
+    """E random8 (friction): the hand half turned for a release (its yaw read 180 or
+    -179.99 degrees), sent back to its default yaw by the shorter way in the world, turned
+    on; shoulder, elbow and wrist ended on their joint limits and every action after failed 6
+    cm short. The arm's twist is kept unwrapped, and the hand turns back the way it came,
+    whichever way the yaw reads."""
+    base = np.array([0.0, 0.0, math.pi / 2])  # default hand yaw 0
+    for reading in (math.pi - 1e-9, -math.pi + 1e-9):
+        held = SimpleNamespace(base_cmd=base, jaws=object(), twist=twist)
+        assert _turn(held, reading, 0.0) == pytest.approx(-twist, abs=1e-6)
+    fresh = SimpleNamespace(base_cmd=base, jaws=object(), twist=None)
+    assert abs(_turn(fresh, 0.0, math.pi)) == pytest.approx(math.pi)  # from the default: either
+    quarter = SimpleNamespace(base_cmd=base, jaws=object(), twist=math.pi / 2)
+    assert _turn(quarter, math.pi / 2, math.pi) == pytest.approx(math.pi / 2)  # on, not back
+    assert _turn(quarter, math.pi / 2, -math.pi / 2) == pytest.approx(-math.pi)  # through 0
+
+
+def test_the_arm_twist_follows_the_hand_turns():
+    """In the friction world the hand turned half round and back: the twist the robot keeps
+    (robot.Robot.twist) goes to a half turn and back to none, and the hand reaches both."""
+    world = MujocoWorld(Layout("twist", (BlockSpec("b1", 0.3, 0.2),)), MujocoConfig(grasp="friction"))
+    robot, dt = world.robot, world.config.control_dt
+    p = robot.hand_cmd.translation.copy()
+    for yaw, twist in ((math.pi, math.pi), (0.0, 0.0)):
+        move, result = MoveHand("turn", point(*p), yaw=yaw), None
+        for _ in range(2000):
+            result = move.tick(robot, dt)
+            robot.apply()
+            world._tick()
+            if result[0] is not Status.ONGOING:
+                break
+        assert result[0] is Status.SUCCEEDED, result
+        assert abs(robot.twist) == pytest.approx(abs(twist), abs=1e-9)
+        assert abs(_wrap(robot.hand_yaw() - yaw)) < 0.02

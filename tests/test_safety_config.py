@@ -186,6 +186,7 @@ def test_unknown_keys_refused_even_with_plus(arg):
     "sim.max_action_time=-1", "sim.max_action_time=0", "sim.settle_time=1e12",
     "sim.settle_time=-1", "sim.settle_time=nan", "sim.control_decimation=0",
     "sim.scene.kp_arm=-5", "sim.scene.grip_torque=5", "sim.scene.impratio=0",
+    "sim.scene.pad_timeconst=0", "sim.scene.pad_timeconst=nan", "sim.scene.pad_timeconst=2",
     "sim.ik.frame_gain=0", "sim.ik.velocity_limit=inf",
     "solver.depth_limit=0", "recording.chunk_size=0", "max_cycles=1e9", "seed=-1",
     "layout.block_width=0", "layout.generator.count=100000", "layout.generator.spacing=1e-9",
