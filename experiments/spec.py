@@ -170,6 +170,13 @@ def mujoco_config(sim: dict[str, Any]):
         from robot.world import MujocoConfig
     except ImportError as exc:
         raise ConfigError(f"sim=mujoco needs robot.world (not importable: {exc})") from None
+    from .schemacheck import value_errors  # deferred: the schema, only for sim=mujoco
+
+    # a recorded config is checked as a composed one is: kinds, finiteness and RANGES (a
+    # negative time constant would switch MuJoCo's contacts to direct stiffness, silently)
+    errors = value_errors("sim", {**sim, "kind": "mujoco"})
+    if errors:
+        raise ConfigError("; ".join(errors[:5]))
     given = {k: v for k, v in sim.items() if k != "kind"}
     return build_dataclass(MujocoConfig, given, "sim")
 

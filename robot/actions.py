@@ -257,7 +257,7 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
         lambda: MoveHand("descend", point(hx, hy, hz + GRASP_SLOW), yaw, speed=0.2),
         lambda: MoveHand("descend", point(hx, hy, hz), yaw, speed=SLOW_SPEED, tol=5e-4),
         lambda: Grip(block, close=True, tol=GRIP_TOL, offset=(hx - x, hy - y)),
-        lambda: MoveHand("lift", point(hx, hy, z + CLEAR), yaw, speed=LIFT_SPEED, tol=1e-3,
+        lambda: MoveHand("lift", point(hx, hy, hz + CLEAR), yaw, speed=LIFT_SPEED, tol=1e-3,
                          accel=SLOW_ACCEL),
         lambda: MoveHand("lift", point(hx, hy, top), yaw, speed=0.25, tol=2e-3),
     ])
@@ -336,7 +336,7 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     when let go spun it by degrees as it fell), and drops into its cell (the fingertips,
     FINGER_BELOW under its centre, are then above the neighbours' tops too; with the friction
     grasp, the fingertips FRICTION_CLEAR above them, as measured best for it, from the height
-    the jaws hold the block at now). Either grasp drops it DROP_GAP off its neighbours
+    the jaws hold the block at when the release starts). Either grasp drops it DROP_GAP off its neighbours
     (_drop_target): the friction grasp's drops into corner cells, aimed touching them, landed
     2.3 mm off (median of 30), 0.6 mm with the gap (and FRICTION_RAISE). Only where they
     can touch a neighbour: a robot without collisions lowers the block all the way, as the
@@ -345,7 +345,9 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     if not robot.solid or not hits(yaw, x, y, gap, _level(robot, block, z, w), w, shift):
         return RELEASE_GAP
     if robot.jaws is not None:  # friction: the block slides out of the opening jaws, from
-        # the fingertips' height as held now (FRICTION_RAISE, and any sag in the jaws since)
+        # the fingertips' height as the block is held when the release starts (FRICTION_RAISE
+        # and its sag in the jaws so far; it sags up to 0.6 mm more on a walk round the table,
+        # within FRICTION_CLEAR)
         held = float(robot.hand()[2] - robot.block(block)[2])
         return w / 2 + FINGER_BELOW + FRICTION_CLEAR - held
     return w + DROP_CLEAR

@@ -56,8 +56,9 @@ def hits(yaw: float, x: float, y: float, gap: float, others, width: float,
 # hand stalls centimetres short of the target or never comes to rest)
 REACHABLE_TURNS = (0, 1, -1)
 # the friction grasp's: the half turn too, as measured (letters from random layouts: without
-# it 0 of 4 episodes that had built were built again, with it all 4; the weld's stalls on the
-# joint limits were not seen with it)
+# it 0 of 4 episodes that had built were built again, with it all 4); the arm reaches it the
+# positive way, and is turned back the way it came (robot.primitives._untwisting: sent back
+# the shorter way in the world, it wound onto its joint limits)
 FRICTION_TURNS = (0, 1, -1, 2)
 
 

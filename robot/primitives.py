@@ -319,16 +319,26 @@ def _twist(robot: Robot, yaw: float) -> float:
     return _wrap(off) if now is None else now + _wrap(off - now)
 
 
+HALF_SLACK = 0.1  # [rad] a twist up to half a turn and this much is one the arm can make
+
+
 def _untwisting(robot: Robot, yaw: float, goal: float) -> float:
-    """The turn [rad] of the hand from ``yaw`` to ``goal`` that leaves the arm least
-    twisted (:func:`_twist`), a half turn the way nearer the arm's twist now. A half-turned
-    hand sent back to its default yaw by the shorter way in the world (the two ways 180
-    degrees each, the yaw read -179.99 or 180) turned on, and the shoulder, the elbow and the
-    wrist ended on their joint limits, the hand 6 cm from every target after (E random8)."""
+    """The turn [rad] of the hand from ``yaw`` to ``goal`` that leaves the arm twisted at
+    most half a turn (and HALF_SLACK: a goal square to a block is a half turn give or take
+    the block's own yaw) from its ready yaw (:func:`_twist`), the shorter of those; where the
+    two half-turn ways are as short (within 2 HALF_SLACK), the one turning the twist positive,
+    which the arm reaches (measured from the ready posture and six grasp poses: every +pi,
+    the ready pose and two of the six failed at -pi). A half-turned hand sent back to its
+    default yaw by the shorter way in the world (the two ways 180 degrees each, the yaw read
+    -179.99 or 180) turned on, and the shoulder, the elbow and the wrist ended on their joint
+    limits, the hand 6 cm from every target after (E random8)."""
     now = _twist(robot, yaw)
     to = _wrap(goal - (float(robot.base_cmd[2]) - math.pi / 2))
-    best = min((to - 2 * math.pi, to, to + 2 * math.pi),
-               key=lambda t: (round(abs(t), 9), abs(t - now)))
+    ways = sorted((t for t in (to - 2 * math.pi, to, to + 2 * math.pi)
+                   if abs(t) <= math.pi + HALF_SLACK), key=lambda t: abs(t - now))
+    best = ways[0]
+    if len(ways) > 1 and abs(ways[1] - now) - abs(best - now) < 2 * HALF_SLACK:
+        best = max(ways[:2])
     return best - now
 
 

@@ -43,7 +43,8 @@ TABLE, BLOCK, ROBOT = 1, 2, 4
 FINGER_FRICTION = (1.0, 0.005, 0.0001)  # sliding, torsional, rolling of the robot's hulls
 COLLISION_GROUP = 3  # geom group of the robot's collision hulls (hidden in renders)
 # weight of a fingertip pad's solref against the other geom's in their contact (MuJoCo mixes
-# the two by solmix): the pad's own, SceneConfig.pad_timeconst, to within 1 %
+# the two by solmix): the pad's own, SceneConfig.pad_timeconst, to within 2 % (and the
+# geom's solref sets the contact's friction rows as well as its normal one)
 PAD_SOLMIX = 100.0
 QUARTERS = 4  # weld frames per block, turned k * 90 degrees about the block's z (k < QUARTERS)
 

@@ -243,7 +243,11 @@ def test_a_half_turned_hand_turns_back_the_way_it_came(twist):
         held = SimpleNamespace(base_cmd=base, jaws=object(), twist=twist)
         assert _turn(held, reading, 0.0) == pytest.approx(-twist, abs=1e-6)
     fresh = SimpleNamespace(base_cmd=base, jaws=object(), twist=None)
-    assert abs(_turn(fresh, 0.0, math.pi)) == pytest.approx(math.pi)  # from the default: either
+    for noise in (0.0, 1e-4, -1e-4):  # a goal square to a block: a half turn give or take
+        assert _turn(fresh, 0.0, math.pi + noise) == pytest.approx(math.pi + noise)  # the
+        # way the arm reaches, whichever side of pi the goal falls
+        half = SimpleNamespace(base_cmd=base, jaws=object(), twist=math.pi)
+        assert _turn(half, math.pi, math.pi + noise) == pytest.approx(noise)  # not round
     quarter = SimpleNamespace(base_cmd=base, jaws=object(), twist=math.pi / 2)
     assert _turn(quarter, math.pi / 2, math.pi) == pytest.approx(math.pi / 2)  # on, not back
     assert _turn(quarter, math.pi / 2, -math.pi / 2) == pytest.approx(-math.pi)  # through 0
@@ -264,5 +268,5 @@ def test_the_arm_twist_follows_the_hand_turns():
             if result[0] is not Status.ONGOING:
                 break
         assert result[0] is Status.SUCCEEDED, result
-        assert abs(robot.twist) == pytest.approx(abs(twist), abs=1e-9)
+        assert robot.twist == pytest.approx(twist, abs=1e-9)
         assert abs(_wrap(robot.hand_yaw() - yaw)) < 0.02

@@ -408,3 +408,16 @@ def test_a_switch_from_a_recording_must_be_a_boolean():
     with pytest.raises(spec_mod.ConfigError, match=r"sim.scene.sleep: expected true or false"):
         spec_mod.mujoco_config({"scene": {"sleep": "false"}})
     assert spec_mod.mujoco_config({"scene": {"sleep": False}}).scene.sleep is False
+
+
+@pytest.mark.parametrize("value, needle", [(-0.01, "> 0 and <= 1"), (1e300, "> 0 and <= 1"),
+                                           ("0.008", "expected a number")])
+def test_a_number_from_a_recording_is_checked_as_a_setting(value, needle):
+    """A recorded config's numbers get the composed config's checks (experiments.schema
+    RANGES): a negative pad time constant would switch MuJoCo's contacts to direct stiffness
+    and damping without a word, a string would reach MuJoCo as one."""
+    from experiments import spec as spec_mod
+
+    with pytest.raises(spec_mod.ConfigError, match=f"sim.scene.pad_timeconst: .*{needle}"):
+        spec_mod.mujoco_config({"scene": {"pad_timeconst": value}})
+    assert spec_mod.mujoco_config({"scene": {"pad_timeconst": 0.01}}).scene.pad_timeconst == 0.01
