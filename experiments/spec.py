@@ -153,8 +153,6 @@ def build_dataclass(cls: type, given: dict, where: str):
         tp = hints.get(k)
         if isinstance(v, dict) and dataclasses.is_dataclass(tp):
             kwargs[k] = build_dataclass(tp, v, f"{where}.{k}")
-        elif tp is bool and not isinstance(v, bool):  # "false" would be truthy
-            raise ConfigError(f"{where}.{k}: expected true or false, got {v!r:.80}")
         else:
             kwargs[k] = tuple(v) if isinstance(v, list) else v
     try:

@@ -310,12 +310,17 @@ def _turn(robot: Robot, yaw: float, goal: float) -> float:
     return arm if abs(arm - short) > 1e-9 else short
 
 
+def _ready_yaw(robot: Robot) -> float:
+    """[rad] the hand's yaw at the ready posture for the commanded base yaw."""
+    return float(robot.base_cmd[2]) - math.pi / 2
+
+
 def _twist(robot: Robot, yaw: float) -> float:
     """[rad] the hand's yaw ``yaw`` off its yaw at the ready posture for the base, as far
     as the arm has turned it: not wrapped (a half turn one way is not one the other way for
     the arm), taken nearest the twist the hand's last turn left (``robot.twist``)."""
     now = getattr(robot, "twist", None)
-    off = yaw - (float(robot.base_cmd[2]) - math.pi / 2)
+    off = yaw - _ready_yaw(robot)
     return _wrap(off) if now is None else now + _wrap(off - now)
 
 
@@ -333,7 +338,7 @@ def _untwisting(robot: Robot, yaw: float, goal: float) -> float:
     -179.99 or 180) turned on, and the shoulder, the elbow and the wrist ended on their joint
     limits, the hand 6 cm from every target after (E random8)."""
     now = _twist(robot, yaw)
-    to = _wrap(goal - (float(robot.base_cmd[2]) - math.pi / 2))
+    to = _wrap(goal - _ready_yaw(robot))
     ways = sorted((t for t in (to - 2 * math.pi, to, to + 2 * math.pi)
                    if abs(t) <= math.pi + HALF_SLACK), key=lambda t: abs(t - now))
     best = ways[0]
