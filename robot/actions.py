@@ -22,8 +22,10 @@ from icarus.errors import ActionError
 
 from .control import GRIPPER_OPEN, Robot
 from .fingers import (
+    DOUBLE_SPAN,
     FINGER_BELOW,
     FRICTION_TURNS,
+    MARGIN,
     REACHABLE_TURNS,
     angle_for,
     clear_yaw,
@@ -76,6 +78,13 @@ TOUCH_GAP = 1e-4  # [m] between a neighbour and a target moved out of it
 # [m] between a neighbour and the target of a block dropped into its cell: falling past a
 # neighbour's edge 0.2 mm away, a block brushed it and spun by degrees (3-7 deg, 2-5 mm off)
 DROP_GAP = 0.0004
+# [m] the same for the friction grasp: let go, a block held by friction turns and tips a
+# little as it leaves the pads (up to 0.3 rad/s; a block creeps up to 4 mm off-centre in the
+# jaws on a walk round the table, and its fingertips let go unevenly), and a corner 0.4 mm
+# from a neighbour's struck it as it fell (T random6: a diagonal neighbour's corner, the
+# block landed 1.6 mm off, turned 2 degrees; 12 test letters: 11 built with 0.4 mm, 12 with
+# 0.6 or 0.8 mm, worst error 1.86 and 1.91 mm)
+FRICTION_DROP_GAP = 0.0006
 PREGRASP_CLEAR = 0.006  # [m] between an open jaw and the cube it closes on or lets go
 # [m] the openings tried, widest first, where the fingertips would touch a neighbour (the last
 # descent ends within 0.5 mm, and the fingertips' footprint is checked with a 2 mm margin)
@@ -89,6 +98,24 @@ SMALL_SHIFT = 0.006  # [m] shifts up to this are tried at each opening before la
 GRASP_SHIFTS = (0.0, 0.003, -0.003, 0.006, -0.006, 0.01, -0.01, 0.015, -0.015, 0.02, -0.02)
 GRIP_TOL = 0.004  # [m] block centre off where the grasp point is meant to be, for a weld
 PLACE_TOL = 0.003  # [m] a placement further than this from its target fails
+# [m] a release's last descent at rest this near its goal when the IK's joint limits hold the
+# hand off it (MoveHand's ``near``) lets go there: well within PLACE_TOL
+PLACE_NEAR = 0.001
+# [m] the friction grasp's double jaw, lowered with the block beside a neighbour in line with
+# the block across the jaw axis, slides its fingertips down that neighbour's face, which lies
+# in the plane of the gripped face; a neighbour standing out of that plane towards them
+# (turned by a degree or two, pushed, or off line) had its top edge under a fingertip, which
+# came down on it (2-4 N): the block slipped out of the jaws and fell 3 cm (letter T, random
+# layout 2: 4.5 mm off, not built). Unless a neighbour is FLUSH behind that plane (the pads
+# are compliant: a fingertip sits inside it), the block is placed PAST_CLEAR past the
+# neighbours' outlines, by the lesser move of the two with the hand turned half round or not
+# (_past_neighbours), up to PAST_MAX; and LOWER_GAP off a turned neighbour's outline, whose
+# corner stands into its cell (the block lowered against it shoved it)
+FLUSH = -2.5e-4
+PAST_CLEAR = 2.5e-4
+PAST_MAX = 0.002
+LOWER_GAP = 2e-4
+PAST_TIE = 1e-4  # [m] moves this close are a tie (_alternate)
 # the base's motion while the jaws hold a block by friction: slower, and speeding up and
 # slowing down gently (the full 0.8 m/s and 1.5 rad/s, started and stopped in a tick, shook a
 # block out of the jaws on the walk round the table)
@@ -300,7 +327,14 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
     top = _carry_height(robot, layout, z, block)
     drop = _release_gap(robot, block, x, y, z, yaw, w, gap, shift)
     if drop != RELEASE_GAP:  # dropped into its cell: off their edges
-        x, y = _drop_target(robot, layout, block, asked, (x, y), z)
+        x, y = _drop_target(robot, layout, block, asked, (x, y), z,
+                            FRICTION_DROP_GAP if friction else DROP_GAP)
+        if friction:
+            yaw = _drop_yaw(robot, block, x, y, z, yaw, w)
+    elif friction:  # lowered by friction: off turned neighbours' corners, the double jaw's
+        # fingertips past the outlines of the neighbours in line
+        x, y = _drop_target(robot, layout, block, asked, (x, y), z, LOWER_GAP, turned=True)
+        x, y, yaw = _past_neighbours(robot, layout, block, x, y, z, yaw, w, gap)
     tx, ty = x, y  # the target the placement is checked against
     # let go high: the jaws open wide above the neighbours, so none drags the falling block
     opening = angle_for(gap) if drop == RELEASE_GAP else GRIPPER_OPEN
@@ -311,7 +345,8 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         lambda: MoveHand("place", placing(block, x, y, z + SLOW), yaw, speed=0.2, tol=1e-3),
         lambda: MoveHand("align", placing(block, x, y, z + SLOW), yaw, speed=0.02, tol=2e-4),
         lambda: MoveHand("place", placing(block, x, y, z + drop, frozen=friction), yaw,
-                         speed=SLOW_SPEED, tol=3e-4, accel=SLOW_ACCEL, still=STILL),
+                         speed=SLOW_SPEED, tol=3e-4, accel=SLOW_ACCEL, still=STILL,
+                         near=PLACE_NEAR),
         lambda: Grip(block, close=False, open_to=opening),
         lambda: Settle(block),
         lambda: _Check(block, tx, ty),
@@ -353,6 +388,94 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     return w + DROP_CLEAR
 
 
+def _past_neighbours(robot: Robot, layout: Layout, block: str, x: float, y: float, z: float,
+                     yaw: float, w: float, gap: float) -> tuple[float, float, float]:
+    """(x [m], y [m], hand yaw [rad]) for a block lowered by the friction grasp at (x, y)
+    with the hand at ``yaw``: moved along the jaw axis so the double jaw's fingertips pass
+    PAST_CLEAR outside every neighbour beside them that stands out of the gripped face's
+    plane by more than FLUSH (:func:`_standing_out`), the hand turned half round (the double
+    jaw on the other side) where that needs the lesser move; the target unchanged where no
+    neighbour stands out, or where the move would exceed PAST_MAX, overlap a neighbour,
+    leave the reach or bring the open fingertips onto a neighbour (a drop)."""
+    options: list[tuple[float, float, float, float]] = []
+    overlapping = _overlaps(robot, block, x, y, z, w)  # a turned neighbour's corner: as before
+    for turn in (yaw, yaw + math.pi):
+        out = _standing_out(robot, block, x, y, z, turn, w)
+        move = 0.0 if out <= FLUSH else out + PAST_CLEAR
+        if move == 0.0 and turn == yaw:
+            return x, y, yaw
+        ux, uy = -math.sin(turn), math.cos(turn)  # the double jaw's side (gripper +y)
+        px, py = x + move * ux, y + move * uy
+        if move > PAST_MAX or (_overlaps(robot, block, px, py, z, w) and not overlapping) or \
+                _reachable(layout, px, py) or \
+                _release_gap(robot, block, px, py, z, turn, w, gap) != RELEASE_GAP:
+            continue
+        options.append((move, px, py, turn))
+    if not options:
+        return x, y, yaw
+    least = min(m for m, *_ in options)
+    tied = [o for o in options if o[0] <= least + PAST_TIE]
+    return min(tied, key=lambda o: _alternate(x, y, o[3], w))[1:]
+
+
+def _drop_yaw(robot: Robot, block: str, x: float, y: float, z: float, yaw: float,
+              w: float) -> float:
+    """The hand yaw [rad], ``yaw`` or turned half round, for a friction grasp's drop of a
+    block into its cell at (x, y) [m]: the double jaw on the side of the jaw axis with more
+    room to the nearest neighbour in line (``yaw`` where they tie). Let go, the block tips
+    its top towards the double jaw and drifts 0.3 mm that way as it falls: against a
+    neighbour 0.4 mm off on that side, it struck it and landed 1-2 mm off, turned (corner
+    cells, 30 seeded drops: median 1.10, p90 1.92 mm; the double jaw on the free side: 0.52,
+    1.05 mm; T random2 and random6 started their stems with such a drop)."""
+    def room(turn: float) -> float:
+        c, s = math.cos(turn), math.sin(turn)
+        gaps = [(ox - x) * -s + (oy - y) * c - w for ox, oy, _ in _neighbours(robot, block, z, w)
+                if abs((ox - x) * c + (oy - y) * s) < w and (ox - x) * -s + (oy - y) * c > 0]
+        return min(gaps, default=math.inf)
+    return yaw + math.pi if room(yaw + math.pi) > room(yaw) + PAST_TIE else yaw
+
+
+def _alternate(x: float, y: float, yaw: float, w: float) -> int:
+    """0 for the hand yaw [rad] whose double jaw takes the side a block at (x, y) [m] moves to
+    in a tie (_past_neighbours), 1 for the other: the +side of the jaw's world axis in even
+    cells along the hand's x (cells ``w`` [m] wide), the -side in odd ones, so a row of
+    blocks each moved past the one before zigzags by PAST_CLEAR instead of drifting by it
+    per block (the next block's target is asked against the last one's place)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    along, side = (x, c) if abs(c) > abs(s) else (y, -s)  # hand x's world axis; jaw's sign
+    even = math.floor(along / w + 0.5) % 2 == 0
+    return 0 if (side > 0) == even else 1
+
+
+def _standing_out(robot: Robot, block: str, x: float, y: float, z: float, yaw: float,
+                  w: float) -> float:
+    """[m] the furthest any neighbour beside the double jaw's fingertips (centred within
+    half a width of the jaw axis, across it: a block in line, before or after the cube in
+    the hand's x) reaches past the plane of the gripped face they close on, for a cube of
+    width ``w`` at (x, y) held by a hand at ``yaw`` [rad]; within the fingertips' span
+    (DOUBLE_SPAN, and MARGIN); negative: every such neighbour is behind that plane."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    span = DOUBLE_SPAN[1] + MARGIN
+    out = -math.inf
+    for ox, oy, turn in _neighbours(robot, block, z, w):
+        dx, dy = ox - x, oy - y
+        hx, hy = dx * c + dy * s, -dx * s + dy * c  # its centre in the hand frame
+        if abs(hy) >= w / 2 or abs(hx) >= span + w:
+            continue
+        rel = turn - yaw  # its corners in the hand frame, in order round it
+        rc, rs = math.cos(rel), math.sin(rel)
+        corners = [(hx + w / 2 * (a * rc - b * rs), hy + w / 2 * (a * rs + b * rc))
+                   for a, b in ((1, 1), (-1, 1), (-1, -1), (1, -1))]
+        for (x0, y0), (x1, y1) in zip(corners, corners[1:] + corners[:1], strict=True):
+            lo, hi = max(min(x0, x1), -span), min(max(x0, x1), span)
+            if lo > hi:
+                continue  # this edge is outside the fingertips' span
+            for ex in (lo, hi):  # the edge's hy at the clipped ends: its extremes there
+                t = 0.0 if x1 == x0 else (ex - x0) / (x1 - x0)
+                out = max(out, y0 + t * (y1 - y0) - w / 2)
+    return out
+
+
 def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,
               slack: float) -> str | None:
     """A block other than ``block`` overlapping the cell at (x, y, z) by more than ``slack``."""
@@ -365,15 +488,17 @@ def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,
 
 
 def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
-            gap: float = TOUCH_GAP, slack: float = TOUCH_GAP) -> tuple[float, float]:
+            gap: float = TOUCH_GAP, slack: float = TOUCH_GAP,
+            turned: bool = False) -> tuple[float, float]:
     """(x, y) [m] moved out of any neighbour it overlaps (by less than OCCUPIED_SLACK: a
     target computed from rounded or noisy percepts, or a neighbour turned on the table, whose
     corners stand out of its cell), along the axis of least overlap, to ``gap`` [m] from it: a
     block lowered into a neighbour would shove it aside. An overlap up to ``slack`` [m] is
     left as it is (a negative slack: only a gap of at least -slack); a turned neighbour
-    overlapping it is moved out of as the square that bounds it."""
+    overlapping it is moved out of as the square that bounds it (with the friction grasp,
+    only if ``turned``: its drops, as measured, take every neighbour as unturned)."""
     for ox, oy, turn in _neighbours(robot, block, z, w):
-        if robot.jaws is not None:
+        if robot.jaws is not None and not turned:
             turn = 0.0  # the friction grasp: as measured
         if _apart(x - ox, y - oy, turn, w, slack):
             continue
@@ -387,13 +512,15 @@ def _beside(robot: Robot, block: str, x: float, y: float, z: float, w: float,
 
 
 def _drop_target(robot: Robot, layout: Layout, block: str, asked: tuple[float, float],
-                 touching: tuple[float, float], z: float) -> tuple[float, float]:
-    """(x, y) [m] for a block dropped into its cell: the target ``asked`` kept DROP_GAP off
-    its neighbours, or, between neighbours on opposite sides with no room for the gap on
-    both (moved off one, it would overlap the other) or out of reach, the ``touching``
-    target (TOUCH_GAP off them)."""
+                 touching: tuple[float, float], z: float, gap: float = DROP_GAP,
+                 turned: bool = False) -> tuple[float, float]:
+    """(x, y) [m] for a block dropped into its cell: the target ``asked`` kept ``gap``
+    (DROP_GAP) off its neighbours, or, between neighbours on opposite sides with no room for
+    the gap on both (moved off one, it would overlap the other) or out of reach, the
+    ``touching`` target (TOUCH_GAP off them). ``turned``: off a turned neighbour's outline
+    even with the friction grasp (_beside; a friction grasp's lowered block, LOWER_GAP)."""
     w = layout.block_width
-    x, y = _beside(robot, block, *asked, z, w, DROP_GAP, -DROP_GAP)
+    x, y = _beside(robot, block, *asked, z, w, gap, -gap, turned)
     if _overlaps(robot, block, x, y, z, w) or _reachable(layout, x, y):
         return touching
     return x, y

@@ -105,7 +105,11 @@ class MoveHand(Primitive):
 
     ``goal`` is called every tick (closed loop: a placement goal follows the held block's
     measured offset). Succeeds when the measured site is within ``tol`` [m] of the goal and
-    the arm has come to rest (joint speeds below ``still`` [rad/s or m/s])."""
+    the arm has come to rest (joint speeds below ``still`` [rad/s or m/s]), or, with ``near``
+    [m], within ``near`` of it and at rest ``settle`` after the target arrived: a goal the IK
+    holds the hand a fraction of a millimetre off, at a joint limit (the torso's pitch, on a
+    quarter-turned hand's release at the table's near edge: 0.5 mm short of a 0.3 mm
+    tolerance), is as near as the arm gets and as near as the step needs."""
 
     ki = 3.0  # [1/s] integral gain on the measured hand error
     settle = 2.0  # [s] after the target arrives, a hand still off the goal is out of reach
@@ -114,9 +118,9 @@ class MoveHand(Primitive):
 
     def __init__(self, name: str, goal: Callable[[Robot], np.ndarray], yaw: float,
                  speed: float = 0.35, tol: float = 1e-3, timeout: float = 15.0,
-                 accel: float | None = None, still: float = 0.05):
+                 accel: float | None = None, still: float = 0.05, near: float | None = None):
         super().__init__()
-        self.name, self.goal, self.yaw = name, goal, yaw
+        self.name, self.goal, self.yaw, self.near = name, goal, yaw, near
         self.speed, self.tol, self.timeout, self.still = speed, tol, timeout, still
         if accel is not None:
             self.accel = accel
@@ -162,6 +166,8 @@ class MoveHand(Primitive):
         if err < self.tol and robot.robot_speed() < self.still:
             return DONE
         if self.elapsed - self.arrived > self.settle:
+            if self.near is not None and err < self.near and robot.robot_speed() < self.still:
+                return DONE
             return Status.FAILED, (
                 f"{self.name}: target ({goal[0]:.3f}, {goal[1]:.3f}, {goal[2]:.3f}) out of reach"
                 f" (residual {err * 1000:.1f} mm)")
