@@ -89,7 +89,8 @@ def _counter(world: MujocoWorld, ncon: list[int], hits: list[int], collisions: b
     return tick
 
 
-def bench(trials: int = 200, seed: int = 0, collisions: bool = True, grasp: str = "weld",
+def bench(trials: int = 200, seed: int = 0, collisions: bool = True,
+          grasp: str = MujocoConfig.grasp,
           trials_per_layout: int = 10) -> dict:
     """``trials`` seeded pick-and-place trials; a dict of the figures and every trial."""
     rng = random.Random(seed)
@@ -129,12 +130,12 @@ def bench(trials: int = 200, seed: int = 0, collisions: bool = True, grasp: str 
 
 
 def section(quick: bool, repeats: int) -> dict:
-    """The benchmark runner's ``grasp`` section: the default config (weld, robot
-    collisions on), the weld without robot collisions, and the friction grasp."""
+    """The benchmark runner's ``grasp`` section: the default config (the friction grasp,
+    robot collisions on), the weld, and the weld without robot collisions."""
     if quick:  # one trial of the default (tests/test_robot_contact.py runs friction trials)
-        return {"weld": bench(1)}
-    return {"weld": bench(200), "weld_no_collisions": bench(200, collisions=False),
-            "friction": bench(200, grasp="friction")}
+        return {"friction": bench(1)}
+    return {"friction": bench(200), "weld": bench(200, grasp="weld"),
+            "weld_no_collisions": bench(200, collisions=False, grasp="weld")}
 
 
 grasp = section  # the section's entry point under its registered name

@@ -1,7 +1,7 @@
 """Agent-driven letter episodes in MuJoCo, measured against the kinematic world.
 
     python -m experiments.letters [LETTER ...]        # default: every shipped letter
-    python -m experiments.letters --random 10 --jobs 2 [--grasp friction] [--no-collisions]
+    python -m experiments.letters --random 10 --jobs 2 [--grasp weld [--no-collisions]]
                                                       # [--no-sleep]
     python -m experiments.letters --times --compare   # partial_L: weld, +collisions, friction,
                                                       # the last two again without sleeping
@@ -139,7 +139,7 @@ def episode_table(runs) -> str:
     return "\n".join(lines)
 
 
-def mujoco_config(grasp: str = "weld", collisions: bool = True,
+def mujoco_config(grasp: str = MujocoConfig.grasp, collisions: bool = True,
                   sleep: bool = True) -> MujocoConfig:
     """The default MuJoCo world with this grasp, robot collisions on or off and MuJoCo's
     sleeping on or off."""
@@ -279,6 +279,9 @@ def cli(argv: list[str] | None = None) -> int:
         ap.error(f"no letter {', '.join(unknown)}; shipped: {', '.join(shipped)}")
     if a.random < 0 or a.jobs < 1 or a.runs < 1:
         ap.error("--random must be >= 0, --jobs and --runs >= 1")
+    if not a.collisions and a.grasp == "friction":
+        ap.error("--no-collisions needs --grasp weld (the friction grasp, the default, holds "
+                 "a block by the fingers' contacts)")
     config = mujoco_config(a.grasp, a.collisions, a.sleep)
     if a.times:
         configs = [mujoco_config(*s) for s in SETUPS] if a.compare else [config]

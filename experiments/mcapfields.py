@@ -27,7 +27,10 @@ import icarus.scripts  # noqa: F401 - run as a file: one line, not a traceback
 # 8: MujocoConfig's scene has pad_timeconst (the fingertip pads' contact time constant), and
 #    the friction grasp holds a block 6 mm below the grasp point: a v7 recording would
 #    re-execute differently.
-SCHEMA_VERSION = 8
+# 9: the friction grasp is the default (sim.grasp), and its grasps, releases and drops are
+#    planned differently (robot.actions, round 4 of issue 15): a v8 recording of it would
+#    re-execute differently.
+SCHEMA_VERSION = 9
 
 MAGIC = b"\x89MCAP0\r\n"
 HEADER, FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = range(1, 8)

@@ -1,12 +1,13 @@
 """Render a scene to PNG offscreen (EGL or OSMesa, whichever loads; ``MUJOCO_GL`` to choose).
 
     python -m experiments.render_demo OUT.png [LAYOUT.yaml] [--episode] [--letter=t] [--camera=overview]
-    python -m experiments.render_demo OUT.png [LAYOUT.yaml] --grasp=BLOCK [--friction]
+    python -m experiments.render_demo OUT.png [LAYOUT.yaml] --grasp=BLOCK [--weld]
 
 Without ``--episode``: the layout as built (default ``conf/layout/partial_L.yaml``). With
 ``--episode``: the ICARUS agent (extended solver) first builds the letter (default the T) in
 MuJoCo, then the final scene is rendered; exit 1 if the letter was not built. With
-``--grasp``: robot collisions on, the robot grasps BLOCK (weld, or ``--friction``) and the
+``--grasp``: robot collisions on, the robot grasps BLOCK (by friction, the default, or with
+the weld: ``--weld``) and the
 close-up of the hand holding it is rendered; exit 1 if the grasp failed. Exit 1 with one
 ``error:`` line saying what to install if no OpenGL backend can be loaded.
 """
@@ -34,7 +35,9 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--letter", default="t", help="letter concept suffix (t, i, l, ...)")
     ap.add_argument("--camera", default="overview", help="overview or top")
     ap.add_argument("--grasp", default="", help="grasp this block and render the hand")
-    ap.add_argument("--friction", action="store_true", help="with --grasp: sim.grasp=friction")
+    ap.add_argument("--weld", action="store_true", help="with --grasp: sim.grasp=weld")
+    ap.add_argument("--friction", action="store_true",  # the default now; kept for old commands
+                    help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     try:
         backend()  # before a long episode: can this machine render at all?
@@ -64,7 +67,7 @@ def _render(a: argparse.Namespace) -> int:
 
 def _grasp(layout, a: argparse.Namespace) -> int:
     cfg = MujocoConfig(scene=SceneConfig(collisions=True),
-                       grasp="friction" if a.friction else "weld")
+                       grasp="weld" if a.weld else MujocoConfig.grasp)
     world = MujocoWorld(layout, cfg)
     if a.grasp not in world.robot.blocks:
         print(f"error: --grasp: no block {a.grasp!r} in {layout.name}", file=sys.stderr)

@@ -109,8 +109,9 @@ PLACE_NEAR = 0.001
 # layout 2: 4.5 mm off, not built). Unless a neighbour is FLUSH behind that plane (the pads
 # are compliant: a fingertip sits inside it), the block is placed PAST_CLEAR past the
 # neighbours' outlines, by the lesser move of the two with the hand turned half round or not
-# (_past_neighbours), up to PAST_MAX; and LOWER_GAP off a turned neighbour's outline, whose
-# corner stands into its cell (the block lowered against it shoved it)
+# (_past_neighbours), up to PAST_MAX; and LOWER_GAP off every neighbour's outline (a turned
+# one's corner stands into the cell: the block lowered against it shoved it; without a gap,
+# an earlier variant built 72 of the 77 letters, with 0.4 mm all 77)
 FLUSH = -2.5e-4
 PAST_CLEAR = 2.5e-4
 PAST_MAX = 0.002
@@ -158,9 +159,12 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     opening, unshifted. A neighbour 27-33 mm off a gripped face leaves room for a 25 mm deep
     fingertip only with the jaws barely open; one beside the 96 mm wide double jaw, only
     with the hand shifted away from it. Without robot collisions the fingertips touch
-    nothing: the widest opening, unshifted; so with the friction grasp, measured worse with
-    either (a cube pinched off-centre pivots in the jaws under its weight; jaws opened 2.5 mm
-    stayed on a cube turned in them: 18 of 77 letters built, 38 without). The yaws are
+    nothing: the widest opening, unshifted. The friction grasp plans its grasps so too, with
+    its own four yaws (FRICTION_TURNS; a grasp with no clear yaw at the widest opening,
+    unshifted, used to come down on the neighbour: the pushed b5 of partial_L's push fault
+    was never grasped and the run gave up), not its releases: the widest opening, unshifted
+    (jaws opened 2.5 mm stayed on a cube turned in them, measured before FRICTION_RAISE: 18
+    of 77 letters built, 38 without). The yaws are
     square to a block turned ``turn`` [rad] (:func:`square_to`), as the hand will be.
     ``held`` [m]: the shift is not a choice but the block's offset in the hand (a release:
     the weld holds a block where the jaws closed on it, up to GRASP_SHIFTS off-centre), and
@@ -169,15 +173,17 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
         shifts = (held,)
     others = _level(robot, ignore, z, width)
     first = hand_yaw(base_yaw)
-    options = [square_to(first + k * math.pi / 2, turn) for k in REACHABLE_TURNS]
-    if robot.solid and robot.jaws is None:
+    turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
+    options = [square_to(first + k * math.pi / 2, turn) for k in turns]
+    # the friction grasp plans only a grasp so (a release keeps the pre-grasp opening)
+    planned = robot.jaws is None or (held is None and len(shifts) > 1)
+    if robot.solid and planned:
         for clear, shift in _jaw_options(shifts):
             gap = width + 2 * clear
             for yaw in options:
                 if not hits(yaw, x, y, gap, others, width, shift):
                     return yaw, gap, shift
     gap = pregrasp_gap(width)
-    turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
     shift = 0.0 if held is None else held
     return clear_yaw(first, x, y, gap, others, width, turns, shift), gap, shift
 
@@ -331,9 +337,11 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
                             FRICTION_DROP_GAP if friction else DROP_GAP)
         if friction:
             yaw = _drop_yaw(robot, block, x, y, z, yaw, w)
-    elif friction:  # lowered by friction: off turned neighbours' corners, the double jaw's
-        # fingertips past the outlines of the neighbours in line
-        x, y = _drop_target(robot, layout, block, asked, (x, y), z, LOWER_GAP, turned=True)
+    elif friction:  # lowered by friction: LOWER_GAP off the neighbours' outlines (a turned
+        # one's corner), the double jaw's fingertips past those of the neighbours in line
+        off = _drop_target(robot, layout, block, asked, (x, y), z, LOWER_GAP, turned=True)
+        if _release_gap(robot, block, *off, z, yaw, w, gap, shift) == RELEASE_GAP:
+            x, y = off  # (not where the move brings the open fingertips onto a neighbour)
         x, y, yaw = _past_neighbours(robot, layout, block, x, y, z, yaw, w, gap)
     tx, ty = x, y  # the target the placement is checked against
     # let go high: the jaws open wide above the neighbours, so none drags the falling block
@@ -371,9 +379,10 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     when let go spun it by degrees as it fell), and drops into its cell (the fingertips,
     FINGER_BELOW under its centre, are then above the neighbours' tops too; with the friction
     grasp, the fingertips FRICTION_CLEAR above them, as measured best for it, from the height
-    the jaws hold the block at when the release starts). Either grasp drops it DROP_GAP off its neighbours
-    (_drop_target): the friction grasp's drops into corner cells, aimed touching them, landed
-    2.3 mm off (median of 30), 0.6 mm with the gap (and FRICTION_RAISE). Only where they
+    the jaws hold the block at when the release starts). The weld drops it DROP_GAP off its
+    neighbours, the friction grasp FRICTION_DROP_GAP (_drop_target): its drops into corner
+    cells, aimed touching them, landed 2.3 mm off (median of 30), 0.6 mm with DROP_GAP (and
+    FRICTION_RAISE). Only where they
     can touch a neighbour: a robot without collisions lowers the block all the way, as the
     kinematic world places it, instead of dropping it a block's height into a cell."""
     gap = pregrasp_gap(w) if gap is None else gap  # the jaws' opening to let go
@@ -395,8 +404,10 @@ def _past_neighbours(robot: Robot, layout: Layout, block: str, x: float, y: floa
     PAST_CLEAR outside every neighbour beside them that stands out of the gripped face's
     plane by more than FLUSH (:func:`_standing_out`), the hand turned half round (the double
     jaw on the other side) where that needs the lesser move; the target unchanged where no
-    neighbour stands out, or where the move would exceed PAST_MAX, overlap a neighbour,
-    leave the reach or bring the open fingertips onto a neighbour (a drop)."""
+    neighbour stands out, or where the move would exceed PAST_MAX, overlap a neighbour (where
+    the target already overlaps one, a turned one's corner, that is not held against the
+    move: it runs along the face of the neighbours in line), leave the reach or bring the
+    open fingertips onto a neighbour (a drop)."""
     options: list[tuple[float, float, float, float]] = []
     overlapping = _overlaps(robot, block, x, y, z, w)  # a turned neighbour's corner: as before
     for turn in (yaw, yaw + math.pi):
@@ -422,15 +433,17 @@ def _drop_yaw(robot: Robot, block: str, x: float, y: float, z: float, yaw: float
               w: float) -> float:
     """The hand yaw [rad], ``yaw`` or turned half round, for a friction grasp's drop of a
     block into its cell at (x, y) [m]: the double jaw on the side of the jaw axis with more
-    room to the nearest neighbour in line (``yaw`` where they tie). Let go, the block tips
-    its top towards the double jaw and drifts 0.3 mm that way as it falls: against a
-    neighbour 0.4 mm off on that side, it struck it and landed 1-2 mm off, turned (corner
-    cells, 30 seeded drops: median 1.10, p90 1.92 mm; the double jaw on the free side: 0.52,
-    1.05 mm; T random2 and random6 started their stems with such a drop)."""
+    room to the nearest neighbour on that side (centred over half a width that way, and in
+    line or diagonal: within a width and MARGIN of the jaw axis; ``yaw`` where they tie).
+    Let go, the block tips its top towards the double jaw as it falls: against a neighbour
+    0.4 mm off on that side, it struck it and landed 1-2 mm off, turned (corner cells, 30
+    seeded drops: median 1.10, p90 1.92 mm; choosing the side: 0.47, 0.69 mm; T random2
+    and random6 began their stems with such a drop)."""
     def room(turn: float) -> float:
         c, s = math.cos(turn), math.sin(turn)
         gaps = [(ox - x) * -s + (oy - y) * c - w for ox, oy, _ in _neighbours(robot, block, z, w)
-                if abs((ox - x) * c + (oy - y) * s) < w and (ox - x) * -s + (oy - y) * c > 0]
+                if abs((ox - x) * c + (oy - y) * s) < w + MARGIN
+                and (ox - x) * -s + (oy - y) * c > w / 2]
         return min(gaps, default=math.inf)
     return yaw + math.pi if room(yaw + math.pi) > room(yaw) + PAST_TIE else yaw
 
@@ -440,10 +453,13 @@ def _alternate(x: float, y: float, yaw: float, w: float) -> int:
     in a tie (_past_neighbours), 1 for the other: the +side of the jaw's world axis in even
     cells along the hand's x (cells ``w`` [m] wide), the -side in odd ones, so a row of
     blocks each moved past the one before zigzags by PAST_CLEAR instead of drifting by it
-    per block (the next block's target is asked against the last one's place)."""
+    per block (the next block's target is asked against the last one's place). The cells'
+    edges lie a quarter width off the multiples of half a width: layouts and letters put
+    blocks on those (a random layout's on a 5 mm grid), where placement noise alone would
+    decide the parity."""
     c, s = math.cos(yaw), math.sin(yaw)
     along, side = (x, c) if abs(c) > abs(s) else (y, -s)  # hand x's world axis; jaw's sign
-    even = math.floor(along / w + 0.5) % 2 == 0
+    even = math.floor(along / w + 0.25) % 2 == 0
     return 0 if (side > 0) == even else 1
 
 

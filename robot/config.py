@@ -88,13 +88,17 @@ class MujocoConfig:
     settle_time: float = 0.3  # [s] simulated at construction so blocks rest on the table
     scene: SceneConfig = field(default_factory=SceneConfig)  # its timestep is overridden
     ik: IKConfig = field(default_factory=IKConfig)
-    # how a block is held: "weld" (an equality switched on once the fingers have closed on
-    # it) or "friction" (the fingers squeeze it; turns scene.collisions on)
-    grasp: str = "weld"
+    # how a block is held: "friction" (the fingers squeeze it; turns scene.collisions on) or
+    # "weld" (an equality switched on once the fingers have closed on it: faster, and a
+    # millimetre more precise; docs/robot.md, "The friction grasp as the default")
+    grasp: str = "friction"
 
     def __post_init__(self) -> None:
         if self.grasp not in GRASPS:
             raise ValueError(f"grasp must be one of {', '.join(GRASPS)}, got {self.grasp!r}")
+        if self.grasp == "friction" and not self.scene.collisions:  # said, not ignored
+            raise ValueError("scene.collisions=false needs grasp=weld: the friction grasp (the "
+                             "default) holds a block by the fingers' contacts")
 
     @property
     def control_dt(self) -> float:
@@ -104,6 +108,6 @@ class MujocoConfig:
     def scene_config(self) -> SceneConfig:
         """The scene this world compiles: ``scene`` with the physics ``timestep``, and robot
         collisions on with the friction grasp (also read by the recording viewers, whose qpos
-        layout follows the scene's joints)."""
+        layout follows the scene's joints; __post_init__ refuses them off with it)."""
         return SceneConfig(**{**self.scene.__dict__, "timestep": self.timestep,
                               "collisions": self.scene.collisions or self.grasp == "friction"})

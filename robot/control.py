@@ -141,6 +141,10 @@ class Robot:
         squeezing a block by friction never quite rest: contact chatter)."""
         return float(np.max(np.abs(self.data.qvel[self.body_dofs])))
 
+    def gripper_angle(self) -> float:
+        """Measured gripper joint angle [rad] (GRIPPER_OPEN wide open, lower closing)."""
+        return float(self.data.qpos[self.jmap.mj_qpos[self.jmap.index(GRIPPER_JOINT)]])
+
     def gripper_speed(self) -> float:
         """Speed of the gripper joint [rad/s]."""
         return abs(float(self.data.qvel[self._grip_dof]))

@@ -195,9 +195,18 @@ class Grip(Primitive):
         self.twist = twist
         self.name = "grasp" if close else "release"
         self.timeout = duration + 1.0
+        self.let_go = False  # a release's squeeze has been let go (friction)
 
     def step(self, robot: Robot, dt: float) -> Result:
         target = GRIPPER_CLOSED if self.close else self.open_to
+        if not self.close and not self.let_go and robot.jaws is not None:
+            # friction: the squeeze goes at once (the command, run on past the block to
+            # squeeze it, back to the jaws' angle), then the jaws open at the usual rate;
+            # ramped back from the squeeze (160 ms) the pads let go gradually and unevenly,
+            # the block turned and tipped as it slid out, and dropped ones landed up to
+            # 1.5 mm off, turned (30 seeded corner drops: p90 1.07 mm, from 1.92)
+            robot.gripper_cmd = max(robot.gripper_cmd, robot.gripper_angle())
+        self.let_go = not self.close
         rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
         robot.gripper_cmd += float(np.clip(target - robot.gripper_cmd, -rate, rate))
         if robot.jaws is not None:

@@ -87,11 +87,11 @@ def test_quick_suite_writes_json_table_and_plots(tmp_path):
     cpu = [med[f"cpu_{f}_s"] for f in ("physics", "ik", "cognition", "other")]
     assert all(_positive(c) for c in cpu) and sum(cpu) < med["cpu_s"]
     assert sum(mj["cpu_of_physics"].values()) == pytest.approx(sum(cpu[1:]) / cpu[0])
-    # beside it, in the same minutes: without MuJoCo's sleeping, and the friction grasp
-    awake, friction = mj["no_sleep_median"], mj["friction_median"]
+    # beside it, in the same minutes: without MuJoCo's sleeping, and the weld grasp
+    awake, weld = mj["no_sleep_median"], mj["weld_median"]
     assert _positive(med["physics_us_per_step"]) and _positive(awake["physics_us_per_step"])
     assert awake["contacts_per_tick"] > 2 * med["contacts_per_tick"]  # resting blocks solved
-    assert _positive(friction["physics_us_per_step"]) and _positive(friction["rtf"])
+    assert _positive(weld["physics_us_per_step"]) and _positive(weld["rtf"])
     assert {r["figure"] for r in mj["same_run"]} >= {"mujoco RTF", "mujoco physics [us/step]"}
 
     (rec,) = secs["recording"]["rows"]

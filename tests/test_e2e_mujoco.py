@@ -79,7 +79,7 @@ def watch_knocks(world, agent, knocked: dict[str, float]) -> None:
 # this shape fits. The regression tests below are of the arm and the weld (the weld turning
 # a block, the lift swinging it), so they run with the robot passing through blocks;
 # test_original_solver_partial_l_with_collisions_ends_with_a_reason runs it solid.
-NO_COLLISIONS = MujocoConfig(scene=SceneConfig(collisions=False))
+NO_COLLISIONS = MujocoConfig(grasp="weld", scene=SceneConfig(collisions=False))
 
 
 @pytest.fixture(scope="module")

@@ -243,17 +243,23 @@ def mujoco(tmp: Path, *over: str) -> tuple[dict, Path]:
     return s, out
 
 
-def test_mujoco_push_is_repaired(tmp_path):
+@pytest.mark.parametrize("grasp, moves", [("weld", (4,)), ("friction", (4, 5, 6))])
+def test_mujoco_push_is_repaired(tmp_path, grasp, moves):
     """MuJoCo: after move 1 the block just placed (b5) is pushed 3-6 cm (free joint set, at
-    rest); the agent puts it back: the T in 4 moves instead of 3."""
-    s, _ = mujoco(tmp_path, "faults=push", "faults.move=1", "faults.block=b5")
+    rest); the agent puts it back: with the weld, the T in 4 moves instead of 3. Pushed 4 mm
+    off b3's face and beside b2 and b4, b5 has no hand yaw or shift that keeps the friction
+    grasp's fingertips off its neighbours (they stall on b2's top), so the agent builds the T
+    with other blocks: built, in at most 6 moves (6, as measured)."""
+    s, _ = mujoco(tmp_path, "faults=push", "faults.move=1", "faults.block=b5",
+                  f"sim.grasp={grasp}")
     (f,) = s["faults_injected"]
     assert f["block"] == "b5" and 0.03 <= f["distance"] <= 0.06
-    assert s["success"] and s["moves"] == 4 and s["end_cause"] == "goal-achieved"
+    assert s["success"] and s["moves"] in moves and s["end_cause"] == "goal-achieved"
 
 
 def test_mujoco_slip_is_retried(tmp_path):
-    """MuJoCo: the weld is switched off after the lift, the block falls to the table, the
+    """MuJoCo: the grasp lets go after the lift (the jaws spring open; with sim.grasp=weld,
+    the weld also goes), the block falls to the table, the
     *release fails with the reason, the agent re-grasps it and completes the T in 3 moves;
     a second run gives the same run.mcap bytes."""
     s, out = mujoco(tmp_path, "faults=slip", "faults.move=1")

@@ -31,7 +31,8 @@ def test_random_layouts_are_seeded():
 
 def test_setups():
     assert letters.setup_label("kinematic") == "kinematic"
-    assert letters.setup_label("mujoco", letters.mujoco_config()) == "weld+collisions"
+    assert letters.setup_label("mujoco", letters.mujoco_config()) == "friction"  # default
+    assert letters.setup_label("mujoco", letters.mujoco_config("weld")) == "weld+collisions"
     assert letters.setup_label("mujoco", letters.mujoco_config("weld", False)) == "weld"
     friction = letters.mujoco_config("friction")
     assert letters.setup_label("mujoco", friction) == "friction"

@@ -225,4 +225,4 @@ def test_cli_mujoco_run_lines(tmp_path):
     err = _stderr_lines(r)
     assert all(LINE.match(x) for x in err) and len(err) == 7, err
     assert sum("  move " in x for x in err) == 3
-    assert "sim time 38.5 s" in r.stdout and "--spawn" in r.stdout
+    assert "sim time 39.5 s" in r.stdout and "--spawn" in r.stdout

@@ -162,6 +162,57 @@ def test_a_drop_puts_the_double_jaw_on_the_free_side():
     assert actions._drop_yaw(robot, "b0", 0.0, 0.0, z, 0.0, W) == 0.0  # more room on +y
 
 
+def test_a_drop_counts_a_diagonal_neighbour_on_the_double_jaws_side():
+    """A diagonal neighbour's corner on the double jaw's side is what T random6's first drop
+    struck: it counts as a neighbour on that side, with a hair's noise either way across
+    the jaw axis (centred a width off it), and one beside the cube along the hand's x never
+    does."""
+    for dx in (W - 1e-5, W, W + 1e-5):
+        robot, layout = _robot([(dx, W + 0.0004, 0.0)])
+        z = layout.block_z()
+        assert actions._drop_yaw(robot, "b0", 0.0, 0.0, z, 0.0, W) == pytest.approx(math.pi)
+    robot, layout = _robot([(-W, 0.0, 0.0), (W, 0.0, 0.0)])
+    for yaw in (0.0, math.pi):
+        assert actions._drop_yaw(robot, "b0", 0.0, 0.0, z, yaw, W) == yaw
+
+
+def test_alternating_cells_do_not_fall_on_layout_grids():
+    """Cells along a row alternate for blocks a width apart wherever the row starts; rows on
+    a 5 mm grid (random layouts, letters anchored on their blocks) are never within 2.5 mm of
+    a cell's edge, so placement noise does not decide the side."""
+    for start in np.arange(-0.6, 0.6, 0.005):
+        for noise in (-5e-4, 0.0, 5e-4):
+            sides = [actions._alternate(start + k * W + noise, 0.0, 0.0, W) for k in range(5)]
+            assert sides == [sides[0], 1 - sides[0]] * 2 + [sides[0]], (start, noise)
+            same = actions._alternate(start - noise, 0.0, 0.0, W)
+            assert same == sides[0], (start, noise)
+    # along y (the hand turned a quarter), the same
+    ys = [actions._alternate(0.0, 0.1 + k * W, math.pi / 2, W) for k in range(4)]
+    assert ys[0] != ys[1] and ys[0] == ys[2] and ys[1] == ys[3]
+
+
+def test_a_lowered_release_keeps_off_neighbours_outlines(monkeypatch):
+    """The friction grasp's lowered release: the target asked touching a neighbour is moved
+    LOWER_GAP off it, and off a turned neighbour's outline (the square that bounds it: its
+    corner stands into the cell), before the double jaw's move (_past_neighbours)."""
+    seen: list[tuple[float, float]] = []
+
+    def past(robot, layout, block, x, y, z, yaw, w, gap):
+        seen.append((x, y))
+        return x, y, yaw
+
+    monkeypatch.setattr(actions, "_past_neighbours", past)
+    z = Layout("x", ()).block_z()
+    for turn in (0.0, math.radians(2.0)):
+        robot, layout = _robot([(0.1, 0.0, turn)])
+        robot.held = lambda: "b0"  # as if grasped: the release is planned, not run
+        seen.clear()
+        chain = actions.release(robot, layout, ("b0", 0.1 - W, 0.0, z, "table"))
+        assert not isinstance(chain, str), chain
+        reach = W / 2 * (1 + math.cos(turn) + math.sin(turn))
+        assert seen == [(pytest.approx(0.1 - reach - actions.LOWER_GAP), pytest.approx(0.0))]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("letter,seed", [("t", 2), ("u", -1)])
 def test_friction_letters_that_failed_are_built(letter, seed):

@@ -1,5 +1,5 @@
 """Hand yaws and release heights the robot can carry out (held-out random layouts in MuJoCo
-with the default weld grasp once fell short of the kinematic world's move counts: a hand
+with the weld grasp (the default then) once fell short of the kinematic world's move counts: a hand
 turned half around stalled on the arm's joint limits, a turn after walking around the table
 went the arm's long way, a block dropped a block's height into a cell rested 3.8 mm off),
 and how the jaws open and drop a block beside neighbours they would touch."""
@@ -25,6 +25,8 @@ from robot.world import MujocoConfig, MujocoWorld
 
 W = 0.05
 GAP = actions.pregrasp_gap(W)
+WELD = MujocoConfig(grasp="weld")  # these tests are of the weld's planning (collisions on)
+WELD_OFF = MujocoConfig(grasp="weld", scene=SceneConfig(collisions=False))
 
 
 def test_clear_yaw_never_turns_the_hand_half_around():
@@ -81,8 +83,9 @@ def _gap(config: MujocoConfig) -> float:
 def test_release_height_follows_the_robot_collisions():
     """Fingertips that touch blocks (the default) let go above the neighbours' tops; a robot
     without collisions lowers the block into the cell as far as any other."""
-    assert _gap(MujocoConfig(scene=SceneConfig(collisions=False))) == actions.RELEASE_GAP
-    assert _gap(MujocoConfig()) == _gap(MujocoConfig(scene=SceneConfig(collisions=True))) > W / 2
+    assert _gap(WELD_OFF) == actions.RELEASE_GAP
+    assert _gap(WELD) == _gap(MujocoConfig(grasp="weld", scene=SceneConfig(collisions=True))) \
+        > W / 2
 
 
 @pytest.mark.slow
@@ -92,14 +95,15 @@ def test_letter_h_random6_reaches_the_kinematic_moves():
     k = knowledge()
     layout = random_layout(len(letter_concept(k, "h").head.args), 6)
     kinematic = run("h", layout, "kinematic", k=k)
-    episode = run("h", layout, "mujoco", k=k)
+    episode = run("h", layout, "mujoco", k=k, mujoco_config=WELD)
     assert episode.ok() and not episode.failed_actions, episode.failed_actions
     assert episode.moves == kinematic.moves
 
 
 def _robot(blocks, collisions=True):
     layout = Layout("cell", tuple(BlockSpec(f"b{i + 1}", x, y) for i, (x, y) in enumerate(blocks)))
-    return MujocoWorld(layout, MujocoConfig(scene=SceneConfig(collisions=collisions))).robot, \
+    return MujocoWorld(layout, MujocoConfig(grasp="weld",
+                                            scene=SceneConfig(collisions=collisions))).robot, \
         layout.block_z()
 
 
@@ -185,7 +189,7 @@ def test_letter_f_random6_with_collisions_reaches_the_kinematic_moves():
     layout = random_layout(len(letter_concept(k, "f").head.args), 6)
     kinematic = run("f", layout, "kinematic", k=k)
     episode = run("f", layout, "mujoco", k=k,
-                  mujoco_config=MujocoConfig(scene=SceneConfig(collisions=True)))
+                  mujoco_config=WELD)
     assert episode.ok() and not episode.failed_actions, episode.failed_actions
     assert episode.moves == kinematic.moves
     assert episode.placement_error < 0.002 and episode.drift < 0.001
@@ -221,7 +225,7 @@ def test_friction_grasp_keeps_the_half_turn_and_turns_the_arm_back():
                                 for i, (x, y) in enumerate([(0.0, 0.0), *h4])))
     z = layout.block_z()
     friction = MujocoWorld(layout, MujocoConfig(grasp="friction")).robot
-    weld = MujocoWorld(layout, MujocoConfig(scene=SceneConfig(collisions=True))).robot
+    weld = MujocoWorld(layout, WELD).robot
     yaw = actions.jaw_plan(friction, 0.0, 0.0, z, math.pi / 2, "b1", W)[0]
     assert abs(_wrap(yaw - math.pi)) < 1e-9  # the half turn touches the fewest
     yaw = actions.jaw_plan(weld, 0.0, 0.0, z, math.pi / 2, "b1", W, actions.GRASP_SHIFTS)[0]

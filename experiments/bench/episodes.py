@@ -121,8 +121,8 @@ def _mujoco_episode(config, label: str) -> dict:
 def mujoco(quick: bool, repeats: int) -> dict:
     """The MuJoCo partial_L episode, ``repeats`` times, each beside one with the old IK path
     (pink builds and solves the QP every control tick: ``sim.ik.lean=false``), one without
-    MuJoCo's sleeping (``sim.scene.sleep=false``) and one with the friction grasp, interleaved
-    so their ratios are measured under the same load."""
+    MuJoCo's sleeping (``sim.scene.sleep=false``) and one with the weld grasp (the default is
+    the friction grasp), interleaved so their ratios are measured under the same load."""
     # deferred: pulls in robot/ (mujoco, heavy), only for this section
     from experiments.letters import EPISODE_FIELDS
 
@@ -134,7 +134,7 @@ def mujoco(quick: bool, repeats: int) -> dict:
 
     variants = {"new": MujocoConfig(), "pink_ik": MujocoConfig(ik=IKConfig(lean=False)),
                 "no_sleep": MujocoConfig(scene=SceneConfig(sleep=False)),
-                "friction": MujocoConfig(grasp="friction")}
+                "weld": MujocoConfig(grasp="weld")}
     runs: dict[str, list[dict]] = {v: [] for v in variants}
     for i in range(repeats):
         for v, config in variants.items():
@@ -143,8 +143,8 @@ def mujoco(quick: bool, repeats: int) -> dict:
         cm.progress("mujoco", f"episode {i + 1}/{repeats}: wall {r['wall_s']:.2f} s, sim "
                     f"{r['sim_s']:.1f} s, RTF {r['rtf']:.1f} (pink IK: wall "
                     f"{runs['pink_ik'][-1]['wall_s']:.2f} s; no sleep: RTF "
-                    f"{runs['no_sleep'][-1]['rtf']:.1f}; friction: RTF "
-                    f"{runs['friction'][-1]['rtf']:.1f})")
+                    f"{runs['no_sleep'][-1]['rtf']:.1f}; weld: RTF "
+                    f"{runs['weld'][-1]['rtf']:.1f})")
     fields = (*EPISODE_FIELDS, "cpu_s", "placement_error_mm", "physics_us_per_step",
               "contacts_per_tick", *CPU_SPLIT)
     med = {v: {f: statistics.median(r[f] for r in rs) for f in fields} for v, rs in runs.items()}
@@ -165,7 +165,7 @@ def mujoco(quick: bool, repeats: int) -> dict:
                                  ("contacts_per_tick", "contacts per tick"))]
     return {"layout": "partial_L", "letter": "T", "repeats": repeats, "runs": runs["new"],
             "pink_ik_runs": runs["pink_ik"], "median": median, "pink_ik_median": old,
-            "no_sleep_median": awake, "friction_median": med["friction"],
+            "no_sleep_median": awake, "weld_median": med["weld"],
             "share_of_wall": share,
             "of_physics": {f: median[f] / median["physics_s"] for f in SPLIT[1:]},
             "cpu_of_physics": {f: median[f] / median["cpu_physics_s"] for f in CPU_SPLIT[1:]},
@@ -175,7 +175,8 @@ def mujoco(quick: bool, repeats: int) -> dict:
                     "cpu_*_s = the split in CPU time (wrapped mj_step, ArmIK.advance, "
                     "MujocoWorld.advance, Agent.step; other = advance - physics - IK); "
                     "pink_ik = the same episode with the old IK path, no_sleep without MuJoCo's "
-                    "sleeping, friction with the friction grasp, run alternately"}
+                    "sleeping, weld with the weld grasp (the default: friction), run "
+                    "alternately"}
 
 
 def _over_physics(m: dict) -> float:
@@ -280,7 +281,7 @@ def mujoco_rows(d: dict) -> list[tuple[str, str, str]]:
                     f"{100 * sum(p.values()):.0f} % of {c:.2f} s physics (IK "
                     f"{100 * p['cpu_ik_s']:.0f} %, cognition {100 * p['cpu_cognition_s']:.0f} "
                     f"%, other {100 * p['cpu_other_s']:.0f} %)"))
-    for key, label in (("no_sleep_median", "without sleeping"), ("friction_median", "friction grasp")):
+    for key, label in (("no_sleep_median", "without sleeping"), ("weld_median", "weld grasp")):
         if key in d:
             o = d[key]
             out.append(("MuJoCo episode, partial_L", label,
@@ -347,9 +348,9 @@ def mujoco_figures(d: dict) -> dict[str, float]:
         out["mujoco placement error [mm]"] = m["placement_error_mm"]
     if "physics_us_per_step" in m:
         out["mujoco physics [us/step]"] = m["physics_us_per_step"]
-    if "friction_median" in d:
-        out["mujoco friction RTF"] = d["friction_median"]["rtf"]
-        out["mujoco friction physics [us/step]"] = d["friction_median"]["physics_us_per_step"]
+    if "weld_median" in d:
+        out["mujoco weld RTF"] = d["weld_median"]["rtf"]
+        out["mujoco weld physics [us/step]"] = d["weld_median"]["physics_us_per_step"]
     return out
 
 
