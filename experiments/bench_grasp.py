@@ -1,6 +1,6 @@
 """Grasp benchmark: seeded pick-and-place trials in MuJoCo (``experiments/benchmark.py grasp``).
 
-``grasp`` is ``sim.grasp`` (weld or friction; friction turns robot collisions on).
+``grasp`` is ``sim.grasp`` (friction, the default, or weld; friction needs robot collisions).
 A trial: on a seeded random layout (domains.blocks.layout.random_layout), a random block is
 grasped and released at a random free spot in reach (no other block within 1.5 widths), the
 robot's collision hulls touching table and blocks (``collisions``, the default) or not.

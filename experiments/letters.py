@@ -255,7 +255,8 @@ def cli(argv: list[str] | None = None) -> int:
     ap.add_argument("--random", type=int, default=0, metavar="N",
                     help="each letter from N random layouts too (seeds 0..N-1)")
     ap.add_argument("--grasp", choices=GRASPS, default=MujocoConfig.grasp,
-                    help="how MuJoCo holds a block (friction turns robot collisions on)")
+                    help="how MuJoCo holds a block (friction, the default, needs robot "
+                         "collisions)")
     ap.add_argument("--collisions", action=argparse.BooleanOptionalAction, default=True,
                     help="the robot's collision hulls touch table and blocks "
                          "(sim.scene.collisions; default: yes)")

@@ -149,7 +149,8 @@ def route(layout: Layout, start: tuple[float, float, float], goal: tuple[float, 
 
 def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore: str,
              width: float, shifts: tuple[float, ...] = (0.0,),
-             turn: float = 0.0, held: float | None = None) -> tuple[float, float, float]:
+             turn: float = 0.0, held: float | None = None,
+             grasping: bool = False) -> tuple[float, float, float]:
     """(hand yaw [rad], jaw opening [m], shift [m]) for work on a block centred at
     (x, y, z): the widest opening of PREGRASP_CLEARS, then the least of ``shifts`` (the hand
     moved across the jaw axis, the block off-centre between the fingertips; shifts over
@@ -161,8 +162,8 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     with the hand shifted away from it. Without robot collisions the fingertips touch
     nothing: the widest opening, unshifted. The friction grasp plans its grasps so too, with
     its own four yaws (FRICTION_TURNS; a grasp with no clear yaw at the widest opening,
-    unshifted, used to come down on the neighbour: the pushed b5 of partial_L's push fault
-    was never grasped and the run gave up), not its releases: the widest opening, unshifted
+    unshifted, used to come down on the neighbour: after partial_L's push fault the blocks
+    beside the stem were not grasped and the run gave up), not its releases: the widest opening, unshifted
     (jaws opened 2.5 mm stayed on a cube turned in them, measured before FRICTION_RAISE: 18
     of 77 letters built, 38 without). The yaws are
     square to a block turned ``turn`` [rad] (:func:`square_to`), as the hand will be.
@@ -175,8 +176,9 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     first = hand_yaw(base_yaw)
     turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
     options = [square_to(first + k * math.pi / 2, turn) for k in turns]
-    # the friction grasp plans only a grasp so (a release keeps the pre-grasp opening)
-    planned = robot.jaws is None or (held is None and len(shifts) > 1)
+    # the friction grasp plans only a grasp (``grasping``) so: a release keeps the pre-grasp
+    # opening, unshifted
+    planned = robot.jaws is None or (grasping and held is None)
     if robot.solid and planned:
         for clear, shift in _jaw_options(shifts):
             gap = width + 2 * clear
@@ -275,7 +277,7 @@ def grasp(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive | 
     stand = stand_pose(layout, x, y)
     w = layout.block_width
     yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, GRASP_SHIFTS,
-                               robot.block_yaw(block))
+                               robot.block_yaw(block), grasping=True)
     yaw = square_to(yaw, robot.block_yaw(block))
     # the hand, shifted; the weld and a friction grasp hold the block off-centre in the jaws
     # (a release places the block by its measured offset: primitives.placing, _held_shift)
@@ -328,7 +330,9 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         return f"*release: target {why}"
     friction = robot.jaws is not None
     stand = stand_pose(layout, x, y)
-    held = _held_shift(robot, block) if robot.solid and not friction else None
+    # the block's offset in the hand (the weld's shifted grasp; the friction grasp's, and
+    # the creep of a block in its jaws): the fingertips are where the hand is
+    held = _held_shift(robot, block) if robot.solid else None
     yaw, gap, shift = jaw_plan(robot, x, y, z, stand[2], block, w, held=held)
     top = _carry_height(robot, layout, z, block)
     drop = _release_gap(robot, block, x, y, z, yaw, w, gap, shift)
@@ -342,7 +346,7 @@ def release(robot: Robot, layout: Layout, args: tuple[Value, ...]) -> Primitive 
         off = _drop_target(robot, layout, block, asked, (x, y), z, LOWER_GAP, turned=True)
         if _release_gap(robot, block, *off, z, yaw, w, gap, shift) == RELEASE_GAP:
             x, y = off  # (not where the move brings the open fingertips onto a neighbour)
-        x, y, yaw = _past_neighbours(robot, layout, block, x, y, z, yaw, w, gap)
+        x, y, yaw = _past_neighbours(robot, layout, block, x, y, z, yaw, w, gap, shift)
     tx, ty = x, y  # the target the placement is checked against
     # let go high: the jaws open wide above the neighbours, so none drags the falling block
     opening = angle_for(gap) if drop == RELEASE_GAP else GRIPPER_OPEN
@@ -381,8 +385,8 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
     grasp, the fingertips FRICTION_CLEAR above them, as measured best for it, from the height
     the jaws hold the block at when the release starts). The weld drops it DROP_GAP off its
     neighbours, the friction grasp FRICTION_DROP_GAP (_drop_target): its drops into corner
-    cells, aimed touching them, landed 2.3 mm off (median of 30), 0.6 mm with DROP_GAP (and
-    FRICTION_RAISE). Only where they
+    cells, aimed touching them, landed 2.3 mm off (median of 30), 0.6 mm when aimed 0.4 mm
+    off (and FRICTION_RAISE). Only where they
     can touch a neighbour: a robot without collisions lowers the block all the way, as the
     kinematic world places it, instead of dropping it a block's height into a cell."""
     gap = pregrasp_gap(w) if gap is None else gap  # the jaws' opening to let go
@@ -398,7 +402,8 @@ def _release_gap(robot: Robot, block: str, x: float, y: float, z: float, yaw: fl
 
 
 def _past_neighbours(robot: Robot, layout: Layout, block: str, x: float, y: float, z: float,
-                     yaw: float, w: float, gap: float) -> tuple[float, float, float]:
+                     yaw: float, w: float, gap: float,
+                     shift: float = 0.0) -> tuple[float, float, float]:
     """(x [m], y [m], hand yaw [rad]) for a block lowered by the friction grasp at (x, y)
     with the hand at ``yaw``: moved along the jaw axis so the double jaw's fingertips pass
     PAST_CLEAR outside every neighbour beside them that stands out of the gripped face's
@@ -411,7 +416,8 @@ def _past_neighbours(robot: Robot, layout: Layout, block: str, x: float, y: floa
     options: list[tuple[float, float, float, float]] = []
     overlapping = _overlaps(robot, block, x, y, z, w)  # a turned neighbour's corner: as before
     for turn in (yaw, yaw + math.pi):
-        out = _standing_out(robot, block, x, y, z, turn, w)
+        out = _standing_out(robot, block, x, y, z, turn, w, shift)  # (the block's offset
+        # in the hand is the same either way: the hand turns with it)
         move = 0.0 if out <= FLUSH else out + PAST_CLEAR
         if move == 0.0 and turn == yaw:
             return x, y, yaw
@@ -419,7 +425,7 @@ def _past_neighbours(robot: Robot, layout: Layout, block: str, x: float, y: floa
         px, py = x + move * ux, y + move * uy
         if move > PAST_MAX or (_overlaps(robot, block, px, py, z, w) and not overlapping) or \
                 _reachable(layout, px, py) or \
-                _release_gap(robot, block, px, py, z, turn, w, gap) != RELEASE_GAP:
+                _release_gap(robot, block, px, py, z, turn, w, gap, shift) != RELEASE_GAP:
             continue
         options.append((move, px, py, turn))
     if not options:
@@ -464,18 +470,19 @@ def _alternate(x: float, y: float, yaw: float, w: float) -> int:
 
 
 def _standing_out(robot: Robot, block: str, x: float, y: float, z: float, yaw: float,
-                  w: float) -> float:
+                  w: float, shift: float = 0.0) -> float:
     """[m] the furthest any neighbour beside the double jaw's fingertips (centred within
     half a width of the jaw axis, across it: a block in line, before or after the cube in
     the hand's x) reaches past the plane of the gripped face they close on, for a cube of
     width ``w`` at (x, y) held by a hand at ``yaw`` [rad]; within the fingertips' span
-    (DOUBLE_SPAN, and MARGIN); negative: every such neighbour is behind that plane."""
+    (DOUBLE_SPAN, and MARGIN, about the hand: ``shift`` [m] along its x from the cube's
+    centre); negative: every such neighbour is behind that plane."""
     c, s = math.cos(yaw), math.sin(yaw)
     span = DOUBLE_SPAN[1] + MARGIN
     out = -math.inf
     for ox, oy, turn in _neighbours(robot, block, z, w):
         dx, dy = ox - x, oy - y
-        hx, hy = dx * c + dy * s, -dx * s + dy * c  # its centre in the hand frame
+        hx, hy = dx * c + dy * s - shift, -dx * s + dy * c  # its centre in the hand frame
         if abs(hy) >= w / 2 or abs(hx) >= span + w:
             continue
         rel = turn - yaw  # its corners in the hand frame, in order round it

@@ -18,11 +18,11 @@ from experiments import letters
 from icarus.env import Action
 from robot import actions
 from robot.benchmark import run_action
-from robot.scene import SceneConfig
 from robot.world import MujocoConfig, MujocoWorld
 
 pytestmark = pytest.mark.slow
-CFG = MujocoConfig(scene=SceneConfig(collisions=True))
+CFG = MujocoConfig()  # the default: the friction grasp, robot collisions on
+WELD = MujocoConfig(grasp="weld")  # the weld's own tests
 # b2 in a row of three touching blocks along x, b4 touching it along y: no hand yaw keeps the
 # open fingers out of b1, b3 and b4
 TIGHT = Layout("tight", (BlockSpec("b1", -0.05, 0.0), BlockSpec("b2", 0.0, 0.0),
@@ -116,7 +116,7 @@ def test_the_weld_holds_a_block_where_it_is():
     into the neighbours). Released and welded again elsewhere, it holds there too."""
     from robot.benchmark import DEFAULT_LAYOUT, load_layout
 
-    world = MujocoWorld(load_layout(DEFAULT_LAYOUT), CFG)
+    world = MujocoWorld(load_layout(DEFAULT_LAYOUT), WELD)
     robot = world.robot
     for block in ("b1", "b5"):
         before, hand = robot.block(block).copy(), robot.hand().copy()
@@ -139,12 +139,12 @@ def test_a_restored_state_keeps_the_weld_holding_the_block_where_it_was():
     site is the model's, at the block's centre)."""
     from robot.benchmark import DEFAULT_LAYOUT, load_layout
 
-    a = MujocoWorld(load_layout(DEFAULT_LAYOUT), CFG)
+    a = MujocoWorld(load_layout(DEFAULT_LAYOUT), WELD)
     a.robot.weld("b1")
     for _ in range(10):
         a._tick()
     state, block, hand = a.state(), a.robot.block("b1").copy(), a.robot.hand().copy()
-    b = MujocoWorld(load_layout(DEFAULT_LAYOUT), CFG)
+    b = MujocoWorld(load_layout(DEFAULT_LAYOUT), WELD)
     b.restore_state(state)
     assert b.robot.held() == "b1" and len(b.robot.active_welds()) == 1
     for _ in range(50):

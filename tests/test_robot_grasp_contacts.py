@@ -59,15 +59,16 @@ def test_a_friction_grasp_holds_the_block_by_the_fingertips_only(monkeypatch):
         centred.get(b, 0.0) for b in FINGERTIPS), centred
 
 
-@pytest.mark.parametrize("neighbours, bound", [(((-1, 0), (0, -1)), 0.001),
-                                               (((1, 0), (0, -1)), 0.001),
-                                               (((-1, 0), (0, 1)), 0.002)])
+@pytest.mark.parametrize("neighbours, bound", [(((-1, 0), (0, -1)), 0.0012),
+                                               (((1, 0), (0, -1)), 0.0012),
+                                               (((-1, 0), (0, 1)), 0.0012)])
 def test_a_friction_drop_into_a_corner_lands_in_its_cell(neighbours, bound):
     """A cell with neighbours on two sides (no hand yaw keeps a fingertip out of them): the
-    block is let go with the fingertips above their tops and drops DROP_GAP off each. Aimed
-    touching them, and held by the inner links (before FRICTION_RAISE), such drops landed
-    2.3 mm off (median of 30 corner cases), these 4.3, 1.7 and 4.1 mm. Away from a neighbour
-    on +y they land 1.1-1.5 mm off it, not DROP_GAP (not understood yet: docs/robot.md)."""
+    block is let go with the fingertips above their tops and drops FRICTION_DROP_GAP off each
+    (0.85 mm from the corner). Aimed touching them, and held by the inner links (before
+    FRICTION_RAISE), such drops landed 2.3 mm off (median of 30 corner cases), these 4.3, 1.7
+    and 4.1 mm; with the double jaw towards the +y neighbour (before actions._drop_yaw), the
+    third 1.2 mm off it: the block tips towards the double jaw as it falls."""
     blocks = [BlockSpec(f"n{i}", dx * W, dy * W) for i, (dx, dy) in enumerate(neighbours)]
     layout = Layout("corner", (*blocks, BlockSpec("m", -0.35, -0.15)))
     world = MujocoWorld(layout, MujocoConfig(grasp="friction"))
@@ -90,7 +91,7 @@ def test_a_friction_drop_into_a_corner_lands_in_its_cell(neighbours, bound):
     assert gaps and gaps[-1] > W / 2  # a drop, not a release at RELEASE_GAP
     after = world.block_positions()
     x, y = after["m"][0], after["m"][1]
-    assert math.hypot(x, y) < bound, (x, y)  # DROP_GAP off both neighbours: 0.57 mm
+    assert math.hypot(x, y) < bound, (x, y)  # FRICTION_DROP_GAP off both: 0.85 mm
     for n in ("n0", "n1"):
         assert math.dist(after[n][:2], before[n][:2]) < 3e-4
 

@@ -82,6 +82,16 @@ def test_standing_out_is_the_neighbours_reach_past_the_gripped_face():
             assert sampled - 1e-9 <= got <= sampled + 1e-5, (blocks, yaw)
 
 
+def test_the_fingertips_span_follows_the_hand_off_the_blocks_centre():
+    """A block held off-centre (a shifted grasp, or crept in the jaws): the double jaw's span
+    is about the hand, so a neighbour in line beyond it counts only once the hand is shifted
+    towards it."""
+    robot, layout = _robot([(W + 0.04, 0.001, 0.0)])
+    z = layout.block_z()
+    assert actions._standing_out(robot, "b0", 0.0, 0.0, z, 0.0, W) == -math.inf
+    assert actions._standing_out(robot, "b0", 0.0, 0.0, z, 0.0, W, 0.03) == pytest.approx(0.001)
+
+
 def test_a_neighbour_off_line_sends_the_double_jaw_to_its_far_side():
     """A neighbour in line 1 mm off it: towards the double jaw, the hand is turned half round
     (the double jaw on the side where the neighbour is behind the gripped face's plane), the
@@ -197,11 +207,12 @@ def test_a_lowered_release_keeps_off_neighbours_outlines(monkeypatch):
     corner stands into the cell), before the double jaw's move (_past_neighbours)."""
     seen: list[tuple[float, float]] = []
 
-    def past(robot, layout, block, x, y, z, yaw, w, gap):
+    def past(robot, layout, block, x, y, z, yaw, w, gap, shift=0.0):
         seen.append((x, y))
         return x, y, yaw
 
     monkeypatch.setattr(actions, "_past_neighbours", past)
+    monkeypatch.setattr(actions, "_held_shift", lambda robot, block: 0.0)  # held centred
     z = Layout("x", ()).block_z()
     for turn in (0.0, math.radians(2.0)):
         robot, layout = _robot([(0.1, 0.0, turn)])
