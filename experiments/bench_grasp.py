@@ -98,7 +98,7 @@ def bench(trials: int = 200, seed: int = 0, collisions: bool = True,
     ncon: list[int] = []
     hits: list[int] = []
     cfg = MujocoConfig(scene=SceneConfig(collisions=collisions), grasp=grasp)
-    collisions = cfg.scene.collisions or grasp == "friction"
+    collisions = cfg.scene.collisions  # (on with the friction grasp: MujocoConfig)
     layout_seed = seed
     while len(rows) < trials:
         specs = random_layout(Table(), 0.05, count=7, seed=layout_seed)

@@ -160,12 +160,12 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     opening, unshifted. A neighbour 27-33 mm off a gripped face leaves room for a 25 mm deep
     fingertip only with the jaws barely open; one beside the 96 mm wide double jaw, only
     with the hand shifted away from it. Without robot collisions the fingertips touch
-    nothing: the widest opening, unshifted. The friction grasp plans its grasps so too, with
-    its own four yaws (FRICTION_TURNS; a grasp with no clear yaw at the widest opening,
-    unshifted, used to come down on the neighbour: after partial_L's push fault the blocks
-    beside the stem were not grasped and the run gave up), not its releases: the widest opening, unshifted
-    (jaws opened 2.5 mm stayed on a cube turned in them, measured before FRICTION_RAISE: 18
-    of 77 letters built, 38 without). The yaws are
+    nothing: the widest opening, unshifted. The friction grasp plans its grasps
+    (``grasping``) so too, with its own four yaws (FRICTION_TURNS; a grasp with no clear yaw
+    at the widest opening, unshifted, used to come down on the neighbour: after partial_L's
+    push fault the blocks beside the stem were not grasped and the run gave up), not its
+    releases: the widest opening, unshifted (jaws opened 2.5 mm stayed on a cube turned in
+    them, measured before FRICTION_RAISE: 18 of 77 letters built, 38 without). The yaws are
     square to a block turned ``turn`` [rad] (:func:`square_to`), as the hand will be.
     ``held`` [m]: the shift is not a choice but the block's offset in the hand (a release:
     the weld holds a block where the jaws closed on it, up to GRASP_SHIFTS off-centre), and
@@ -176,10 +176,7 @@ def jaw_plan(robot: Robot, x: float, y: float, z: float, base_yaw: float, ignore
     first = hand_yaw(base_yaw)
     turns = REACHABLE_TURNS if robot.jaws is None else FRICTION_TURNS
     options = [square_to(first + k * math.pi / 2, turn) for k in turns]
-    # the friction grasp plans only a grasp (``grasping``) so: a release keeps the pre-grasp
-    # opening, unshifted
-    planned = robot.jaws is None or (grasping and held is None)
-    if robot.solid and planned:
+    if robot.solid and (robot.jaws is None or grasping):
         for clear, shift in _jaw_options(shifts):
             gap = width + 2 * clear
             for yaw in options:
@@ -446,11 +443,9 @@ def _drop_yaw(robot: Robot, block: str, x: float, y: float, z: float, yaw: float
     seeded drops: median 1.10, p90 1.92 mm; choosing the side: 0.47, 0.69 mm; T random2
     and random6 began their stems with such a drop)."""
     def room(turn: float) -> float:
-        c, s = math.cos(turn), math.sin(turn)
-        gaps = [(ox - x) * -s + (oy - y) * c - w for ox, oy, _ in _neighbours(robot, block, z, w)
-                if abs((ox - x) * c + (oy - y) * s) < w + MARGIN
-                and (ox - x) * -s + (oy - y) * c > w / 2]
-        return min(gaps, default=math.inf)
+        ahead = [_in_hand(ox - x, oy - y, turn) for ox, oy, _ in _neighbours(robot, block, z, w)]
+        return min((hy - w for hx, hy in ahead if abs(hx) < w + MARGIN and hy > w / 2),
+                   default=math.inf)
     return yaw + math.pi if room(yaw + math.pi) > room(yaw) + PAST_TIE else yaw
 
 
@@ -477,12 +472,11 @@ def _standing_out(robot: Robot, block: str, x: float, y: float, z: float, yaw: f
     width ``w`` at (x, y) held by a hand at ``yaw`` [rad]; within the fingertips' span
     (DOUBLE_SPAN, and MARGIN, about the hand: ``shift`` [m] along its x from the cube's
     centre); negative: every such neighbour is behind that plane."""
-    c, s = math.cos(yaw), math.sin(yaw)
     span = DOUBLE_SPAN[1] + MARGIN
     out = -math.inf
     for ox, oy, turn in _neighbours(robot, block, z, w):
-        dx, dy = ox - x, oy - y
-        hx, hy = dx * c + dy * s - shift, -dx * s + dy * c  # its centre in the hand frame
+        hx, hy = _in_hand(ox - x, oy - y, yaw)  # its centre in the hand frame
+        hx -= shift
         if abs(hy) >= w / 2 or abs(hx) >= span + w:
             continue
         rel = turn - yaw  # its corners in the hand frame, in order round it
@@ -497,6 +491,13 @@ def _standing_out(robot: Robot, block: str, x: float, y: float, z: float, yaw: f
                 t = 0.0 if x1 == x0 else (ex - x0) / (x1 - x0)
                 out = max(out, y0 + t * (y1 - y0) - w / 2)
     return out
+
+
+def _in_hand(dx: float, dy: float, yaw: float) -> tuple[float, float]:
+    """(x, y) [m] in the frame of a hand at ``yaw`` [rad] (x along (cos, sin) yaw, the jaw
+    axis, the double jaw's side, along (-sin, cos)) of an offset (dx, dy) [m] in the world."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return dx * c + dy * s, -dx * s + dy * c
 
 
 def _occupant(robot: Robot, block: str, x: float, y: float, z: float, w: float,

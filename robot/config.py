@@ -106,8 +106,7 @@ class MujocoConfig:
         return self.timestep * self.control_decimation
 
     def scene_config(self) -> SceneConfig:
-        """The scene this world compiles: ``scene`` with the physics ``timestep``, and robot
-        collisions on with the friction grasp (also read by the recording viewers, whose qpos
-        layout follows the scene's joints; __post_init__ refuses them off with it)."""
-        return SceneConfig(**{**self.scene.__dict__, "timestep": self.timestep,
-                              "collisions": self.scene.collisions or self.grasp == "friction"})
+        """The scene this world compiles: ``scene`` with the physics ``timestep`` (also read by
+        the recording viewers, whose qpos layout follows the scene's joints; the friction grasp
+        has robot collisions on: __post_init__ refuses them off with it)."""
+        return SceneConfig(**{**self.scene.__dict__, "timestep": self.timestep})

@@ -155,7 +155,7 @@ class Robot:
         qpos = self.data.qpos
         self.q_cmd = self.jmap.ik_q(qpos)
         self.base_cmd = np.array(self.base())
-        self.gripper_cmd = float(qpos[self.jmap.mj_qpos[self.jmap.index(GRIPPER_JOINT)]])
+        self.gripper_cmd = self.gripper_angle()
         self.hand_cmd = self.ik.grasp_pose(self.q_cmd, tuple(self.base_cmd))
         self.hand_bias = np.zeros(3)  # [m] integral correction of the IK target (MoveHand)
         self.qd_cmd = np.zeros(len(self.q_cmd))  # [rad/s] arm command rate of the last IK step

@@ -206,7 +206,7 @@ class Grip(Primitive):
             # the block turned and tipped as it slid out, and dropped ones landed up to
             # 1.5 mm off, turned (30 seeded corner drops: p90 1.07 mm, from 1.92)
             robot.gripper_cmd = max(robot.gripper_cmd, robot.gripper_angle())
-        self.let_go = not self.close
+            self.let_go = True
         rate = abs(GRIPPER_CLOSED - GRIPPER_OPEN) / self.duration * dt
         robot.gripper_cmd += float(np.clip(target - robot.gripper_cmd, -rate, rate))
         if robot.jaws is not None:
